@@ -1,0 +1,1 @@
+"""hda software-in-the-loop simulator: scenarios, sensor model, truth and metrics."""
