@@ -1,0 +1,160 @@
+/**
+ * @file hda.h
+ * @brief Public frame-by-frame API of the hda flight library: flash lidar
+ *        multi-frame super-resolution and hazard avoidance.
+ *
+ * Usage:
+ *     static hda_ctx_t ctx;               // caller-owned, sizeof(hda_ctx_t) is the budget
+ *     hda_config_t cfg; hda_config_default(&cfg); ... fill sensor and grid ...
+ *     hda_init(&ctx, &cfg);
+ *     for each frame: hda_push_frame(&ctx, &frame, &fres);   // register, back-project
+ *     hda_finish_dem(&ctx);                                   // PSF + inverse filter
+ *     hda_run_haa(&ctx, &params, &hres);                      // classification, sites
+ *     hda_dem(&ctx), hda_confidence(&ctx), hda_class_map(&ctx) ...
+ *     hda_reset(&ctx);                                        // next map, same config
+ *
+ * Every function returns an hda_status_t (0 = HDA_OK, negative = error) and
+ * checks all its arguments; a failed call leaves the context unchanged unless
+ * its description says otherwise. No function allocates memory, recurses or
+ * performs I/O. Not thread-safe: one context per thread.
+ */
+#ifndef HDA_H
+#define HDA_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "hda/hda_limits.h"
+#include "hda/hda_status.h"
+#include "hda/hda_geom.h"
+#include "hda/hda_grid.h"
+#include "hda/hda_sensor.h"
+#include "hda/hda_sr.h"
+#include "hda/hda_reg.h"
+#include "hda/hda_haa.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HDA_VERSION_MAJOR 0
+#define HDA_VERSION_MINOR 1
+
+/** Whole configuration of one map. */
+typedef struct hda_config {
+    hda_sensor_cfg_t sensor; /**< FPA geometry and range limits */
+    hda_grid_t grid;         /**< DEM grid in L */
+    hda_sr_cfg_t sr;         /**< back-projection, outliers, inverse filter */
+    hda_reg_cfg_t reg;       /**< registration */
+} hda_config_t;
+
+/** One lidar frame. range and flags are cols*rows, row-major (index v*cols + u). */
+typedef struct hda_frame {
+    uint32_t number;      /**< frame number, strictly increasing within a map */
+    double time_s;        /**< time tag, s, strictly increasing within a map */
+    uint32_t cols, rows;  /**< must equal the configured FPA */
+    const float *range;   /**< range per pixel, m; 0 (or non-finite) = no return */
+    const uint8_t *flags; /**< HDA_PIX_* per pixel, or NULL when none is known bad */
+    hda_pose_t prior;     /**< navigation prior of the sensor pose in L */
+} hda_frame_t;
+
+/** Result of one hda_push_frame. */
+typedef struct hda_frame_result {
+    uint32_t number;          /**< frame number echoed */
+    hda_pose_t pose;          /**< registered pose (the prior when not registered) */
+    double cov[36];           /**< 6x6 covariance of (rotation vector, translation) in L, rad/m */
+    uint32_t reg_status;      /**< hda_reg_status_t */
+    uint32_t degenerate_dirs; /**< number of unconstrained directions kept at the prior */
+    uint32_t iterations;      /**< Gauss-Newton iterations, all levels */
+    double residual_rms_m;    /**< RMS of the inlier elevation residuals after registration */
+    double inlier_frac;       /**< fraction of registration samples within the Huber threshold */
+    double correction_m;      /**< |translation| of the registered pose minus the prior */
+    double correction_rad;    /**< rotation angle between registered pose and prior */
+    uint32_t px_used;         /**< pixels back-projected */
+    uint32_t px_flagged;      /**< pixels flagged bad by the sensor */
+    uint32_t px_no_return;    /**< range 0, non-finite or outside [range_min, range_max] */
+    uint32_t px_off_dem;      /**< footprint wholly outside the DEM */
+    uint32_t px_outlier;      /**< rejected as outliers against the map */
+    uint32_t px_coarse;       /**< footprint wider than HDA_SR_MAX_FOOTPRINT_CELLS: not used */
+    uint32_t cells_hit;       /**< cell hits added */
+} hda_frame_result_t;
+
+/** Registration pyramid (coarse levels of the DEM; the finest level is live). */
+#define HDA_REG_PYR_CELLS (HDA_DEM_MAX_CELLS / 2)
+
+typedef struct hda_reg {
+    float pyr[HDA_REG_PYR_CELLS];             /**< levels 1..levels-1, concatenated */
+    uint32_t pyr_off[HDA_REG_MAX_LEVELS];     /**< offset of each level in pyr */
+    uint32_t pyr_rows[HDA_REG_MAX_LEVELS];
+    uint32_t pyr_cols[HDA_REG_MAX_LEVELS];
+    uint32_t pyr_frame;                       /**< frames in the map when the pyramid was built */
+    uint32_t pyr_valid;                       /**< 1 when the pyramid has been built */
+    hda_vec3_t last_dw, last_dt;              /**< last frame's correction (rotation vector, translation) */
+    uint32_t have_last;
+} hda_reg_t;
+
+/** Map life cycle. */
+typedef enum hda_state {
+    HDA_STATE_EMPTY = 1,     /**< initialised, no frame yet */
+    HDA_STATE_ACCUM = 2,     /**< frames being accumulated */
+    HDA_STATE_FINISHED = 3,  /**< DEM finished (filtered); HAA may run */
+    HDA_STATE_HAA_DONE = 4   /**< classification map and sites available */
+} hda_state_t;
+
+/** The whole state of the library. Declare it static; never copy it. */
+typedef struct hda_ctx {
+    uint32_t magic;                           /**< HDA_CTX_MAGIC after hda_init */
+    uint32_t state;                           /**< hda_state_t */
+    hda_config_t cfg;
+    hda_sensor_t sensor;
+    uint32_t frames;                          /**< frames accepted into this map */
+    uint32_t last_number;
+    double last_time_s;
+    hda_sr_t sr;
+    hda_reg_t reg;
+    hda_haa_work_t haa;
+    uint8_t class_map[HDA_DEM_MAX_CELLS];
+    uint8_t safe_map[HDA_DEM_MAX_CELLS];
+    hda_haa_result_t haa_result;
+} hda_ctx_t;
+
+#define HDA_CTX_MAGIC 0x48444131u /* "HDA1" */
+
+/** Defaults for every field; sensor and grid must still be set by the caller. */
+void hda_config_default(hda_config_t *cfg);
+
+/** Validate cfg (each invalid field gives its own code) and initialise ctx. */
+int hda_init(hda_ctx_t *ctx, const hda_config_t *cfg);
+
+/** Clear the map (accumulators, DEM, maps), keep the configuration. */
+int hda_reset(hda_ctx_t *ctx);
+
+/** Register, back-project and update confidence for one frame. res may not be NULL. */
+int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res);
+
+/** Build the DEM from the accumulators, estimate the PSF, apply the inverse filter. */
+int hda_finish_dem(hda_ctx_t *ctx);
+
+/** Load an external DEM (and confidence, NULL = full) in place of the accumulated one. */
+int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, size_t n_cells);
+
+/** Run the hazard avoidance algorithm on the finished DEM. */
+int hda_run_haa(hda_ctx_t *ctx, const hda_haa_params_t *params, hda_haa_result_t *res);
+
+/** Read-only accessors; NULL when ctx is not initialised. Arrays are rows*cols. */
+const float *hda_dem(const hda_ctx_t *ctx);
+const float *hda_dem_raw(const hda_ctx_t *ctx);
+const uint16_t *hda_confidence(const hda_ctx_t *ctx);
+const uint8_t *hda_class_map(const hda_ctx_t *ctx);
+const uint8_t *hda_safe_map(const hda_ctx_t *ctx);
+const float *hda_psf(const hda_ctx_t *ctx, uint32_t *half_width);
+const hda_grid_t *hda_get_grid(const hda_ctx_t *ctx);
+
+/** sizeof(hda_ctx_t), for bindings that allocate the context themselves. */
+size_t hda_ctx_size(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* HDA_H */

@@ -1,0 +1,72 @@
+/**
+ * @file hda_sr.h
+ * @brief Multi-frame super-resolution: back-projection of every valid pixel
+ *        onto the DEM mesh, confidence map, outlier rejection, PSF estimate
+ *        and inverse filter. Equations: docs/algorithms.md.
+ */
+#ifndef HDA_SR_H
+#define HDA_SR_H
+
+#include <stdint.h>
+#include "hda/hda_limits.h"
+#include "hda/hda_geom.h"
+#include "hda/hda_grid.h"
+#include "hda/hda_sensor.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Half-width, in DEM cells, of the estimated point spread function kernel. */
+#ifndef HDA_PSF_MAX_HALF
+#define HDA_PSF_MAX_HALF 24
+#endif
+#if (HDA_PSF_MAX_HALF < 1) || (HDA_PSF_MAX_HALF > 128)
+#error "HDA_PSF_MAX_HALF must be in [1, 128]"
+#endif
+#define HDA_PSF_MAX_SIDE (2 * (HDA_PSF_MAX_HALF) + 1)
+
+/* Pixel flags of a frame (the sensor's own knowledge of a pixel). */
+#define HDA_PIX_DEAD 0x01u      /**< non-responsive pixel */
+#define HDA_PIX_NO_RETURN 0x02u /**< no return this frame */
+#define HDA_PIX_SATURATED 0x04u /**< saturated / low SNR: not used */
+#define HDA_PIX_BAD_MASK (HDA_PIX_DEAD | HDA_PIX_NO_RETURN | HDA_PIX_SATURATED)
+
+typedef struct hda_sr_cfg {
+    uint32_t outlier_min_hits; /**< outlier test only on cells with at least this many hits (>= 1) */
+    double outlier_abs_m;      /**< a pixel is an outlier when |z - map| > max(outlier_abs_m, k sigma) */
+    double outlier_k_sigma;    /**< k of the test above (> 0) */
+    double min_weight;         /**< relative beam weight below which a cell is not hit, (0, 1) */
+    double footprint_scale;    /**< footprint half-width in pixels is 0.5 * scale, [0.5, 4] */
+    uint32_t filter_iters;     /**< Van Cittert iterations of the inverse filter, 0 = none, <= 64 */
+    double filter_gain;        /**< relaxation gain of each iteration, (0, 2) */
+    uint32_t filter_min_hits;  /**< cells with fewer hits are not filtered (kept as back-projected) */
+} hda_sr_cfg_t;
+
+/** Samples of the beam profile and of its 1-D correlation tables. */
+#define HDA_SR_LUT_N 1024
+
+/** Super-resolution accumulators and products (fixed memory, in the context). */
+typedef struct hda_sr {
+    float beam_lut[HDA_SR_LUT_N];  /**< beam profile g(a), a in [-lut_half, lut_half] pixels */
+    float acorr_lut[HDA_SR_LUT_N]; /**< 1-D cross-correlation of measurement and back-projection kernels */
+    float lut_half;                /**< half-extent of both tables, pixels */
+    float w[HDA_DEM_MAX_CELLS];         /**< sum of back-projection weights */
+    double wz[HDA_DEM_MAX_CELLS];       /**< sum of weight * elevation */
+    double wzz[HDA_DEM_MAX_CELLS];      /**< sum of weight * elevation^2 */
+    uint16_t hits[HDA_DEM_MAX_CELLS];   /**< confidence: accepted hits (saturating) */
+    float dem_raw[HDA_DEM_MAX_CELLS];   /**< back-projected DEM before the inverse filter */
+    float dem[HDA_DEM_MAX_CELLS];       /**< DEM after the inverse filter (NaN = no data) */
+    float scratch[2][HDA_DEM_MAX_CELLS]; /**< inverse-filter work arrays */
+    double psf_acc[HDA_PSF_MAX_SIDE * HDA_PSF_MAX_SIDE]; /**< accumulated PSF (unnormalised) */
+    float psf[HDA_PSF_MAX_SIDE * HDA_PSF_MAX_SIDE];      /**< estimated PSF, sums to 1 */
+    uint32_t psf_half;                  /**< half-width of psf in cells */
+    double psf_frames_weight;           /**< total weight accumulated into psf_acc */
+    uint32_t psf_truncated;             /**< frames whose footprint exceeded the PSF kernel */
+} hda_sr_t;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* HDA_SR_H */

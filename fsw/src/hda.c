@@ -1,0 +1,278 @@
+/* Public frame-by-frame API: argument checks and life cycle over the stages. */
+#include <math.h>
+#include <string.h>
+
+#include "hda/hda.h"
+#include "sr/reg.h"
+#include "sr/sr.h"
+
+void hda_config_default(hda_config_t *cfg)
+{
+    if (cfg == NULL) {
+        return;
+    }
+    memset(cfg, 0, sizeof *cfg);
+    cfg->sensor.cols = 128u;
+    cfg->sensor.rows = 128u;
+    cfg->sensor.f = 64.0 / tan(0.5 * 8.0 * 3.14159265358979323846 / 180.0);
+    cfg->sensor.cx = 63.5;
+    cfg->sensor.cy = 63.5;
+    cfg->sensor.range_min = 1.0;
+    cfg->sensor.range_max = 3000.0;
+    cfg->sensor.beam_sigma_px = 0.4;
+    cfg->grid.x0 = -35.84;
+    cfg->grid.y0 = -35.84;
+    cfg->grid.cell = 0.07;
+    cfg->grid.rows = 1024u;
+    cfg->grid.cols = 1024u;
+    cfg->sr.outlier_min_hits = 3u;
+    cfg->sr.outlier_abs_m = 1.0;
+    cfg->sr.outlier_k_sigma = 5.0;
+    cfg->sr.min_weight = 0.05;
+    cfg->sr.footprint_scale = 1.0;
+    cfg->sr.filter_iters = 6u;
+    cfg->sr.filter_gain = 1.0;
+    cfg->sr.filter_min_hits = 1u;
+    cfg->reg.enable = 1u;
+    cfg->reg.anchor_frames = 1u;
+    cfg->reg.min_hits = 2u;
+    cfg->reg.levels = 3u;
+    cfg->reg.max_iter = 8u;
+    cfg->reg.pixel_stride = 2u;
+    cfg->reg.tol_rot_rad = 1.0e-6;
+    cfg->reg.tol_trans_m = 1.0e-4;
+    cfg->reg.huber_k_m = 0.10;
+    cfg->reg.degeneracy_ratio = 1.0e-4;
+    cfg->reg.max_correction_m = 10.0;
+    cfg->reg.max_correction_rad = 0.05;
+    cfg->reg.min_inlier_frac = 0.5;
+}
+
+static int ctx_ok(const hda_ctx_t *ctx)
+{
+    return ctx != NULL && ctx->magic == HDA_CTX_MAGIC;
+}
+
+static void clear_map(hda_ctx_t *ctx)
+{
+    size_t n = (size_t)ctx->cfg.grid.rows * ctx->cfg.grid.cols;
+    hda_sr_clear(&ctx->sr, &ctx->cfg.grid);
+    hda_reg_clear(&ctx->reg);
+    memset(ctx->class_map, 0, n);
+    memset(ctx->safe_map, HDA_SAFE_NA, n);
+    memset(&ctx->haa_result, 0, sizeof ctx->haa_result);
+    ctx->frames = 0u;
+    ctx->last_number = 0u;
+    ctx->last_time_s = 0.0;
+    ctx->state = HDA_STATE_EMPTY;
+}
+
+int hda_init(hda_ctx_t *ctx, const hda_config_t *cfg)
+{
+    hda_grid_t g;
+    int st;
+    if (ctx == NULL || cfg == NULL) {
+        return HDA_ERR_NULL;
+    }
+    st = hda_sensor_check(&cfg->sensor);
+    if (st != HDA_OK) {
+        return st;
+    }
+    st = hda_grid_init(&g, cfg->grid.x0, cfg->grid.y0, cfg->grid.cell, cfg->grid.rows, cfg->grid.cols);
+    if (st != HDA_OK) {
+        return st;
+    }
+    st = hda_sr_check_cfg(&cfg->sr);
+    if (st != HDA_OK) {
+        return st;
+    }
+    st = hda_reg_check_cfg(&cfg->reg);
+    if (st != HDA_OK) {
+        return st;
+    }
+    ctx->magic = 0u;
+    ctx->cfg = *cfg;
+    ctx->cfg.grid = g;
+    st = hda_sensor_init(&ctx->sensor, &cfg->sensor);
+    if (st != HDA_OK) {
+        return st;
+    }
+    hda_sr_prepare(&ctx->sr, &ctx->cfg.sensor, &ctx->cfg.sr);
+    clear_map(ctx);
+    ctx->magic = HDA_CTX_MAGIC;
+    return HDA_OK;
+}
+
+int hda_reset(hda_ctx_t *ctx)
+{
+    if (ctx == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    clear_map(ctx);
+    return HDA_OK;
+}
+
+static int check_pose(const hda_pose_t *p)
+{
+    if (!hda_v3_is_finite(p->t) || !hda_q_is_unit(p->q, 1.0e-6)) {
+        return HDA_ERR_POSE;
+    }
+    if (fabs(p->t.x) > 1.0e6 || fabs(p->t.y) > 1.0e6 || fabs(p->t.z) > 1.0e6) {
+        return HDA_ERR_POSE;
+    }
+    return HDA_OK;
+}
+
+int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res)
+{
+    hda_pose_t pose;
+    int st;
+    if (ctx == NULL || frame == NULL || res == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    if (ctx->state != HDA_STATE_EMPTY && ctx->state != HDA_STATE_ACCUM) {
+        return HDA_ERR_STATE;
+    }
+    if (frame->range == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (frame->cols != ctx->cfg.sensor.cols || frame->rows != ctx->cfg.sensor.rows) {
+        return HDA_ERR_FRAME_SIZE;
+    }
+    if (!isfinite(frame->time_s)) {
+        return HDA_ERR_NOT_FINITE;
+    }
+    if (ctx->frames > 0u && (frame->number <= ctx->last_number || !(frame->time_s > ctx->last_time_s))) {
+        return HDA_ERR_FRAME_ORDER;
+    }
+    st = check_pose(&frame->prior);
+    if (st != HDA_OK) {
+        return st;
+    }
+    memset(res, 0, sizeof *res);
+    res->number = frame->number;
+    st = hda_reg_register(ctx, frame, &pose, res);
+    if (st != HDA_OK) {
+        return st;
+    }
+    if (res->reg_status == HDA_REG_NOT_CONVERGED) {
+        /* never smear a frame of unknown pose into the map: reported, not used */
+        st = HDA_OK;
+    } else {
+        st = hda_sr_backproject(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, frame, &pose, res);
+        if (st != HDA_OK && st != HDA_ERR_NO_DATA) {
+            return st;
+        }
+    }
+    /* A frame that saw nothing of the DEM is reported but still orders time. */
+    ctx->frames++;
+    ctx->last_number = frame->number;
+    ctx->last_time_s = frame->time_s;
+    ctx->state = HDA_STATE_ACCUM;
+    return st;
+}
+
+int hda_finish_dem(hda_ctx_t *ctx)
+{
+    int st;
+    if (ctx == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    if (ctx->state != HDA_STATE_ACCUM) {
+        return HDA_ERR_STATE;
+    }
+    st = hda_sr_finish(&ctx->sr, &ctx->cfg.grid, &ctx->cfg.sr);
+    if (st != HDA_OK) {
+        return st;
+    }
+    ctx->state = HDA_STATE_FINISHED;
+    return HDA_OK;
+}
+
+int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, size_t n_cells)
+{
+    size_t n, k, n_data = 0u;
+    if (ctx == NULL || dem == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    n = (size_t)ctx->cfg.grid.rows * ctx->cfg.grid.cols;
+    if (n_cells != n) {
+        return HDA_ERR_GRID_SIZE;
+    }
+    for (k = 0u; k < n; k++) {
+        if (isfinite(dem[k])) {
+            if (fabsf(dem[k]) > 1.0e6f) {
+                return HDA_ERR_RANGE;
+            }
+            n_data++;
+        }
+    }
+    if (n_data == 0u) {
+        return HDA_ERR_DEM_EMPTY;
+    }
+    clear_map(ctx);
+    for (k = 0u; k < n; k++) {
+        float z = isfinite(dem[k]) ? dem[k] : NAN;
+        uint16_t h = (hits != NULL) ? hits[k] : (uint16_t)UINT16_MAX;
+        if (!isfinite(z)) {
+            h = 0u;
+        }
+        ctx->sr.dem[k] = z;
+        ctx->sr.dem_raw[k] = z;
+        ctx->sr.hits[k] = h;
+    }
+    ctx->state = HDA_STATE_FINISHED;
+    return HDA_OK;
+}
+
+int hda_run_haa(hda_ctx_t *ctx, const hda_haa_params_t *params, hda_haa_result_t *res)
+{
+    int st;
+    if (ctx == NULL || params == NULL || res == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    if (ctx->state != HDA_STATE_FINISHED && ctx->state != HDA_STATE_HAA_DONE) {
+        return HDA_ERR_STATE;
+    }
+    st = hda_haa_run(&ctx->haa, &ctx->cfg.grid, ctx->sr.dem, ctx->sr.hits, params, ctx->class_map,
+                     ctx->safe_map, &ctx->haa_result);
+    if (st != HDA_OK) {
+        return st;
+    }
+    *res = ctx->haa_result;
+    ctx->state = HDA_STATE_HAA_DONE;
+    return HDA_OK;
+}
+
+const float *hda_dem(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->sr.dem : NULL; }
+const float *hda_dem_raw(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->sr.dem_raw : NULL; }
+const uint16_t *hda_confidence(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->sr.hits : NULL; }
+const uint8_t *hda_class_map(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->class_map : NULL; }
+const uint8_t *hda_safe_map(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->safe_map : NULL; }
+const hda_grid_t *hda_get_grid(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? &ctx->cfg.grid : NULL; }
+
+const float *hda_psf(const hda_ctx_t *ctx, uint32_t *half_width)
+{
+    if (!ctx_ok(ctx) || half_width == NULL) {
+        return NULL;
+    }
+    *half_width = ctx->sr.psf_half;
+    return ctx->sr.psf;
+}
+
+size_t hda_ctx_size(void) { return sizeof(hda_ctx_t); }

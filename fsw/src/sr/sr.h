@@ -1,0 +1,34 @@
+/* Internal interface of the super-resolution stage (fsw/src/sr). */
+#ifndef HDA_SR_INTERNAL_H
+#define HDA_SR_INTERNAL_H
+
+#include "hda/hda.h"
+
+/** Validate the SR configuration: HDA_OK or HDA_ERR_SR_PARAM. */
+int hda_sr_check_cfg(const hda_sr_cfg_t *cfg);
+
+/** Precompute the beam and correlation tables from the sensor and SR configuration. */
+void hda_sr_prepare(hda_sr_t *sr, const hda_sensor_cfg_t *sensor, const hda_sr_cfg_t *cfg);
+
+/** Clear accumulators and products of the rows*cols cells of g. */
+void hda_sr_clear(hda_sr_t *sr, const hda_grid_t *g);
+
+/**
+ * Back-project every valid pixel of frame at pose onto the mesh, with outlier
+ * rejection against the map so far; fills the px_* and cells_hit counters of
+ * res and accumulates the frame's footprint into the PSF estimate.
+ */
+int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
+                       const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
+                       hda_frame_result_t *res);
+
+/** Current (live) mean elevation of cell k, NaN when it has no hit. */
+float hda_sr_cell_mean(const hda_sr_t *sr, uint32_t k);
+
+/** DEM from the accumulators, PSF normalisation and inverse filter. */
+int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
+
+/** Van Cittert inverse filter of dem_raw into dem with the estimated PSF. */
+int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
+
+#endif

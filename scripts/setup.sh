@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Host set-up for `make test` / `make demo`: idempotent, quick when done.
+#  - CMocka (Debian libcmocka-dev) when its header is missing;
+#  - the Python virtual environment .venv from the pinned sil/requirements.txt.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+apt_install() {
+    if ! command -v apt-get >/dev/null 2>&1; then
+        echo "setup: apt-get not found; install these packages by other means: $*" >&2
+        exit 1
+    fi
+    if [ "$(id -u)" -ne 0 ]; then
+        echo "setup: need root to apt-get install $* (run as root or install them first)" >&2
+        exit 1
+    fi
+    echo "setup: apt-get install $*"
+    if ! DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@" >/dev/null 2>&1; then
+        apt-get update -qq >/dev/null 2>&1 || true
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@" >/dev/null || {
+            echo "setup: could not install $* through apt-get" >&2; exit 1; }
+    fi
+}
+
+need_pkgs=()
+[ -f /usr/include/cmocka.h ] || need_pkgs+=(libcmocka-dev)
+command -v python3 >/dev/null 2>&1 || need_pkgs+=(python3 python3-venv)
+[ ${#need_pkgs[@]} -eq 0 ] || apt_install "${need_pkgs[@]}"
+
+stamp=.venv/.requirements.stamp
+if [ ! -x .venv/bin/python ] || [ ! -f "$stamp" ] || ! cmp -s sil/requirements.txt "$stamp"; then
+    echo "setup: creating .venv from sil/requirements.txt"
+    python3 -m venv .venv || { apt_install python3-venv; python3 -m venv .venv; }
+    .venv/bin/python -m pip install -q --disable-pip-version-check -r sil/requirements.txt
+    cp sil/requirements.txt "$stamp"
+fi
