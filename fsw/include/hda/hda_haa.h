@@ -1,0 +1,142 @@
+/**
+ * @file hda_haa.h
+ * @brief Hazard avoidance algorithm (HAA): reference planes, height and slope
+ *        thresholds over circular lander footprints, classification map and
+ *        ranked landing sites. Criteria: docs/algorithms.md, design brief s.4.
+ *
+ * INTERFACE CONTRACT (owned by the HAA module; hda.c calls hda_haa_run):
+ *  - dem: rows*cols floats, row-major as hda_grid.h, NaN = no data;
+ *  - hits: rows*cols confidence counts (accepted hits), NULL = full confidence;
+ *  - class_map: rows*cols bitmask of HDA_CLASS_*; 0 = clear;
+ *  - safe_map: rows*cols, HDA_SAFE_YES / HDA_SAFE_NO / HDA_SAFE_NA.
+ */
+#ifndef HDA_HAA_H
+#define HDA_HAA_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "hda/hda_limits.h"
+#include "hda/hda_geom.h"
+#include "hda/hda_grid.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Classification map bits (a cell may carry several). */
+#define HDA_CLASS_CLEAR 0x00u
+#define HDA_CLASS_ROCK 0x01u    /**< feature height above +h_tol */
+#define HDA_CLASS_HOLE 0x02u    /**< feature height below -h_tol */
+#define HDA_CLASS_SLOPE 0x04u   /**< footprint centred on the cell steeper than tolerance */
+#define HDA_CLASS_LOWCONF 0x08u /**< confidence below the requirement, or no data */
+#define HDA_CLASS_OUTSIDE 0x10u /**< no full footprint fits centred on the cell */
+
+/* Safe-centre map values. */
+#define HDA_SAFE_NO 0u    /**< footprint centred here fits but is not safe */
+#define HDA_SAFE_YES 1u   /**< footprint centred here is safe */
+#define HDA_SAFE_NA 255u  /**< not evaluated: footprint does not fit, or off the step lattice */
+
+typedef struct hda_haa_params {
+    double radius_m;        /**< safe-area (footprint) radius, m (default 1.5) */
+    double h_tol_m;         /**< elevation tolerance, m (default 0.30) */
+    double slope_tol_rad;   /**< slope tolerance, rad (default 10 deg) */
+    uint32_t c_req;         /**< required confidence, accepted hits per cell (default 1) */
+    uint32_t step;          /**< centre step, nodes (1 = every node) */
+    double margin_m;        /**< safety margin grown around hazard cells, m (>= 0) */
+    hda_vec3_t vehicle_pos; /**< vehicle (sensor) position in L, m */
+    hda_quat_t vehicle_att; /**< sensor attitude in L; the aim point is where its +z axis meets z = 0 */
+    double divert_max_m;    /**< divert limit from the aim point, m (> 0) */
+    double w_rough;         /**< score weight of roughness (>= 0) */
+    double w_slope;         /**< score weight of slope (>= 0) */
+    double w_margin;        /**< score weight of safe neighbours (>= 0) */
+    double w_divert;        /**< score weight of divert distance (>= 0) */
+    uint32_t n_sites;       /**< number of sites wanted, 1..HDA_MAX_SITES */
+} hda_haa_params_t;
+
+typedef struct hda_haa_site {
+    double x, y, z;        /**< footprint centre in L, m */
+    uint32_t row, col;     /**< its DEM node */
+    double slope_rad;      /**< footprint plane slope */
+    double roughness_m;    /**< RMS residual of the cells about the footprint plane */
+    uint32_t margin;       /**< number of safe neighbouring footprints */
+    double confidence;     /**< mean hits over the footprint */
+    double divert_m;       /**< distance from the aim point */
+    double score;          /**< ranking score, lower is better */
+} hda_haa_site_t;
+
+typedef struct hda_haa_result {
+    uint32_t n_sites;                      /**< sites returned, <= n_sites asked */
+    hda_haa_site_t sites[HDA_MAX_SITES];   /**< best first */
+    double aim_x, aim_y;                   /**< aim point used, m */
+    uint32_t n_evaluated;                  /**< footprints evaluated */
+    uint32_t n_safe;                       /**< safe footprints */
+    uint32_t n_candidates;                 /**< safe footprints within the divert limit */
+    uint32_t n_rock, n_hole, n_slope, n_lowconf, n_outside; /**< cells with each label */
+} hda_haa_result_t;
+
+/* ------------------------------------------------------------------ workspace
+ * Fixed memory of the HAA (docs/algorithms.md, "HAA"). The caller owns it;
+ * its contents between calls are scratch. At the 1024 x 1024 default with a
+ * 64-cell maximum radius it is about 30 MiB (hda_haa_work_size()). */
+
+/** Rows of the footprint span: 2 * max radius + 1. */
+#define HDA_HAA_SPAN (2 * (HDA_HAA_MAX_RADIUS_CELLS) + 1)
+/** Columns of a row prefix sum (one leading zero). */
+#define HDA_HAA_PCOLS ((HDA_DEM_MAX_COLS) + 1)
+/** Row prefix sums kept for the footprint rows (ring of HDA_HAA_SPAN rows). */
+#define HDA_HAA_N_PREFIX 6
+/** Per-centre-row accumulators of the plane moments. */
+#define HDA_HAA_N_ACC 10
+
+typedef struct hda_haa_work {
+    /* footprint shape of the current run */
+    int32_t half[HDA_HAA_SPAN];   /**< half-width w(di) of disk row di = k - m */
+    uint32_t m;                   /**< max |di| of the footprint offsets */
+    uint32_t n_fp;                /**< number of footprint offsets */
+    uint32_t t2_fp;               /**< largest di^2 + dj^2 inside the footprint */
+    uint32_t t2_haz;              /**< the same for the hazard test (radius + margin) */
+    double sxx_full, syy_full;    /**< sum dj^2, sum di^2 over the full footprint */
+    double zref;                  /**< mean of the finite DEM cells (subtracted) */
+    /* ring of row prefix sums: z', z' j, z'^2, valid, valid j, valid j^2 (z' = z - zref) */
+    double pre[HDA_HAA_N_PREFIX][HDA_HAA_SPAN][HDA_HAA_PCOLS];
+    /* moments of the centre row being processed, and its planes */
+    double acc[HDA_HAA_N_ACC][HDA_DEM_MAX_COLS];
+    double rc0[HDA_DEM_MAX_COLS], rc1[HDA_DEM_MAX_COLS], rc2[HDA_DEM_MAX_COLS];
+    uint8_t rvalid[HDA_DEM_MAX_COLS];
+    uint32_t miss[HDA_DEM_MAX_ROWS];     /**< no-data cells per DEM row */
+    /* per node */
+    float grad[HDA_DEM_MAX_CELLS];       /**< |gradient| of the node's plane, m/m */
+    float rough[HDA_DEM_MAX_CELLS];      /**< RMS residual about the node's plane, m */
+    float zc[HDA_DEM_MAX_CELLS];         /**< plane height at the node minus zref, m */
+    double score[HDA_DEM_MAX_CELLS];     /**< candidate score */
+    uint16_t dcol[HDA_DEM_MAX_CELLS];    /**< distance transform: rows to the nearest hazard */
+    uint8_t flag[HDA_DEM_MAX_CELLS];     /**< HAA-internal node flags */
+    /* distance transform row envelope, ranking */
+    int32_t env_s[HDA_DEM_MAX_COLS], env_t[HDA_DEM_MAX_COLS];
+    int32_t dist2[HDA_DEM_MAX_COLS];
+    double row_best[HDA_DEM_MAX_ROWS];
+    int32_t row_best_j[HDA_DEM_MAX_ROWS];
+} hda_haa_work_t;
+
+/** Defaults: 1.5 m radius, 0.30 m, 10 deg, c_req 1, step 1, no margin, ... */
+void hda_haa_params_default(hda_haa_params_t *p);
+
+/** Validate params against a grid: HDA_OK or the specific HDA_ERR_HAA_* code. */
+int hda_haa_check_params(const hda_haa_params_t *p, const hda_grid_t *g);
+
+/** Run the five steps. See the contract above. */
+int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+                const hda_haa_params_t *p, uint8_t *class_map, uint8_t *safe_map, hda_haa_result_t *res);
+
+/** sizeof(hda_haa_work_t), for bindings that allocate the workspace themselves. */
+size_t hda_haa_work_size(void);
+
+/** sizeof of the interface structs, for bindings to verify their mirrors:
+ *  0 hda_grid_t, 1 hda_haa_params_t, 2 hda_haa_site_t, 3 hda_haa_result_t; else 0. */
+size_t hda_haa_struct_size(uint32_t which);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* HDA_HAA_H */

@@ -1,0 +1,216 @@
+/* HAA step 1 and orchestration: parameters (defaults, validation), the aim
+ * point from the vehicle state, and the five steps in order. */
+#include <math.h>
+#include <string.h>
+
+#include "haa/haa_internal.h"
+
+#define HAA_PI 3.14159265358979323846
+/** Largest accepted score weight. */
+#define HAA_MAX_WEIGHT 1.0e6
+/** Largest accepted |vehicle position| component, m. */
+#define HAA_MAX_POS 1.0e7
+/** Tolerance on |q| - 1 of the vehicle attitude. */
+#define HAA_QUAT_TOL 1.0e-6
+
+void hda_haa_params_default(hda_haa_params_t *p)
+{
+    if (p == NULL) {
+        return;
+    }
+    memset(p, 0, sizeof *p);
+    p->radius_m = 1.5;
+    p->h_tol_m = 0.30;
+    p->slope_tol_rad = 10.0 * HAA_PI / 180.0;
+    p->c_req = 1u;
+    p->step = 1u;
+    p->margin_m = 0.0;
+    p->vehicle_pos = hda_v3(0.0, 0.0, 500.0);
+    p->vehicle_att.w = 0.0; /* 180 deg about x: boresight (+z of S) straight down */
+    p->vehicle_att.x = 1.0;
+    p->vehicle_att.y = 0.0;
+    p->vehicle_att.z = 0.0;
+    p->divert_max_m = 30.0;
+    p->w_rough = 1.0;
+    p->w_slope = 1.0;
+    p->w_margin = 1.0;
+    p->w_divert = 1.0;
+    p->n_sites = (HDA_MAX_SITES < 5) ? (uint32_t)HDA_MAX_SITES : 5u;
+}
+
+static int weight_ok(double x)
+{
+    return isfinite(x) && x >= 0.0 && x <= HAA_MAX_WEIGHT;
+}
+
+/* Aim point: the ray pos + t R(q) e_z, t >= 0, meets z = 0. */
+static int aim_point(const hda_haa_params_t *p, double *ax, double *ay)
+{
+    hda_vec3_t pos = p->vehicle_pos, d;
+    double t;
+    if (!hda_v3_is_finite(pos) || fabs(pos.x) > HAA_MAX_POS || fabs(pos.y) > HAA_MAX_POS ||
+        fabs(pos.z) > HAA_MAX_POS || pos.z < 0.0) {
+        return HDA_ERR_HAA_STATE;
+    }
+    if (!hda_q_is_unit(p->vehicle_att, HAA_QUAT_TOL)) {
+        return HDA_ERR_HAA_STATE;
+    }
+    d = hda_q_rotate(hda_q_normalize(p->vehicle_att), hda_v3(0.0, 0.0, 1.0));
+    if (!(d.z < 0.0)) {
+        return HDA_ERR_HAA_STATE;
+    }
+    t = pos.z / -d.z;
+    *ax = pos.x + t * d.x;
+    *ay = pos.y + t * d.y;
+    if (!isfinite(*ax) || !isfinite(*ay)) {
+        return HDA_ERR_HAA_STATE;
+    }
+    return HDA_OK;
+}
+
+static int grid_check(const hda_grid_t *g)
+{
+    if (g->rows < 1u || g->cols < 1u || g->rows > (uint32_t)HDA_DEM_MAX_ROWS || g->cols > (uint32_t)HDA_DEM_MAX_COLS) {
+        return HDA_ERR_GRID_SIZE;
+    }
+    if (!isfinite(g->cell) || !(g->cell > 0.0)) {
+        return HDA_ERR_CELL_SIZE;
+    }
+    if (!isfinite(g->x0) || !isfinite(g->y0)) {
+        return HDA_ERR_GRID_ORIGIN;
+    }
+    return HDA_OK;
+}
+
+int hda_haa_check_params(const hda_haa_params_t *p, const hda_grid_t *g)
+{
+    uint32_t m = 0u, big;
+    double ax, ay;
+    int st;
+    if (p == NULL || g == NULL) {
+        return HDA_ERR_NULL;
+    }
+    st = grid_check(g);
+    if (st != HDA_OK) {
+        return st;
+    }
+    big = (g->rows > g->cols) ? g->rows : g->cols;
+    /* radius and margin */
+    st = haa_shape(p->radius_m, g->cell, NULL, &m, NULL);
+    if (st != HDA_OK) {
+        return st;
+    }
+    if (2u * m + 1u > g->rows || 2u * m + 1u > g->cols) {
+        return HDA_ERR_HAA_RADIUS;
+    }
+    if (!isfinite(p->margin_m) || p->margin_m < 0.0 || p->radius_m + p->margin_m > (double)big * g->cell) {
+        return HDA_ERR_HAA_RADIUS;
+    }
+    /* tolerances */
+    if (!isfinite(p->h_tol_m) || !(p->h_tol_m > 0.0) || !isfinite(p->slope_tol_rad) || !(p->slope_tol_rad > 0.0) ||
+        !(p->slope_tol_rad < 0.5 * HAA_PI)) {
+        return HDA_ERR_HAA_TOL;
+    }
+    if (p->c_req > (uint32_t)UINT16_MAX) {
+        return HDA_ERR_HAA_CONF;
+    }
+    if (p->step < 1u || p->step > big) {
+        return HDA_ERR_HAA_STEP;
+    }
+    st = aim_point(p, &ax, &ay);
+    if (st != HDA_OK) {
+        return st;
+    }
+    if (!isfinite(p->divert_max_m) || !(p->divert_max_m > 0.0)) {
+        return HDA_ERR_HAA_DIVERT;
+    }
+    if (!weight_ok(p->w_rough) || !weight_ok(p->w_slope) || !weight_ok(p->w_margin) || !weight_ok(p->w_divert) ||
+        !(p->w_rough + p->w_slope + p->w_margin + p->w_divert > 0.0)) {
+        return HDA_ERR_HAA_WEIGHTS;
+    }
+    if (p->n_sites < 1u || p->n_sites > (uint32_t)HDA_MAX_SITES) {
+        return HDA_ERR_HAA_SITES;
+    }
+    return HDA_OK;
+}
+
+int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+                const hda_haa_params_t *p, uint8_t *class_map, uint8_t *safe_map, hda_haa_result_t *res)
+{
+    uint32_t i, j, k;
+    size_t n, idx;
+    double ax = 0.0, ay = 0.0, sxx = 0.0, syy = 0.0;
+    int st;
+    if (w == NULL || g == NULL || dem == NULL || p == NULL || class_map == NULL || safe_map == NULL || res == NULL) {
+        return HDA_ERR_NULL;
+    }
+    st = hda_haa_check_params(p, g);
+    if (st != HDA_OK) {
+        return st;
+    }
+    (void)aim_point(p, &ax, &ay); /* checked above */
+    memset(res, 0, sizeof *res);
+    res->aim_x = ax;
+    res->aim_y = ay;
+    /* step 1: footprint shape */
+    (void)haa_shape(p->radius_m, g->cell, w->half, &w->m, &w->n_fp); /* checked above */
+    w->t2_fp = haa_t2(p->radius_m, g->cell);
+    w->t2_haz = (p->margin_m > 0.0) ? haa_t2(p->radius_m + p->margin_m, g->cell) : w->t2_fp;
+    for (k = 0u; k <= 2u * w->m; k++) {
+        int32_t hw = w->half[k];
+        double di = (double)k - (double)w->m;
+        double n_row = (double)(2 * hw + 1);
+        /* sum of dj^2 over -hw..hw = hw (hw + 1) (2 hw + 1) / 3 */
+        sxx += (double)hw * (double)(hw + 1) * n_row / 3.0;
+        syy += di * di * n_row;
+    }
+    w->sxx_full = sxx;
+    w->syy_full = syy;
+    /* steps 2-3 */
+    st = haa_planes(w, g, dem, hits, p, class_map);
+    if (st != HDA_OK) {
+        return st;
+    }
+    /* step 4 */
+    haa_cover(w, g, p, class_map, safe_map);
+    /* step 5 */
+    haa_rank(w, g, hits, p, safe_map, ax, ay, res);
+    /* counts */
+    n = (size_t)g->rows * g->cols;
+    for (idx = 0u; idx < n; idx++) {
+        uint8_t c = class_map[idx];
+        res->n_rock += (c & HDA_CLASS_ROCK) ? 1u : 0u;
+        res->n_hole += (c & HDA_CLASS_HOLE) ? 1u : 0u;
+        res->n_slope += (c & HDA_CLASS_SLOPE) ? 1u : 0u;
+        res->n_lowconf += (c & HDA_CLASS_LOWCONF) ? 1u : 0u;
+        res->n_outside += (c & HDA_CLASS_OUTSIDE) ? 1u : 0u;
+    }
+    for (i = w->m; i + w->m < g->rows; i += p->step) {
+        for (j = w->m; j + w->m < g->cols; j += p->step) {
+            res->n_evaluated++;
+            res->n_safe += (safe_map[(size_t)i * g->cols + j] == HDA_SAFE_YES) ? 1u : 0u;
+        }
+    }
+    return HDA_OK;
+}
+
+size_t hda_haa_work_size(void)
+{
+    return sizeof(hda_haa_work_t);
+}
+
+size_t hda_haa_struct_size(uint32_t which)
+{
+    switch (which) {
+    case 0u:
+        return sizeof(hda_grid_t);
+    case 1u:
+        return sizeof(hda_haa_params_t);
+    case 2u:
+        return sizeof(hda_haa_site_t);
+    case 3u:
+        return sizeof(hda_haa_result_t);
+    default:
+        return 0u;
+    }
+}

@@ -1,0 +1,57 @@
+/**
+ * @file haa_internal.h
+ * @brief Internal interface between the HAA modules (fsw/src/haa/).
+ *
+ *   haa.c        parameters, aim point, orchestration of the five steps
+ *   planes.c     footprint shape; plane moments by ring-buffered row prefix
+ *                sums; reference planes, feature heights, classification map
+ *   footprint.c  hazard coverage by exact Euclidean distance transform; safe map
+ *   rank.c       margin, divert, score, greedy top-K with minimum separation
+ *
+ * Criteria: docs/algorithms.md ("HAA"), design brief section 4.
+ */
+#ifndef HDA_HAA_INTERNAL_H
+#define HDA_HAA_INTERNAL_H
+
+#include <stdint.h>
+
+#include "hda/hda_haa.h"
+#include "hda/hda_status.h"
+
+/* Node flags (hda_haa_work_t.flag). */
+#define HAA_F_FIT 0x01u   /**< the footprint centred on the node lies inside the DEM */
+#define HAA_F_PLANE 0x02u /**< its plane is valid (>= 3 data cells, not singular) */
+#define HAA_F_FLAT 0x04u  /**< FIT, PLANE and slope within tolerance */
+#define HAA_F_CAND 0x08u  /**< safe, on the lattice, within the divert limit */
+#define HAA_F_EXCL 0x10u  /**< closer than 2 r to an already chosen site */
+
+/** Slack of the footprint test (d^2 s^2 <= r^2 + HAA_FP_EPS), m^2. */
+#define HAA_FP_EPS 1.0e-9
+
+/** Confidence reported for a site when no hit map is given (full confidence). */
+#define HAA_FULL_CONF 65535.0
+
+/**
+ * Footprint shape of radius r on cells of size s: m (max |di|) and, when half
+ * is not NULL, the half-width half[di + m] of every disk row. Returns HDA_OK or
+ * HDA_ERR_HAA_RADIUS when r is not finite/positive or m is outside
+ * [1, HDA_HAA_MAX_RADIUS_CELLS]. n (may be NULL) receives the offset count.
+ */
+int haa_shape(double radius, double cell, int32_t *half, uint32_t *m, uint32_t *n);
+
+/** Largest integer k with k s s <= r^2 + HAA_FP_EPS (r >= 0, s > 0, r/s bounded). */
+uint32_t haa_t2(double radius, double cell);
+
+/** Step 2-3: planes of every fitting node, the classification map, node flags. */
+int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+               const hda_haa_params_t *p, uint8_t *class_map);
+
+/** Step 4: the safe-centre map (hazard coverage of the step lattice). */
+void haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
+               uint8_t *safe_map);
+
+/** Step 5: scores and the top-K sites into res (n_sites, sites, n_candidates). */
+void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const uint16_t *hits, const hda_haa_params_t *p,
+              const uint8_t *safe_map, double aim_x, double aim_y, hda_haa_result_t *res);
+
+#endif /* HDA_HAA_INTERNAL_H */
