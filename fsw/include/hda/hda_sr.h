@@ -57,7 +57,7 @@ typedef struct hda_sr {
     uint16_t hits[HDA_DEM_MAX_CELLS];   /**< confidence: accepted hits (saturating) */
     float dem_raw[HDA_DEM_MAX_CELLS];   /**< back-projected DEM before the inverse filter */
     float dem[HDA_DEM_MAX_CELLS];       /**< DEM after the inverse filter (NaN = no data) */
-    float scratch[2][HDA_DEM_MAX_CELLS]; /**< inverse-filter work arrays */
+    float scratch[3][HDA_DEM_MAX_CELLS]; /**< inverse-filter work arrays */
     double psf_acc[HDA_PSF_MAX_SIDE * HDA_PSF_MAX_SIDE]; /**< accumulated PSF (unnormalised) */
     float psf[HDA_PSF_MAX_SIDE * HDA_PSF_MAX_SIDE];      /**< estimated PSF, sums to 1 */
     uint32_t psf_half;                  /**< half-width of psf in cells */

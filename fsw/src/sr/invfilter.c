@@ -74,61 +74,63 @@ static void convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, f
         for (j = 0; j < cols; j++) {
             const int dj0 = (j - h < 0) ? -j : -h;
             const int dj1 = (j + h > cols - 1) ? cols - 1 - j : h;
-            float acc = 0.0f;
+            double acc = 0.0;
             for (di = di0; di <= di1; di++) {
                 const float *prow = &sr->psf[(di + H) * side + H];
                 const float *zrow = &in[(size_t)(i + di) * (size_t)cols + (size_t)j];
                 for (dj = dj0; dj <= dj1; dj++) {
-                    acc += prow[dj] * zrow[dj];
+                    acc += (double)prow[dj] * (double)zrow[dj];
                 }
             }
-            out[(size_t)i * (size_t)cols + (size_t)j] = acc;
+            out[(size_t)i * (size_t)cols + (size_t)j] = (float)acc;
         }
     }
 }
 
+static int filter_cell(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, size_t k)
+{
+    return isfinite(sr->dem_raw[k]) && sr->hits[k] >= cfg->filter_min_hits;
+}
+
+/*
+ * Increment form, for accuracy in float: with e_n = z_n - d,
+ *     e_{n+1} = e_n + beta (r_0 - H e_n),  r_0 = d - H d,  e_0 = 0,
+ * so the iterations work on centimetre-sized values, not on elevations.
+ * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = r_0.
+ */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
 {
     const size_t n = (size_t)g->rows * g->cols;
-    float *cur = sr->scratch[0];
-    float *tmp = sr->dem;
-    float *den = sr->scratch[1];
+    float *e = sr->scratch[0];
+    float *inv_den = sr->scratch[1];
+    float *he = sr->scratch[2];
+    float *r0 = sr->dem;
     const float beta = (float)cfg->filter_gain;
     size_t k;
     uint32_t it;
 
-    /* masked data: valid cells hold their elevation, others 0 */
     for (k = 0; k < n; k++) {
-        int valid = isfinite(sr->dem_raw[k]) && sr->hits[k] >= cfg->filter_min_hits;
-        cur[k] = valid ? 1.0f : 0.0f;
+        e[k] = filter_cell(sr, cfg, k) ? 1.0f : 0.0f;
     }
-    convolve(sr, g, cur, den); /* den = H m */
+    convolve(sr, g, e, inv_den); /* H m */
     for (k = 0; k < n; k++) {
-        int valid = cur[k] > 0.5f;
-        cur[k] = valid ? sr->dem_raw[k] : 0.0f;
+        e[k] = filter_cell(sr, cfg, k) ? sr->dem_raw[k] : 0.0f;
+    }
+    convolve(sr, g, e, he); /* H (m d) */
+    for (k = 0; k < n; k++) {
+        int ok = filter_cell(sr, cfg, k) && inv_den[k] > 0.0f;
+        inv_den[k] = ok ? 1.0f / inv_den[k] : 0.0f;
+        r0[k] = ok ? sr->dem_raw[k] - he[k] * inv_den[k] : 0.0f;
+        e[k] = 0.0f;
     }
     for (it = 0u; it < cfg->filter_iters; it++) {
-        convolve(sr, g, cur, tmp); /* tmp = H (m z) */
+        convolve(sr, g, e, he); /* e is 0 outside the mask */
         for (k = 0; k < n; k++) {
-            int valid = isfinite(sr->dem_raw[k]) && sr->hits[k] >= cfg->filter_min_hits && den[k] > 0.0f;
-            if (valid) {
-                float hz = tmp[k] / den[k];
-                tmp[k] = cur[k] + beta * (sr->dem_raw[k] - hz);
-            } else {
-                tmp[k] = 0.0f;
-            }
-        }
-        /* ping-pong: the newest estimate becomes cur */
-        {
-            float *sw = cur;
-            cur = tmp;
-            tmp = sw;
+            e[k] = (inv_den[k] > 0.0f) ? e[k] + beta * (r0[k] - he[k] * inv_den[k]) : 0.0f;
         }
     }
-    /* result into dem; cells not filtered keep the back-projected value (or NaN) */
     for (k = 0; k < n; k++) {
-        int valid = isfinite(sr->dem_raw[k]) && sr->hits[k] >= cfg->filter_min_hits && den[k] > 0.0f;
-        sr->dem[k] = valid ? cur[k] : sr->dem_raw[k];
+        sr->dem[k] = (inv_den[k] > 0.0f) ? sr->dem_raw[k] + e[k] : sr->dem_raw[k];
     }
     return HDA_OK;
 }
