@@ -42,7 +42,7 @@ void hda_config_default(hda_config_t *cfg)
     cfg->reg.tol_rot_rad = 1.0e-6;
     cfg->reg.tol_trans_m = 1.0e-4;
     cfg->reg.huber_k_m = 0.10;
-    cfg->reg.degeneracy_ratio = 1.0e-4;
+    cfg->reg.degeneracy_ratio = 1.0e-6;
     cfg->reg.max_correction_m = 10.0;
     cfg->reg.max_correction_rad = 0.05;
     cfg->reg.min_inlier_frac = 0.5;
