@@ -69,6 +69,7 @@ static int send_fc(hda_isotp_t *t, uint8_t fs)
 static void rx_abort(hda_isotp_t *t)
 {
     t->rx_active = 0;
+    t->rx_discard = 1;
     t->rx_got = 0;
     t->rx_len = 0;
 }
@@ -145,6 +146,7 @@ int hda_isotp_on_frame(hda_isotp_t *t, const hda_can_frame_t *f, uint32_t now_ms
         }
         memcpy(t->rx_buf, f->data + off, n);
         t->rx_active = 0;
+        t->rx_discard = 0;
         t->rx_len = n;
         t->rx_got = n;
         t->rx_msgs++;
@@ -169,8 +171,10 @@ int hda_isotp_on_frame(hda_isotp_t *t, const hda_can_frame_t *f, uint32_t now_ms
             t->err_framing++; /* a first frame must not hold the whole message */
             return HDA_ERR_FRAMING;
         }
+        t->rx_discard = 0;
         if (n > t->rx_cap) {
             t->err_overflow++;
+            t->rx_discard = 1;
             (void)send_fc(t, FS_OVFL);
             return HDA_ERR_OVERFLOW;
         }
@@ -186,6 +190,10 @@ int hda_isotp_on_frame(hda_isotp_t *t, const hda_can_frame_t *f, uint32_t now_ms
         return 0;
     }
     case PCI_CF: {
+        if (!t->rx_active && t->rx_discard) {
+            t->ignored_cf++;
+            return 0;
+        }
         if (!t->rx_active) {
             t->err_framing++;
             return HDA_ERR_FRAMING;
@@ -259,7 +267,7 @@ int hda_isotp_send(hda_isotp_t *t, const uint8_t *data, size_t n, uint32_t now_m
         }
         return rc;
     }
-    memcpy(t->tx_buf, data, n);
+    memmove(t->tx_buf, data, n);
     t->tx_len = n;
     if (n <= 4095u) {
         f.data[0] = (uint8_t)(0x10u | (n >> 8));

@@ -47,6 +47,7 @@ typedef struct hda_isotp {
     size_t rx_got;
     uint8_t rx_sn;        /**< next expected sequence number */
     uint8_t rx_active;
+    uint8_t rx_discard;   /**< after an abort: drop CFs until the next SF/FF */
     uint32_t rx_bs_left;
     uint32_t rx_deadline;
     /* sender */
@@ -69,6 +70,7 @@ typedef struct hda_isotp {
     uint32_t err_overflow;  /**< first frames longer than rx_cap (FC overflow sent) */
     uint32_t err_framing;   /**< malformed PCI, unexpected CF/FC, interrupted reception */
     uint32_t err_tx;        /**< transfers aborted by the peer (FC overflow) or by send errors */
+    uint32_t ignored_cf;    /**< CFs of an abandoned reception, dropped silently */
 } hda_isotp_t;
 
 /** rx_buf / tx_buf are caller-owned. Returns HDA_OK, HDA_ERR_NULL or HDA_ERR_RANGE. */
