@@ -147,11 +147,18 @@ const float *hda_dem_raw(const hda_ctx_t *ctx);
 const uint16_t *hda_confidence(const hda_ctx_t *ctx);
 const uint8_t *hda_class_map(const hda_ctx_t *ctx);
 const uint8_t *hda_safe_map(const hda_ctx_t *ctx);
+/** PSF: HDA_PSF_MAX_SIDE^2 floats centred at [HDA_PSF_MAX_HALF][HDA_PSF_MAX_HALF]; *half_width its extent. */
 const float *hda_psf(const hda_ctx_t *ctx, uint32_t *half_width);
 const hda_grid_t *hda_get_grid(const hda_ctx_t *ctx);
 
 /** sizeof(hda_ctx_t), for bindings that allocate the context themselves. */
 size_t hda_ctx_size(void);
+/** sizeof of the public structs, for bindings to check their mirrors. */
+size_t hda_config_size(void);
+size_t hda_frame_size(void);
+size_t hda_frame_result_size(void);
+/** Side of the PSF array returned by hda_psf (HDA_PSF_MAX_SIDE). */
+size_t hda_psf_side(void);
 
 #ifdef __cplusplus
 }
