@@ -81,10 +81,10 @@ typedef struct hda_haa_result {
 
 /** Rows of the footprint span: 2 * max radius + 1. */
 #define HDA_HAA_SPAN (2 * (HDA_HAA_MAX_RADIUS_CELLS) + 1)
-/** Columns of a row prefix sum (one leading zero). */
-#define HDA_HAA_PCOLS ((HDA_DEM_MAX_COLS) + 1)
-/** Row prefix sums kept for the footprint rows (ring of HDA_HAA_SPAN rows). */
-#define HDA_HAA_N_PREFIX 6
+/** Stride of a row prefix sum (one leading zero; padded against 4 KiB cache aliasing of the rows). */
+#define HDA_HAA_PCOLS ((HDA_DEM_MAX_COLS) + 9)
+/** Row prefix sums of the validity moments kept for the footprint rows. */
+#define HDA_HAA_N_PREFIX 3
 /** Per-centre-row accumulators of the plane moments. */
 #define HDA_HAA_N_ACC 10
 
@@ -97,7 +97,9 @@ typedef struct hda_haa_work {
     uint32_t t2_haz;              /**< the same for the hazard test (radius + margin) */
     double sxx_full, syy_full;    /**< sum dj^2, sum di^2 over the full footprint */
     double zref;                  /**< mean of the finite DEM cells (subtracted) */
-    /* ring of row prefix sums: z', z' j, z'^2, valid, valid j, valid j^2 (z' = z - zref) */
+    /* ring of the footprint rows: z' = z - zref (0 where no data), and the row
+     * prefix sums of valid, valid j, valid j^2 */
+    double zr[HDA_HAA_SPAN][HDA_HAA_PCOLS];
     double pre[HDA_HAA_N_PREFIX][HDA_HAA_SPAN][HDA_HAA_PCOLS];
     /* moments of the centre row being processed, and its planes */
     double acc[HDA_HAA_N_ACC][HDA_DEM_MAX_COLS];

@@ -20,11 +20,11 @@
 
 #include "haa/haa_internal.h"
 
-enum { P_Z = 0, P_ZJ = 1, P_ZZ = 2, P_V = 3, P_VJ = 4, P_VJJ = 5 };
+enum { P_V = 0, P_VJ = 1, P_VJJ = 2 };
 enum { A_Z = 0, A_YZ = 1, A_ZJ = 2, A_ZZ = 3, A_V = 4, A_YV = 5, A_YYV = 6, A_VJ = 7, A_VJJ = 8, A_YVJ = 9 };
 
-#if HDA_HAA_N_PREFIX != 6 || HDA_HAA_N_ACC != 10
-#error "planes.c expects 6 prefix rows and 10 accumulators"
+#if HDA_HAA_N_PREFIX != 3 || HDA_HAA_N_ACC != 10
+#error "planes.c expects 3 prefix rows and 10 accumulators"
 #endif
 
 int haa_shape(double radius, double cell, int32_t *half, uint32_t *m, uint32_t *n)
@@ -92,84 +92,171 @@ uint32_t haa_t2(double radius, double cell)
     return k;
 }
 
-/* Row r of the DEM into ring slot `slot`: prefix sums with a leading zero. */
+/* Row r of the DEM into ring slot `slot`: z' (0 where no data, zero padded)
+ * and the prefix sums (leading zero, padded) of the validity moments. */
 static void prefix_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint32_t slot)
 {
-    double *restrict pz = w->pre[P_Z][slot];
-    double *restrict pzj = w->pre[P_ZJ][slot];
-    double *restrict pzz = w->pre[P_ZZ][slot];
+    double *restrict zr = w->zr[slot];
     double *restrict pv = w->pre[P_V][slot];
     double *restrict pvj = w->pre[P_VJ][slot];
     double *restrict pvjj = w->pre[P_VJJ][slot];
-    double sz = 0.0, szj = 0.0, szz = 0.0, sv = 0.0, svj = 0.0, svjj = 0.0;
+    double sv = 0.0, svj = 0.0, svjj = 0.0;
     uint32_t j;
-    pz[0] = pzj[0] = pzz[0] = pv[0] = pvj[0] = pvjj[0] = 0.0;
+    pv[0] = pvj[0] = pvjj[0] = 0.0;
     for (j = 0u; j < cols; j++) {
         float zf = zrow[j];
         if (isfinite(zf)) {
-            double z = (double)zf - w->zref;
             double fj = (double)j;
-            sz += z;
-            szj += z * fj;
-            szz += z * z;
+            zr[j] = (double)zf - w->zref;
             sv += 1.0;
             svj += fj;
             svjj += fj * fj;
+        } else {
+            zr[j] = 0.0;
         }
-        pz[j + 1u] = sz;
-        pzj[j + 1u] = szj;
-        pzz[j + 1u] = szz;
         pv[j + 1u] = sv;
         pvj[j + 1u] = svj;
         pvjj[j + 1u] = svjj;
     }
-}
-
-/* Span sums of disk row k (half-width hw, offset fdi) added to the centre-row
- * accumulators for centres j0..j1. */
-static void add_row_fast(hda_haa_work_t *w, uint32_t slot, uint32_t hw, double fdi, uint32_t j0, uint32_t j1)
-{
-    const double *restrict pz = w->pre[P_Z][slot];
-    const double *restrict pzj = w->pre[P_ZJ][slot];
-    const double *restrict pzz = w->pre[P_ZZ][slot];
-    double *restrict az = w->acc[A_Z];
-    double *restrict ayz = w->acc[A_YZ];
-    double *restrict azj = w->acc[A_ZJ];
-    double *restrict azz = w->acc[A_ZZ];
-    uint32_t j;
-    for (j = j0; j <= j1; j++) {
-        uint32_t hi = j + hw + 1u, lo = j - hw;
-        double dz = pz[hi] - pz[lo];
-        az[j] += dz;
-        ayz[j] += fdi * dz;
-        azj[j] += pzj[hi] - pzj[lo];
-        azz[j] += pzz[hi] - pzz[lo];
+    for (j = cols; j < (uint32_t)HDA_HAA_PCOLS; j++) { /* padding read by the last block */
+        zr[j] = 0.0;
+    }
+    for (j = cols + 1u; j < (uint32_t)HDA_HAA_PCOLS; j++) {
+        pv[j] = sv;
+        pvj[j] = svj;
+        pvjj[j] = svjj;
     }
 }
 
-static void add_row_geom(hda_haa_work_t *w, uint32_t slot, uint32_t hw, double fdi, uint32_t j0, uint32_t j1)
+/* Centres per block: the inner loops have a fixed trip count so that the
+ * compiler can use packed arithmetic at -O2. */
+#define HAA_JB 4u /* the lanes of add_rows_fast are written out for 4 */
+
+/* z moments of the centres j0..j1 of one centre row, sliding along the row.
+ * At j0 they are summed directly; from j - 1 to j each disk row (offset di,
+ * half-width w) gains a = z'(j + w) and loses b = z'(j - 1 - w):
+ *   Sz  += a - b            Syz += di (a - b)         Szz += a^2 - b^2
+ *   Sxz  = Sxz - Sz(j - 1) + w a + (w + 1) b   (x = dj measured from the new centre)
+ * The per-row terms of HAA_JB consecutive centres are summed over the disk
+ * rows first (independent, packed), then chained along the row. */
+static void add_rows_fast(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
 {
-    const double *restrict pv = w->pre[P_V][slot];
-    const double *restrict pvj = w->pre[P_VJ][slot];
-    const double *restrict pvjj = w->pre[P_VJJ][slot];
-    double *restrict av = w->acc[A_V];
-    double *restrict ayv = w->acc[A_YV];
-    double *restrict ayyv = w->acc[A_YYV];
-    double *restrict avj = w->acc[A_VJ];
-    double *restrict avjj = w->acc[A_VJJ];
-    double *restrict ayvj = w->acc[A_YVJ];
-    double fdi2 = fdi * fdi;
-    uint32_t j;
-    for (j = j0; j <= j1; j++) {
-        uint32_t hi = j + hw + 1u, lo = j - hw;
-        double dv = pv[hi] - pv[lo];
-        double dvj = pvj[hi] - pvj[lo];
-        av[j] += dv;
-        ayv[j] += fdi * dv;
-        ayyv[j] += fdi2 * dv;
-        avj[j] += dvj;
-        avjj[j] += pvjj[hi] - pvjj[lo];
-        ayvj[j] += fdi * dvj;
+    uint32_t m = w->m, k;
+    double sz = 0.0, syz = 0.0, sxz = 0.0, szz = 0.0;
+    size_t j;
+    int32_t dj;
+    for (k = 0u; k < span; k++) {
+        int32_t hw = w->half[k];
+        double fdi = (double)k - (double)m;
+        const double *zr = w->zr[slot[k]];
+        for (dj = -hw; dj <= hw; dj++) {
+            double z = zr[(size_t)((int32_t)j0 + dj)];
+            sz += z;
+            syz += fdi * z;
+            sxz += (double)dj * z;
+            szz += z * z;
+        }
+    }
+    w->acc[A_Z][j0] = sz;
+    w->acc[A_YZ][j0] = syz;
+    w->acc[A_ZJ][j0] = sxz;
+    w->acc[A_ZZ][j0] = szz;
+    for (j = (size_t)j0 + 1u; j <= (size_t)j1; j += HAA_JB) {
+        /* lanes 0..3 written out so that the sums stay in registers */
+        double d1a = 0.0, d1b = 0.0, d1c = 0.0, d1d = 0.0, d2a = 0.0, d2b = 0.0, d2c = 0.0, d2d = 0.0;
+        double d3a = 0.0, d3b = 0.0, d3c = 0.0, d3d = 0.0, d4a = 0.0, d4b = 0.0, d4c = 0.0, d4d = 0.0;
+        double d1[HAA_JB], d2[HAA_JB], d3[HAA_JB], d4[HAA_JB];
+        uint32_t t;
+        for (k = 0u; k < span; k++) {
+            size_t hw = (size_t)w->half[k];
+            const double *restrict pa = w->zr[slot[k]] + (j + hw);
+            const double *restrict pb = w->zr[slot[k]] + (j - 1u - hw);
+            double fdi = (double)k - (double)m;
+            double fw = (double)hw;
+            double da = pa[0] - pb[0], db = pa[1] - pb[1], dc = pa[2] - pb[2], dd = pa[3] - pb[3];
+            double sa = pa[0] + pb[0], sb = pa[1] + pb[1], sc = pa[2] + pb[2], sd = pa[3] + pb[3];
+            d1a += da;
+            d1b += db;
+            d1c += dc;
+            d1d += dd;
+            d2a += fdi * da;
+            d2b += fdi * db;
+            d2c += fdi * dc;
+            d2d += fdi * dd;
+            d3a += da * sa;
+            d3b += db * sb;
+            d3c += dc * sc;
+            d3d += dd * sd;
+            d4a += fw * sa + pb[0];
+            d4b += fw * sb + pb[1];
+            d4c += fw * sc + pb[2];
+            d4d += fw * sd + pb[3];
+        }
+        d1[0] = d1a;
+        d1[1] = d1b;
+        d1[2] = d1c;
+        d1[3] = d1d;
+        d2[0] = d2a;
+        d2[1] = d2b;
+        d2[2] = d2c;
+        d2[3] = d2d;
+        d3[0] = d3a;
+        d3[1] = d3b;
+        d3[2] = d3c;
+        d3[3] = d3d;
+        d4[0] = d4a;
+        d4[1] = d4b;
+        d4[2] = d4c;
+        d4[3] = d4d;
+        for (t = 0u; t < HAA_JB && j + t <= (size_t)j1; t++) {
+            sxz = sxz - sz + d4[t];
+            sz += d1[t];
+            syz += d2[t];
+            szz += d3[t];
+            w->acc[A_Z][j + t] = sz;
+            w->acc[A_YZ][j + t] = syz;
+            w->acc[A_ZJ][j + t] = sxz;
+            w->acc[A_ZZ][j + t] = szz;
+        }
+    }
+}
+
+/* The same for the geometric moments (bands with no-data cells). */
+static void add_rows_geom(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
+{
+    uint32_t m = w->m;
+    size_t j;
+    for (j = j0; j <= (size_t)j1; j += HAA_JB) {
+        double v[HAA_JB] = {0.0}, yv[HAA_JB] = {0.0}, yyv[HAA_JB] = {0.0};
+        double vj[HAA_JB] = {0.0}, vjj[HAA_JB] = {0.0}, yvj[HAA_JB] = {0.0};
+        uint32_t k, t;
+        for (k = 0u; k < span; k++) {
+            size_t hw = (size_t)w->half[k];
+            const double *restrict pv = w->pre[P_V][slot[k]] + (j - hw);
+            const double *restrict pvj = w->pre[P_VJ][slot[k]] + (j - hw);
+            const double *restrict pvjj = w->pre[P_VJJ][slot[k]] + (j - hw);
+            size_t len = 2u * hw + 1u;
+            double fdi = (double)k - (double)m;
+            double fdi2 = fdi * fdi;
+            for (t = 0u; t < HAA_JB; t++) {
+                double dv = pv[len + t] - pv[t];
+                double dvj = pvj[len + t] - pvj[t];
+                v[t] += dv;
+                yv[t] += fdi * dv;
+                yyv[t] += fdi2 * dv;
+                vj[t] += dvj;
+                vjj[t] += pvjj[len + t] - pvjj[t];
+                yvj[t] += fdi * dvj;
+            }
+        }
+        for (t = 0u; t < HAA_JB && j + t <= (size_t)j1; t++) {
+            w->acc[A_V][j + t] = v[t];
+            w->acc[A_YV][j + t] = yv[t];
+            w->acc[A_YYV][j + t] = yyv[t];
+            w->acc[A_VJ][j + t] = vj[t];
+            w->acc[A_VJJ][j + t] = vjj[t];
+            w->acc[A_YVJ][j + t] = yvj[t];
+        }
     }
 }
 
@@ -219,7 +306,7 @@ static void row_planes(hda_haa_work_t *w, const hda_grid_t *g, uint32_t i, int w
         double fj = (double)j;
         double sz = w->acc[A_Z][j];
         double syz = w->acc[A_YZ][j];
-        double sxz = w->acc[A_ZJ][j] - fj * sz;
+        double sxz = w->acc[A_ZJ][j];
         double szz = w->acc[A_ZZ][j];
         double s1 = n, ssr, g2;
         int ok;
@@ -316,6 +403,7 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
     size_t n = (size_t)rows * cols;
     double sum = 0.0, cnt = 0.0, tan_tol = tan(p->slope_tol_rad), tan2 = tan_tol * tan_tol;
     uint32_t band_miss = 0u;
+    uint32_t slot[HDA_HAA_SPAN];
     /* mean of the finite cells; no-data count per row */
     for (i = 0u; i < rows; i++) {
         const float *zr = dem + (size_t)i * cols;
@@ -347,17 +435,12 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
         prefix_row(w, dem + (size_t)rnew * cols, cols, rnew % span);
         band_miss += w->miss[rnew];
         geom = (band_miss != 0u);
-        for (k = 0u; k < (geom ? (uint32_t)HDA_HAA_N_ACC : 4u); k++) {
-            memset(&w->acc[k][m], 0, (size_t)(cols - 2u * m) * sizeof(double));
-        }
         for (k = 0u; k < span; k++) {
-            uint32_t slot = (i - m + k) % span;
-            uint32_t hw = (uint32_t)w->half[k];
-            double fdi = (double)k - (double)m;
-            add_row_fast(w, slot, hw, fdi, m, cols - 1u - m);
-            if (geom) {
-                add_row_geom(w, slot, hw, fdi, m, cols - 1u - m);
-            }
+            slot[k] = (i - m + k) % span;
+        }
+        add_rows_fast(w, slot, span, m, cols - 1u - m);
+        if (geom) {
+            add_rows_geom(w, slot, span, m, cols - 1u - m);
         }
         row_planes(w, g, i, geom, tan2);
         if (i == m) {
