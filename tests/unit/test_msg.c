@@ -1,0 +1,174 @@
+/* Message codecs: decode the Python-generated bodies, check field placement,
+ * re-encode bit for bit, and reject malformed lengths. */
+#include "hda_test.h"
+#include "hda/hda_status.h"
+#include "link/msg.h"
+#include "../vectors/link_vectors.h"
+
+static uint8_t out[4096];
+
+static void test_config(void **state)
+{
+    hda_config_t c;
+    hda_wr_t w;
+    (void)state;
+    assert_int_equal(msg_config_len, HDA_MSG_CONFIG_LEN);
+    assert_int_equal(hda_msg_decode_config(msg_config, msg_config_len, &c), HDA_OK);
+    assert_int_equal(c.sensor.cols, 32);
+    assert_true(c.sensor.f == 80.0);
+    assert_true(c.sensor.range_max == 100.0);
+    assert_true(c.sensor.beam_sigma_px == 0.4);
+    assert_true(c.grid.x0 == -6.4);
+    assert_true(c.grid.cell == 0.1);
+    assert_int_equal(c.grid.rows, 128);
+    assert_int_equal(c.sr.outlier_min_hits, 3);
+    assert_int_equal(c.sr.filter_iters, 6);
+    assert_int_equal(c.sr.filter_min_hits, 1);
+    assert_int_equal(c.reg.enable, 0);
+    assert_int_equal(c.reg.pixel_stride, 2);
+    assert_true(c.reg.min_inlier_frac == 0.5);
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_config(&w, &c), HDA_OK);
+    assert_int_equal(w.n, msg_config_len);
+    assert_memory_equal(out, msg_config, w.n);
+    assert_int_equal(hda_msg_decode_config(msg_config, msg_config_len - 1, &c), HDA_ERR_MSG);
+}
+
+static void test_haa(void **state)
+{
+    hda_haa_params_t p;
+    hda_wr_t w;
+    (void)state;
+    assert_int_equal(hda_msg_decode_haa(msg_haa, msg_haa_len, &p), HDA_OK);
+    assert_true(p.radius_m == 1.0);
+    assert_true(p.h_tol_m == 0.2);
+    assert_int_equal(p.c_req, 1);
+    assert_true(p.vehicle_pos.y == 2.0);
+    assert_true(p.vehicle_att.x == 1.0);
+    assert_true(p.divert_max_m == 6.0);
+    assert_int_equal(p.n_sites, 3);
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_haa(&w, &p), HDA_OK);
+    assert_memory_equal(out, msg_haa, msg_haa_len);
+}
+
+static void test_frame(void **state)
+{
+    hda_msg_frame_hdr_t h;
+    const uint8_t *pl;
+    float r[12];
+    hda_wr_t w;
+    (void)state;
+    assert_int_equal(hda_msg_decode_frame(msg_frame, msg_frame_len, &h, &pl), HDA_OK);
+    assert_int_equal(h.number, 7);
+    assert_true(h.time_s == 1.25);
+    assert_int_equal(h.cols, 4);
+    assert_int_equal(h.rows, 3);
+    assert_int_equal(h.nrows, 3);
+    assert_int_equal(h.format, HDA_RANGE_U16);
+    assert_int_equal(h.has_flags, 1);
+    assert_true(h.range_scale == 0.001);
+    assert_true(h.prior.t.x == 0.5);
+    assert_true(h.prior.t.z == 30.0);
+    assert_true(h.prior.q.x == 1.0);
+    hda_msg_ranges_to_float(pl, h.format, h.range_scale, 12, r);
+    assert_true(r[0] == (float)(20000.0 * 0.001));
+    assert_true(r[6] == 0.0f);
+    assert_true(r[11] == (float)(25500.0 * 0.001));
+    assert_int_equal(pl[24 + 11], 1); /* flag of the last pixel */
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_frame_hdr(&w, &h), HDA_OK);
+    assert_memory_equal(out, msg_frame, HDA_MSG_FRAME_HDR_LEN);
+    assert_int_equal(hda_msg_decode_frame(msg_frame, msg_frame_len - 1, &h, &pl), HDA_ERR_MSG);
+    assert_int_equal(hda_msg_decode_frame(msg_frame_f32, msg_frame_f32_len, &h, &pl), HDA_OK);
+    assert_int_equal(h.row0, 2);
+    assert_int_equal(h.nrows, 1);
+    hda_msg_ranges_to_float(pl, h.format, h.range_scale, 4, r);
+    assert_true(r[1] == 20.5f);
+}
+
+static void test_pose(void **state)
+{
+    hda_frame_result_t r;
+    int32_t st;
+    hda_wr_t w;
+    (void)state;
+    assert_int_equal(hda_msg_decode_pose_tm(msg_pose, msg_pose_len, &st, &r), HDA_OK);
+    assert_int_equal(st, 0);
+    assert_int_equal(r.number, 7);
+    assert_true(r.pose.t.y == -0.25);
+    assert_true(r.pose.q.x == 1.0);
+    assert_true(r.cov[35] == 0.001 * 35);
+    assert_int_equal(r.iterations, 9);
+    assert_true(r.correction_rad == 1e-4);
+    assert_int_equal(r.cells_hit, 20000);
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_pose_tm(&w, st, &r), HDA_OK);
+    assert_int_equal(w.n, HDA_MSG_POSE_LEN);
+    assert_memory_equal(out, msg_pose, w.n);
+}
+
+static void test_sites(void **state)
+{
+    hda_haa_result_t r;
+    int32_t st;
+    hda_wr_t w;
+    (void)state;
+    assert_int_equal(hda_msg_decode_sites(msg_sites, msg_sites_len, &st, &r), HDA_OK);
+    assert_int_equal(r.n_sites, 2);
+    assert_true(r.aim_y == -0.5);
+    assert_int_equal(r.n_outside, 5);
+    assert_int_equal(r.sites[1].row, 44);
+    assert_int_equal(r.sites[0].margin, 8);
+    assert_true(r.sites[1].score == 0.5);
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_sites(&w, st, &r), HDA_OK);
+    assert_memory_equal(out, msg_sites, msg_sites_len);
+    assert_int_equal(hda_msg_decode_sites(msg_sites, msg_sites_len - 76, &st, &r), HDA_ERR_MSG);
+}
+
+static void test_status_ack_reject(void **state)
+{
+    hda_msg_status_t s;
+    hda_msg_reject_t j;
+    hda_msg_map_req_t q;
+    hda_msg_map_tile_t t;
+    hda_msg_load_dem_t l;
+    const uint8_t *d;
+    hda_wr_t w;
+    (void)state;
+    assert_int_equal(hda_msg_decode_status(msg_status, msg_status_len, &s), HDA_OK);
+    assert_int_equal(s.state, 3);
+    assert_int_equal(s.last_error, -80);
+    assert_int_equal(s.cnt[HDA_CNT_RX_BYTES], 1);
+    assert_int_equal(s.cnt[HDA_CNT_REJ_CRC], 6);
+    assert_int_equal(s.cnt[HDA_CNT_SLCAN_CMDS], HDA_CNT_N);
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_status(&w, &s), HDA_OK);
+    assert_memory_equal(out, msg_status, msg_status_len);
+    assert_int_equal(hda_msg_decode_reject(msg_reject, msg_reject_len, &j), HDA_OK);
+    assert_int_equal(j.reason, -80);
+    assert_int_equal(j.apid, 0x102);
+    assert_int_equal(hda_msg_decode_map_req(msg_map_request, msg_map_request_len, &q), HDA_OK);
+    assert_int_equal(q.map, HDA_MAP_CLASS);
+    assert_int_equal(q.tile, 3);
+    assert_int_equal(q.tile_bytes, 4096);
+    assert_int_equal(hda_msg_decode_map_tile(msg_map_tile, msg_map_tile_len, &t, &d), HDA_OK);
+    assert_int_equal(t.elem, 2);
+    assert_int_equal(t.row0, 2);
+    assert_int_equal(t.nrows, 2);
+    assert_int_equal(d[11], 5);
+    assert_int_equal(hda_msg_decode_load_dem(msg_load_dem, msg_load_dem_len, &l, &d), HDA_OK);
+    assert_int_equal(l.has_hits, 1);
+    assert_int_equal(l.rows, 2);
+    assert_int_equal(d[4], 0x7F); /* NaN sent as its bit pattern */
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_config), cmocka_unit_test(test_haa),   cmocka_unit_test(test_frame),
+        cmocka_unit_test(test_pose),   cmocka_unit_test(test_sites), cmocka_unit_test(test_status_ack_reject),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
