@@ -1,0 +1,639 @@
+/* Unit tests of the HAA (fsw/src/haa/): analytic DEMs, hazard rules, lattice,
+ * margin, aim point and divert, ranking, parameter checks. Expected sets are
+ * computed independently here (brute-force footprint fits). */
+#include "hda_test.h"
+#include "hda/hda_haa.h"
+#include "hda/hda_status.h"
+
+#define R 64
+#define C 64
+#define CELL 0.1
+#define RAD 0.8 /* m = 8 cells */
+#define M 8
+#define N (R * C)
+
+static hda_haa_work_t work;
+static float dem[N];
+static uint16_t hits[N];
+static uint8_t cls[N], safe[N];
+static hda_haa_result_t res;
+static const hda_grid_t grid = {0.0, 0.0, CELL, R, C};
+
+static double deg(double d) { return d * M_PI / 180.0; }
+
+static void params(hda_haa_params_t *p)
+{
+    hda_haa_params_default(p);
+    p->radius_m = RAD;
+    p->vehicle_pos.x = 3.2;
+    p->vehicle_pos.y = 3.2;
+    p->vehicle_pos.z = 100.0;
+    p->divert_max_m = 100.0;
+}
+
+static void fill_plane(double a, double b, double d)
+{
+    int i, j;
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            dem[i * C + j] = (float)(a * (j + 0.5) * CELL + b * (i + 0.5) * CELL + d);
+            hits[i * C + j] = 5;
+        }
+    }
+}
+
+static int run(const hda_haa_params_t *p, const uint16_t *h)
+{
+    return hda_haa_run(&work, &grid, dem, h, p, cls, safe, &res);
+}
+
+static int fits(int i, int j) { return i >= M && i < R - M && j >= M && j < C - M; }
+
+static int in_fp(int di, int dj, double r) { return (di * di + dj * dj) * CELL * CELL <= r * r + 1e-9; }
+
+/* Brute-force least-squares plane of the footprint at (ci, cj): z = a x + b y + d,
+ * x, y in metres from the centre. Returns 0 when fewer than 3 cells. */
+static int fit(int ci, int cj, double *a, double *b, double *d)
+{
+    double s[3][4] = {{0}};
+    int di, dj, n = 0, r, c, k;
+    for (di = -M - 1; di <= M + 1; di++) {
+        for (dj = -M - 1; dj <= M + 1; dj++) {
+            double x = dj * CELL, y = di * CELL, z, v[3];
+            if (!in_fp(di, dj, RAD)) {
+                continue;
+            }
+            z = dem[(ci + di) * C + cj + dj];
+            if (!isfinite(z)) {
+                continue;
+            }
+            v[0] = x;
+            v[1] = y;
+            v[2] = 1.0;
+            for (r = 0; r < 3; r++) {
+                for (c = 0; c < 3; c++) {
+                    s[r][c] += v[r] * v[c];
+                }
+                s[r][3] += v[r] * z;
+            }
+            n++;
+        }
+    }
+    if (n < 3) {
+        return 0;
+    }
+    for (k = 0; k < 3; k++) { /* Gauss-Jordan, the matrix is SPD */
+        double piv = s[k][k];
+        for (c = 0; c < 4; c++) {
+            s[k][c] /= piv;
+        }
+        for (r = 0; r < 3; r++) {
+            if (r != k) {
+                double f = s[r][k];
+                for (c = 0; c < 4; c++) {
+                    s[r][c] -= f * s[k][c];
+                }
+            }
+        }
+    }
+    *a = s[0][3];
+    *b = s[1][3];
+    *d = s[2][3];
+    return 1;
+}
+
+static int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+/* Expected ROCK/HOLE bits of every cell, independently. */
+static void expected_heights(uint8_t *exp, double htol)
+{
+    int i, j;
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            int ci = clampi(i, M, R - 1 - M), cj = clampi(j, M, C - 1 - M);
+            double a, b, d, h;
+            exp[i * C + j] = 0;
+            if (!isfinite(dem[i * C + j]) || !fit(ci, cj, &a, &b, &d)) {
+                continue;
+            }
+            h = dem[i * C + j] - (a * (j - cj) * CELL + b * (i - ci) * CELL + d);
+            exp[i * C + j] = (uint8_t)(h > htol ? HDA_CLASS_ROCK : (h < -htol ? HDA_CLASS_HOLE : 0));
+        }
+    }
+}
+
+/* Safe expected at (i, j): fits, slope ok, no hazard cell within r + margin. */
+static int expected_safe(int i, int j, const uint8_t *hz, double slope_tol, double margin)
+{
+    double a, b, d;
+    int di, dj, big = M + 10;
+    if (!fits(i, j) || !fit(i, j, &a, &b, &d) || atan(hypot(a, b)) > slope_tol) {
+        return 0;
+    }
+    for (di = -big; di <= big; di++) {
+        for (dj = -big; dj <= big; dj++) {
+            int ii = i + di, jj = j + dj;
+            if (ii < 0 || jj < 0 || ii >= R || jj >= C || !in_fp(di, dj, RAD + margin)) {
+                continue;
+            }
+            if (hz[ii * C + jj]) {
+                return 0;
+            }
+        }
+    }
+    return 1;
+}
+
+/* ------------------------------------------------------------------ analytic DEMs */
+static void test_flat_all_safe(void **state)
+{
+    hda_haa_params_t p;
+    int i, j;
+    (void)state;
+    params(&p);
+    fill_plane(0.02, -0.01, 5.0);
+    assert_int_equal(run(&p, hits), HDA_OK);
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            if (fits(i, j)) {
+                assert_int_equal(cls[i * C + j], HDA_CLASS_CLEAR);
+                assert_int_equal(safe[i * C + j], HDA_SAFE_YES);
+            } else {
+                assert_int_equal(cls[i * C + j], HDA_CLASS_OUTSIDE);
+                assert_int_equal(safe[i * C + j], HDA_SAFE_NA);
+            }
+        }
+    }
+    assert_int_equal(res.n_evaluated, (R - 2 * M) * (C - 2 * M));
+    assert_int_equal(res.n_safe, res.n_evaluated);
+    assert_int_equal(res.n_rock + res.n_hole + res.n_slope + res.n_lowconf, 0);
+    assert_int_equal(res.n_outside, N - (R - 2 * M) * (C - 2 * M));
+    assert_true(res.n_sites >= 1);
+    assert_near(res.sites[0].slope_rad, atan(hypot(0.02, 0.01)), 1e-6);
+    assert_near(res.sites[0].roughness_m, 0.0, 1e-5);
+    assert_near(res.sites[0].confidence, 5.0, 1e-12);
+    assert_near(res.sites[0].z, 0.02 * res.sites[0].x - 0.01 * res.sites[0].y + 5.0, 1e-5);
+}
+
+static void slope_plane(double slope_deg, double az_deg, int expect_safe)
+{
+    hda_haa_params_t p;
+    double g = tan(deg(slope_deg));
+    int i, j;
+    params(&p);
+    fill_plane(g * cos(deg(az_deg)), g * sin(deg(az_deg)), 1.0);
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    for (i = M; i < R - M; i++) {
+        for (j = M; j < C - M; j++) {
+            assert_int_equal(cls[i * C + j], expect_safe ? HDA_CLASS_CLEAR : HDA_CLASS_SLOPE);
+            assert_int_equal(safe[i * C + j], expect_safe ? HDA_SAFE_YES : HDA_SAFE_NO);
+        }
+    }
+    assert_int_equal(res.n_safe, expect_safe ? res.n_evaluated : 0u);
+    assert_int_equal(res.n_rock + res.n_hole, 0);
+}
+
+static void test_slope_10_5_hazardous(void **state)
+{
+    (void)state;
+    slope_plane(10.5, 0.0, 0);
+    slope_plane(10.5, 37.0, 0);
+    slope_plane(10.5, 270.0, 0);
+}
+
+static void test_slope_9_5_safe(void **state)
+{
+    (void)state;
+    slope_plane(9.5, 0.0, 1);
+    slope_plane(9.5, 123.0, 1);
+}
+
+static void feature_case(double height)
+{
+    hda_haa_params_t p;
+    uint8_t exp[N];
+    int i, j, n_feat = 0, n_safe = 0;
+    params(&p);
+    fill_plane(0.0, 0.0, 2.0);
+    for (i = 30; i <= 32; i++) {
+        for (j = 40; j <= 42; j++) {
+            dem[i * C + j] = (float)(2.0 + height);
+        }
+    }
+    expected_heights(exp, p.h_tol_m);
+    assert_int_equal(run(&p, hits), HDA_OK);
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            uint8_t got = cls[i * C + j] & (HDA_CLASS_ROCK | HDA_CLASS_HOLE);
+            int es;
+            assert_int_equal(got, exp[i * C + j]);
+            n_feat += exp[i * C + j] != 0;
+            if (fits(i, j)) {
+                es = expected_safe(i, j, exp, p.slope_tol_rad, 0.0);
+                assert_int_equal(safe[i * C + j], es ? HDA_SAFE_YES : HDA_SAFE_NO);
+                n_safe += es;
+            }
+        }
+    }
+    assert_int_equal(n_feat, 9); /* the box, exactly */
+    for (i = 30; i <= 32; i++) {
+        for (j = 40; j <= 42; j++) {
+            assert_int_equal(cls[i * C + j], height > 0 ? HDA_CLASS_ROCK : HDA_CLASS_HOLE);
+        }
+    }
+    /* no safe footprint touches the box */
+    for (i = M; i < R - M; i++) {
+        for (j = M; j < C - M; j++) {
+            int di, dj, touches = 0;
+            for (di = 30 - i; di <= 32 - i; di++) {
+                for (dj = 40 - j; dj <= 42 - j; dj++) {
+                    touches |= in_fp(di, dj, RAD);
+                }
+            }
+            if (touches) {
+                assert_int_equal(safe[i * C + j], HDA_SAFE_NO);
+            }
+        }
+    }
+    assert_int_equal(res.n_safe, (uint32_t)n_safe);
+}
+
+static void test_box_rock(void **state)
+{
+    (void)state;
+    feature_case(0.5);
+}
+
+static void test_box_hole(void **state)
+{
+    (void)state;
+    feature_case(-0.5);
+}
+
+static void test_lowconf_always_hazardous(void **state)
+{
+    hda_haa_params_t p;
+    int i, j;
+    (void)state;
+    params(&p);
+    p.c_req = 3;
+    fill_plane(0.0, 0.0, 0.0);
+    hits[20 * C + 20] = 2;    /* below c_req */
+    hits[45 * C + 30] = 0;    /* no hit */
+    hits[2 * C + 2] = 1;      /* outside any footprint centre, still labelled */
+    dem[40 * C + 50] = NAN;   /* no data */
+    assert_int_equal(run(&p, hits), HDA_OK);
+    assert_true(cls[20 * C + 20] & HDA_CLASS_LOWCONF);
+    assert_true(cls[45 * C + 30] & HDA_CLASS_LOWCONF);
+    assert_true(cls[2 * C + 2] & HDA_CLASS_LOWCONF);
+    assert_true(cls[40 * C + 50] & HDA_CLASS_LOWCONF);
+    assert_int_equal(res.n_lowconf, 4);
+    for (i = M; i < R - M; i++) {
+        for (j = M; j < C - M; j++) {
+            int near = in_fp(i - 20, j - 20, RAD) || in_fp(i - 45, j - 30, RAD) || in_fp(i - 40, j - 50, RAD);
+            assert_int_equal(safe[i * C + j], near ? HDA_SAFE_NO : HDA_SAFE_YES);
+        }
+    }
+    /* hits NULL = full confidence: only the no-data cell */
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    assert_int_equal(res.n_lowconf, 1);
+}
+
+static void test_edge_rule(void **state)
+{
+    hda_haa_params_t p;
+    uint8_t exp[N];
+    int i, j;
+    (void)state;
+    params(&p);
+    fill_plane(0.05, 0.03, 0.0);
+    dem[0] += 0.5f;                      /* corner rock: plane of the footprint at (M, M) */
+    dem[(R - 1) * C + 30] -= 0.5f;       /* hole on the north edge */
+    expected_heights(exp, p.h_tol_m);
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    assert_int_equal(cls[0], HDA_CLASS_ROCK | HDA_CLASS_OUTSIDE);
+    assert_int_equal(cls[(R - 1) * C + 30], HDA_CLASS_HOLE | HDA_CLASS_OUTSIDE);
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            assert_int_equal(cls[i * C + j] & (HDA_CLASS_ROCK | HDA_CLASS_HOLE), exp[i * C + j]);
+            assert_int_equal((cls[i * C + j] & HDA_CLASS_OUTSIDE) != 0, !fits(i, j));
+            if (fits(i, j)) {
+                assert_int_equal(safe[i * C + j], expected_safe(i, j, exp, p.slope_tol_rad, 0.0) ? 1 : 0);
+            } else {
+                assert_int_equal(safe[i * C + j], HDA_SAFE_NA);
+            }
+        }
+    }
+}
+
+static void test_step_lattice(void **state)
+{
+    hda_haa_params_t p;
+    int i, j, n = 0;
+    (void)state;
+    params(&p);
+    p.step = 4;
+    fill_plane(0.0, 0.0, 0.0);
+    dem[33 * C + 33] = 1.0f;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            int on = fits(i, j) && (i - M) % 4 == 0 && (j - M) % 4 == 0;
+            if (!on) {
+                assert_int_equal(safe[i * C + j], HDA_SAFE_NA);
+            } else {
+                assert_int_equal(safe[i * C + j], in_fp(i - 33, j - 33, RAD) ? HDA_SAFE_NO : HDA_SAFE_YES);
+                n++;
+            }
+        }
+    }
+    assert_int_equal(res.n_evaluated, (uint32_t)n);
+    assert_int_equal(n, 12 * 12);
+    /* classification is per cell whatever the step */
+    assert_int_equal(cls[33 * C + 33], HDA_CLASS_ROCK);
+    /* margins count lattice neighbours: an interior lattice node far from the rock has 8 */
+    for (i = 0; i < (int)res.n_sites; i++) {
+        assert_int_equal((res.sites[i].row - M) % 4, 0);
+        assert_int_equal((res.sites[i].col - M) % 4, 0);
+    }
+}
+
+static void test_margin(void **state)
+{
+    hda_haa_params_t p;
+    uint8_t exp[N];
+    int i, j;
+    (void)state;
+    params(&p);
+    fill_plane(0.0, 0.0, 0.0);
+    dem[32 * C + 32] = 1.0f;
+    expected_heights(exp, p.h_tol_m);
+    p.margin_m = 0.3;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    for (i = M; i < R - M; i++) {
+        for (j = M; j < C - M; j++) {
+            assert_int_equal(safe[i * C + j], expected_safe(i, j, exp, p.slope_tol_rad, 0.3) ? 1 : 0);
+        }
+    }
+    /* 10 cells east: outside r = 0.8 m, inside r + margin = 1.1 m */
+    assert_int_equal(safe[32 * C + 42], HDA_SAFE_NO);
+    assert_int_equal(safe[32 * C + 44], HDA_SAFE_YES);
+    p.margin_m = 0.0;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    assert_int_equal(safe[32 * C + 42], HDA_SAFE_YES);
+    assert_int_equal(safe[32 * C + 40], HDA_SAFE_NO);
+}
+
+/* ------------------------------------------------------------------ sites */
+static void test_aim_and_divert(void **state)
+{
+    hda_haa_params_t p;
+    double tilt = deg(20.0), ax, ay;
+    uint32_t k, i, j, n_in = 0;
+    (void)state;
+    params(&p);
+    fill_plane(0.0, 0.0, 0.0);
+    /* boresight tilted 20 deg from nadir toward +x: rotation of pi about x, then tilt about y */
+    {
+        hda_quat_t down = {0.0, 1.0, 0.0, 0.0};
+        hda_quat_t ty = {cos(-tilt / 2), 0.0, sin(-tilt / 2), 0.0};
+        p.vehicle_att = hda_q_mul(ty, down);
+    }
+    p.vehicle_pos.x = 1.0;
+    p.vehicle_pos.y = 4.0;
+    p.vehicle_pos.z = 5.0;
+    p.divert_max_m = 0.9;
+    p.w_rough = p.w_slope = p.w_margin = 0.0;
+    p.w_divert = 1.0;
+    p.n_sites = 4;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    {
+        hda_vec3_t d = hda_q_rotate(p.vehicle_att, hda_v3(0, 0, 1));
+        assert_true(d.z < 0.0);
+        ax = 1.0 + 5.0 * d.x / -d.z;
+        ay = 4.0 + 5.0 * d.y / -d.z;
+    }
+    assert_near(ax, 1.0 + 5.0 * tan(tilt), 1e-9);
+    assert_near(res.aim_x, ax, 1e-9);
+    assert_near(res.aim_y, ay, 1e-9);
+    for (i = M; i < R - M; i++) {
+        for (j = M; j < C - M; j++) {
+            double dx = (j + 0.5) * CELL - ax, dy = (i + 0.5) * CELL - ay;
+            n_in += sqrt(dx * dx + dy * dy) <= 0.9;
+        }
+    }
+    assert_int_equal(res.n_candidates, n_in);
+    assert_true(res.n_sites >= 1);
+    for (k = 0; k < res.n_sites; k++) {
+        assert_true(res.sites[k].divert_m <= 0.9);
+        assert_near(res.sites[k].divert_m, hypot(res.sites[k].x - ax, res.sites[k].y - ay), 1e-12);
+        assert_near(res.sites[k].score, res.sites[k].divert_m / 0.9, 1e-12);
+    }
+    /* the first site is the node closest to the aim point */
+    assert_true(res.sites[0].divert_m <= CELL * 0.7072);
+    /* divert limit excluding the whole DEM: no candidate */
+    p.vehicle_pos.x = 50.0;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    assert_int_equal(res.n_candidates, 0);
+    assert_int_equal(res.n_sites, 0);
+}
+
+static void test_ranking_and_separation(void **state)
+{
+    hda_haa_params_t p;
+    uint32_t a, b;
+    (void)state;
+    params(&p);
+    fill_plane(0.0, 0.0, 0.0);
+    p.w_rough = p.w_slope = p.w_divert = 0.0;
+    p.w_margin = 1.0;
+    p.n_sites = HDA_MAX_SITES;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    /* all nodes with 8 safe neighbours tie at 0: (row, col) order, 2 r apart */
+    assert_int_equal(res.sites[0].row, M + 1);
+    assert_int_equal(res.sites[0].col, M + 1);
+    assert_int_equal(res.sites[1].row, M + 1);
+    assert_int_equal(res.sites[1].col, M + 1 + 16);
+    for (a = 0; a < res.n_sites; a++) {
+        if (a > 0) {
+            assert_true(res.sites[a].score >= res.sites[a - 1].score);
+        }
+        for (b = 0; b < a; b++) {
+            double dx = res.sites[a].x - res.sites[b].x, dy = res.sites[a].y - res.sites[b].y;
+            assert_true(dx * dx + dy * dy >= 4 * RAD * RAD - 1e-9);
+        }
+    }
+    /* roughness ranks: a rough patch is chosen last */
+    {
+        int i, j;
+        uint32_t seed = 7u;
+        fill_plane(0.0, 0.0, 0.0);
+        for (i = 0; i < R; i++) {
+            for (j = 0; j < C; j++) {
+                seed = seed * 1103515245u + 12345u;
+                dem[i * C + j] = (float)((j < 32 ? 0.002 : 0.05) * ((double)(seed >> 16) / 65536.0 - 0.5));
+            }
+        }
+        p.w_margin = 0.0;
+        p.w_rough = 1.0;
+        p.n_sites = 3;
+        assert_int_equal(run(&p, NULL), HDA_OK);
+        for (a = 0; a < res.n_sites; a++) {
+            assert_true(res.sites[a].col < 32);
+            assert_true(res.sites[a].roughness_m < 0.003);
+        }
+    }
+}
+
+static void test_deterministic(void **state)
+{
+    hda_haa_params_t p;
+    static uint8_t cls2[N], safe2[N];
+    hda_haa_result_t r2;
+    int i;
+    (void)state;
+    params(&p);
+    for (i = 0; i < N; i++) {
+        dem[i] = (float)(0.3 * sin(i * 0.011) + 0.2 * cos(i * 0.37));
+    }
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    memcpy(cls2, cls, N);
+    memcpy(safe2, safe, N);
+    r2 = res;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    assert_memory_equal(cls, cls2, N);
+    assert_memory_equal(safe, safe2, N);
+    assert_memory_equal(&res, &r2, sizeof res);
+}
+
+/* ------------------------------------------------------------------ parameters */
+static void test_bad_params(void **state)
+{
+    hda_haa_params_t p, q;
+    hda_grid_t g = grid;
+    (void)state;
+    params(&p);
+    fill_plane(0, 0, 0);
+    assert_int_equal(hda_haa_check_params(&p, &grid), HDA_OK);
+    assert_int_equal(hda_haa_check_params(NULL, &grid), HDA_ERR_NULL);
+    assert_int_equal(hda_haa_check_params(&p, NULL), HDA_ERR_NULL);
+    assert_int_equal(hda_haa_run(NULL, &grid, dem, NULL, &p, cls, safe, &res), HDA_ERR_NULL);
+    assert_int_equal(hda_haa_run(&work, NULL, dem, NULL, &p, cls, safe, &res), HDA_ERR_NULL);
+    assert_int_equal(hda_haa_run(&work, &grid, NULL, NULL, &p, cls, safe, &res), HDA_ERR_NULL);
+    assert_int_equal(hda_haa_run(&work, &grid, dem, NULL, NULL, cls, safe, &res), HDA_ERR_NULL);
+    assert_int_equal(hda_haa_run(&work, &grid, dem, NULL, &p, NULL, safe, &res), HDA_ERR_NULL);
+    assert_int_equal(hda_haa_run(&work, &grid, dem, NULL, &p, cls, NULL, &res), HDA_ERR_NULL);
+    assert_int_equal(hda_haa_run(&work, &grid, dem, NULL, &p, cls, safe, NULL), HDA_ERR_NULL);
+    hda_haa_params_default(NULL); /* no crash */
+
+#define BAD(field, value, code) \
+    do { \
+        q = p; \
+        q.field = value; \
+        assert_int_equal(hda_haa_check_params(&q, &grid), code); \
+        assert_int_equal(hda_haa_run(&work, &grid, dem, NULL, &q, cls, safe, &res), code); \
+    } while (0)
+    BAD(radius_m, 0.0, HDA_ERR_HAA_RADIUS);
+    BAD(radius_m, -1.0, HDA_ERR_HAA_RADIUS);
+    BAD(radius_m, NAN, HDA_ERR_HAA_RADIUS);
+    BAD(radius_m, INFINITY, HDA_ERR_HAA_RADIUS);
+    BAD(radius_m, 0.05, HDA_ERR_HAA_RADIUS);                 /* below one cell */
+    BAD(radius_m, 3.2, HDA_ERR_HAA_RADIUS);                  /* footprint 65 > 64 cells */
+    BAD(margin_m, -0.1, HDA_ERR_HAA_RADIUS);
+    BAD(margin_m, NAN, HDA_ERR_HAA_RADIUS);
+    BAD(margin_m, 100.0, HDA_ERR_HAA_RADIUS);
+    BAD(h_tol_m, -0.3, HDA_ERR_HAA_TOL);
+    BAD(h_tol_m, 0.0, HDA_ERR_HAA_TOL);
+    BAD(h_tol_m, NAN, HDA_ERR_HAA_TOL);
+    BAD(slope_tol_rad, -0.1, HDA_ERR_HAA_TOL);
+    BAD(slope_tol_rad, NAN, HDA_ERR_HAA_TOL);
+    BAD(slope_tol_rad, 2.0, HDA_ERR_HAA_TOL);
+    BAD(c_req, 70000u, HDA_ERR_HAA_CONF);
+    BAD(step, 0u, HDA_ERR_HAA_STEP);
+    BAD(step, 1000u, HDA_ERR_HAA_STEP);
+    BAD(vehicle_pos.x, NAN, HDA_ERR_HAA_STATE);
+    BAD(vehicle_pos.z, INFINITY, HDA_ERR_HAA_STATE);
+    BAD(vehicle_pos.z, -1.0, HDA_ERR_HAA_STATE);
+    BAD(vehicle_att.w, 0.5, HDA_ERR_HAA_STATE);              /* not unit */
+    BAD(vehicle_att.x, NAN, HDA_ERR_HAA_STATE);
+    {
+        q = p;
+        q.vehicle_att = hda_q_identity(); /* boresight up */
+        assert_int_equal(hda_haa_check_params(&q, &grid), HDA_ERR_HAA_STATE);
+        q.vehicle_att.w = cos(M_PI / 4); /* 90 deg about x: horizontal */
+        q.vehicle_att.x = sin(M_PI / 4);
+        assert_int_equal(hda_haa_check_params(&q, &grid), HDA_ERR_HAA_STATE);
+    }
+    BAD(divert_max_m, 0.0, HDA_ERR_HAA_DIVERT);
+    BAD(divert_max_m, -5.0, HDA_ERR_HAA_DIVERT);
+    BAD(divert_max_m, NAN, HDA_ERR_HAA_DIVERT);
+    BAD(w_rough, -1.0, HDA_ERR_HAA_WEIGHTS);
+    BAD(w_slope, NAN, HDA_ERR_HAA_WEIGHTS);
+    BAD(w_margin, INFINITY, HDA_ERR_HAA_WEIGHTS);
+    BAD(w_divert, -0.5, HDA_ERR_HAA_WEIGHTS);
+    {
+        q = p;
+        q.w_rough = q.w_slope = q.w_margin = q.w_divert = 0.0;
+        assert_int_equal(hda_haa_check_params(&q, &grid), HDA_ERR_HAA_WEIGHTS);
+    }
+    BAD(n_sites, 0u, HDA_ERR_HAA_SITES);
+    BAD(n_sites, HDA_MAX_SITES + 1u, HDA_ERR_HAA_SITES);
+#undef BAD
+    /* grid */
+    g.cell = 0.0;
+    assert_int_equal(hda_haa_check_params(&p, &g), HDA_ERR_CELL_SIZE);
+    g = grid;
+    g.rows = 0;
+    assert_int_equal(hda_haa_check_params(&p, &g), HDA_ERR_GRID_SIZE);
+    g = grid;
+    g.cols = HDA_DEM_MAX_COLS + 1;
+    assert_int_equal(hda_haa_check_params(&p, &g), HDA_ERR_GRID_SIZE);
+    g = grid;
+    g.x0 = NAN;
+    assert_int_equal(hda_haa_check_params(&p, &g), HDA_ERR_GRID_ORIGIN);
+    /* radius beyond HDA_HAA_MAX_RADIUS_CELLS on a tiny cell size */
+    g = grid;
+    g.cell = RAD / (HDA_HAA_MAX_RADIUS_CELLS + 1.5);
+    assert_int_equal(hda_haa_check_params(&p, &g), HDA_ERR_HAA_RADIUS);
+    /* empty DEM */
+    {
+        int i;
+        for (i = 0; i < N; i++) {
+            dem[i] = NAN;
+        }
+        assert_int_equal(run(&p, NULL), HDA_ERR_DEM_EMPTY);
+    }
+}
+
+static void test_sizes(void **state)
+{
+    (void)state;
+    assert_int_equal(hda_haa_work_size(), sizeof(hda_haa_work_t));
+    assert_true(hda_haa_work_size() < 64u * 1024u * 1024u);
+    assert_int_equal(hda_haa_struct_size(0), sizeof(hda_grid_t));
+    assert_int_equal(hda_haa_struct_size(1), sizeof(hda_haa_params_t));
+    assert_int_equal(hda_haa_struct_size(2), sizeof(hda_haa_site_t));
+    assert_int_equal(hda_haa_struct_size(3), sizeof(hda_haa_result_t));
+    assert_int_equal(hda_haa_struct_size(4), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_flat_all_safe),
+        cmocka_unit_test(test_slope_10_5_hazardous),
+        cmocka_unit_test(test_slope_9_5_safe),
+        cmocka_unit_test(test_box_rock),
+        cmocka_unit_test(test_box_hole),
+        cmocka_unit_test(test_lowconf_always_hazardous),
+        cmocka_unit_test(test_edge_rule),
+        cmocka_unit_test(test_step_lattice),
+        cmocka_unit_test(test_margin),
+        cmocka_unit_test(test_aim_and_divert),
+        cmocka_unit_test(test_ranking_and_separation),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_bad_params),
+        cmocka_unit_test(test_sizes),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
