@@ -141,6 +141,7 @@ static void prefix_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint
  * rows first (independent, packed), then chained along the row. */
 static void add_rows_fast(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
 {
+    static const double zero4[HAA_JB] = {0.0, 0.0, 0.0, 0.0};
     uint32_t m = w->m, k;
     double sz = 0.0, syz = 0.0, sxz = 0.0, szz = 0.0;
     size_t j;
@@ -167,30 +168,33 @@ static void add_rows_fast(hda_haa_work_t *w, const uint32_t *slot, uint32_t span
         double d3a = 0.0, d3b = 0.0, d3c = 0.0, d3d = 0.0, d4a = 0.0, d4b = 0.0, d4c = 0.0, d4d = 0.0;
         double d1[HAA_JB], d2[HAA_JB], d3[HAA_JB], d4[HAA_JB];
         uint32_t t;
-        for (k = 0u; k < span; k++) {
+        /* disk rows in symmetric pairs di = -f, +f (same half-width), then di = 0 */
+        for (k = 0u; k <= m; k++) {
             size_t hw = (size_t)w->half[k];
+            uint32_t k2 = span - 1u - k;
             const double *restrict pa = w->zr[slot[k]] + (j + hw);
             const double *restrict pb = w->zr[slot[k]] + (j - 1u - hw);
-            double fdi = (double)k - (double)m;
+            const double *restrict qa = w->zr[slot[k2]] + (j + hw);
+            const double *restrict qb = w->zr[slot[k2]] + (j - 1u - hw);
+            double f = (double)m - (double)k; /* row k: di = -f, row k2: di = +f */
             double fw = (double)hw;
-            double da = pa[0] - pb[0], db = pa[1] - pb[1], dc = pa[2] - pb[2], dd = pa[3] - pb[3];
-            double sa = pa[0] + pb[0], sb = pa[1] + pb[1], sc = pa[2] + pb[2], sd = pa[3] + pb[3];
-            d1a += da;
-            d1b += db;
-            d1c += dc;
-            d1d += dd;
-            d2a += fdi * da;
-            d2b += fdi * db;
-            d2c += fdi * dc;
-            d2d += fdi * dd;
-            d3a += da * sa;
-            d3b += db * sb;
-            d3c += dc * sc;
-            d3d += dd * sd;
-            d4a += fw * sa + pb[0];
-            d4b += fw * sb + pb[1];
-            d4c += fw * sc + pb[2];
-            d4d += fw * sd + pb[3];
+            if (k2 == k) { /* the centre row, di = 0 */
+                qa = zero4;
+                qb = zero4;
+            }
+#define HAA_LANE(t, x1, x2, x3, x4) \
+    do { \
+        double dp = pa[t] - pb[t], sp = pa[t] + pb[t], dq = qa[t] - qb[t], sq = qa[t] + qb[t]; \
+        x1 += dp + dq; \
+        x2 += f * (dq - dp); \
+        x3 += dp * sp + dq * sq; \
+        x4 += fw * (sp + sq) + (pb[t] + qb[t]); \
+    } while (0)
+            HAA_LANE(0, d1a, d2a, d3a, d4a);
+            HAA_LANE(1, d1b, d2b, d3b, d4b);
+            HAA_LANE(2, d1c, d2c, d3c, d4c);
+            HAA_LANE(3, d1d, d2d, d3d, d4d);
+#undef HAA_LANE
         }
         d1[0] = d1a;
         d1[1] = d1b;
