@@ -1,20 +1,18 @@
-/* HAA steps 2-3: footprint shape, plane moments by row prefix sums over the
- * circular window, reference planes, feature heights, classification map.
+/* HAA steps 2-3: footprint shape, plane moments over the circular window,
+ * reference planes, feature heights, classification map.
  *
- * Moments are taken about the centre node in cell-index units (x = dj, y = di).
- * For each disk row di (half-width w) the row prefix sums P of the quantities
- * give the span sum P[j + w + 1] - P[j - w] in O(1); a centre costs O(2m + 1)
- * per quantity, independent of the disk area. Prefix rows live in a ring of
- * 2m + 1 rows, one new DEM row per centre row.
- *   z' = z - zref (zref = mean of the finite cells, to keep sums small)
- *   Sz   = sum_di dP_z          Syz = sum_di di dP_z
- *   Sxz  = sum_di dP_zj - j Sz  Szz = sum_di dP_zz
- * and when the band of rows holds no-data cells also the geometric moments
+ * Moments are taken about the centre node in cell-index units (x = dj, y = di),
+ * of z' = z - zref (zref = mean of the finite cells; 0 where no data). The
+ * 2m + 1 footprint rows live in a ring (one new DEM row per centre row).
+ * Along a centre row the z moments Sz, Syz, Sxz, Szz slide (add_rows_fast):
+ * a centre costs O(2m + 1), not O(disk area). When the band of rows holds
+ * no-data cells the geometric moments come from row prefix sums P of
+ * valid, valid j, valid j^2 over each disk row span [j - w, j + w]:
  *   S1 = sum dP_v, Sy = sum di dP_v, Syy = sum di^2 dP_v,
  *   Sx = sum dP_vj - j S1, Sxx = sum dP_vjj - 2 j sum dP_vj + j^2 S1,
  *   Sxy = sum di dP_vj - j Sy
- * (integer valued, exact in double). Without missing cells the geometric
- * moments are those of the full disk: S1 = n, Sx = Sy = Sxy = 0. */
+ * (integer valued, exact in double); otherwise they are those of the full
+ * disk: S1 = n, Sx = Sy = Sxy = 0, Sxx, Syy precomputed. */
 #include <math.h>
 #include <string.h>
 
