@@ -1,6 +1,7 @@
 /* Bench of hda_haa_run: 1024 x 1024 synthetic DEM at 0.07 m (gentle slope,
  * roughness, 300 box/dome rocks, a few holes), 3 m diameter footprint, step 1
- * and step 4. Prints "bench <name> <value> <unit>" (best of N runs). */
+ * and step 4. Prints "bench <name> <value> <unit>": best of RUNS runs, process
+ * CPU time (CLOCK_PROCESS_CPUTIME_ID: robust on a shared, loaded machine). */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdio.h>
