@@ -49,7 +49,8 @@ class SrCfg(C.Structure):
     _fields_ = [("outlier_min_hits", C.c_uint32), ("outlier_abs_m", C.c_double),
                 ("outlier_k_sigma", C.c_double), ("min_weight", C.c_double),
                 ("footprint_scale", C.c_double), ("filter_iters", C.c_uint32),
-                ("filter_gain", C.c_double), ("filter_min_hits", C.c_uint32)]
+                ("filter_gain", C.c_double), ("filter_min_hits", C.c_uint32),
+                ("res_weight_power", C.c_double)]
 
 
 class RegCfg(C.Structure):

@@ -169,7 +169,10 @@ def save_npz_deterministic(path, arrays: dict):
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
             buf = io.BytesIO()
-            np.lib.format.write_array(buf, np.ascontiguousarray(arr), allow_pickle=False)
+            arr = np.asarray(arr)
+            if not arr.flags.c_contiguous:
+                arr = arr.copy(order="C")
+            np.lib.format.write_array(buf, arr, allow_pickle=False)
             zf.writestr(info, buf.getvalue())
 
 

@@ -145,25 +145,32 @@ class HeightField:
         t = t_lo.copy()
         b = float(BLOCK)
         bmax = self._bmax
+        # per-ray inverse slopes (a zero slope gets a huge inverse: boundary never reached)
+        tiny = 1e-300
+        iax = 1.0 / np.where(ax == 0, tiny, ax)
+        iay = 1.0 / np.where(ay == 0, tiny, ay)
+        sx = (ax >= 0).astype(np.float64)
+        sy = (ay >= 0).astype(np.float64)
+        idz = 1.0 / np.where(dz == 0, tiny, dz)
         while act.size:
             tt = t[act]
             te = tt + _EPS_T
-            g0x, g0y, aax, aay = gx0[act], gy0[act], ax[act], ay[act]
-            bj = np.clip(np.floor((g0x + aax * te) / b), 0, self._nbc - 1)
-            bi = np.clip(np.floor((g0y + aay * te) / b), 0, self._nbr - 1)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tnx = np.where(aax > 0, ((bj + 1) * b - g0x) / aax,
-                               np.where(aax < 0, (bj * b - g0x) / aax, np.inf))
-                tny = np.where(aay > 0, ((bi + 1) * b - g0y) / aay,
-                               np.where(aay < 0, (bi * b - g0y) / aay, np.inf))
-            tb_ = np.minimum(np.minimum(tnx, tny), t_hi[act])
+            g0x, g0y = gx0[act], gy0[act]
+            bj = np.clip(np.floor((g0x + ax[act] * te) / b), 0, self._nbc - 1)
+            bi = np.clip(np.floor((g0y + ay[act] * te) / b), 0, self._nbr - 1)
+            tnx = ((bj + sx[act]) * b - g0x) * iax[act]
+            tny = ((bi + sy[act]) * b - g0y) * iay[act]
+            tb_ = np.minimum(np.maximum(np.minimum(tnx, tny), te), t_hi[act])   # always progress
             zb = bmax[bi.astype(np.int64), bj.astype(np.int64)]
-            ozz, dzz = oz[act], dz[act]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tz = (zb - ozz) / dzz
-            above_const = ozz <= zb
-            s0 = np.where(dzz < 0, np.maximum(tt, tz), np.where(dzz > 0, tt, np.where(above_const, tt, np.inf)))
-            s1 = np.where(dzz < 0, tb_, np.where(dzz > 0, np.minimum(tb_, tz), np.where(above_const, tb_, -np.inf)))
+            dzz = dz[act]
+            tz = (zb - oz[act]) * idz[act]
+            # sub-interval of [tt, tb_] where the ray is at or below the block's max height
+            s0 = np.where(dzz < 0, np.maximum(tt, tz), tt)
+            s1 = np.where(dzz > 0, np.minimum(tb_, tz), tb_)
+            flat = dzz == 0
+            if np.any(flat):
+                above = flat & (oz[act] > zb)
+                s0 = np.where(above, np.inf, s0)
             cand = np.nonzero(s0 <= s1)[0]
             found = np.zeros(act.size, dtype=bool)
             if cand.size:
@@ -193,7 +200,7 @@ class HeightField:
             with np.errstate(divide="ignore", invalid="ignore"):
                 tnx = np.where(aax > 0, (j + 1 - g0x) / aax, np.where(aax < 0, (j - g0x) / aax, np.inf))
                 tny = np.where(aay > 0, (i + 1 - g0y) / aay, np.where(aay < 0, (i - g0y) / aay, np.inf))
-            tb = np.minimum(np.minimum(tnx, tny), s1[sub])
+            tb = np.minimum(np.maximum(np.minimum(tnx, tny), te), s1[sub])
             fx0 = g0x + aax * tt - j
             fy0 = g0y + aay * tt - i
             z00 = z[i, j]
@@ -372,6 +379,14 @@ def crater_profile(r, diam, depth, rim):
     return np.where(rr <= 1.0, inside, ej * tap)
 
 
+def crater_depth_ratio(rng, diam):
+    """Depth/diameter by size: small craters degrade fastest, so the mean
+    ratio grows from 0.10 at D <= 1 m to 0.20 at D >= 50 m (log-linear),
+    with +-0.02 uniform scatter, clipped to [0.1, 0.2]."""
+    f = np.clip(np.log10(np.maximum(diam, 1e-9)) / math.log10(50.0), 0.0, 1.0)
+    return np.clip(0.10 + 0.10 * f + rng.uniform(-0.02, 0.02, diam.size), 0.10, 0.20)
+
+
 def _stamp_crater(hf_z, x0, y0, cell, cx, cy, diam, depth, rim):
     ny, nx = hf_z.shape
     ext = 1.5 * diam
@@ -483,7 +498,7 @@ def make_lunar_terrain(rng, p: LunarTerrainParams, progress=None):
     diam = np.sort(sample_craters(rng, area, p.crater_d_min, p.crater_d_max, p.crater_scale))[::-1]
     n = diam.size
     xy = rng.uniform(-half_c, half_c, (n, 2))
-    dd = rng.uniform(0.1, 0.2, n)                 # depth / diameter
+    dd = crater_depth_ratio(rng, diam)
     depth = dd * diam
     rim = 0.036 * diam * (dd / 0.2)               # shallower (older) craters: lower rims
     if p.crater_keep_target > 0:
@@ -560,7 +575,8 @@ GANTRY_CRATERS = [
     (3.8, -1.2, 3.0, 0.55, 0.10),
 ]
 # Ramps (planar, rising along +x): x_start, y_min, y_max, angle (deg), run (m),
-# plateau length (m); a 45 degree back slope returns to the floor.
+# plateau length (m); a 45 degree back slope returns to the floor and the two
+# sides (at y_min, y_max) are 45 degree walls.
 GANTRY_RAMPS = [
     (-6.5, -6.5, -3.5, 15.0, 4.0, 1.0),
     (1.0, -6.5, -3.5, 8.0, 4.0, 0.8),
@@ -573,8 +589,10 @@ def ramp_height(x, y, x_start, y_min, y_max, ang, run, plateau):
     u = np.asarray(x, float) - x_start
     h = np.where(u < 0, 0.0, np.where(u < run, g * u, np.where(u < run + plateau, top,
                  np.maximum(top - (u - run - plateau), 0.0))))
-    iny = (np.asarray(y) >= y_min) & (np.asarray(y) <= y_max)
-    return np.where(iny, h, 0.0)
+    # 45 degree side walls inside [y_min, y_max]
+    yy = np.asarray(y, float)
+    side = np.maximum(np.minimum(yy - y_min, y_max - yy), 0.0)
+    return np.minimum(h, side)
 
 
 def make_gantry_terrain(rng, p: GantryTerrainParams):

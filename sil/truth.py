@@ -80,11 +80,10 @@ def _disk_sum(a, w, m):
     np.cumsum(a, axis=1, out=cs[:, 1:])
     out = np.zeros((rows, cols), dtype=a.dtype)
     ci = slice(m, rows - m)
-    jj = np.arange(m, cols - m)
     for k, wk in enumerate(w):
         di = k - m
         rs = cs[m + di:rows - m + di]
-        out[ci, m:cols - m] += rs[:, jj + wk + 1] - rs[:, jj - wk]
+        out[ci, m:cols - m] += rs[:, m + wk + 1:cols - m + wk + 1] - rs[:, m - wk:cols - m - wk]
     return out
 
 
@@ -131,20 +130,19 @@ def classify(dem, hits, cell, radius=1.5, h_tol=0.30, slope_deg=10.0, c_req=1, m
     mxy = Sxy - I * Sx - J * Sy + I * J * S1
     mxz = Sxz - J * Sz
     myz = Syz - I * Sz
-    A = np.empty((rows, cols, 3, 3))
-    A[..., 0, 0] = mxx
-    A[..., 0, 1] = A[..., 1, 0] = mxy
-    A[..., 0, 2] = A[..., 2, 0] = mx
-    A[..., 1, 1] = myy
-    A[..., 1, 2] = A[..., 2, 1] = my
-    A[..., 2, 2] = S1
-    rhs = np.stack([mxz, myz, Sz], axis=-1)
-    det = np.linalg.det(A)
+    # 3x3 normal equations [[mxx, mxy, mx], [mxy, myy, my], [mx, my, S1]] by Cramer's rule
+    c00 = myy * S1 - my * my
+    c01 = mxy * S1 - my * mx
+    c02 = mxy * my - myy * mx
+    det = mxx * c00 - mxy * c01 + mx * c02
     scale = np.maximum(S1, 1.0) ** 3 * (m * m + 1.0) ** 2
     pv = fits & (S1 >= 3) & (np.abs(det) > 1e-9 * scale)
-    coef = np.full((rows, cols, 3), np.nan)
-    if np.any(pv):
-        coef[pv] = np.linalg.solve(A[pv], rhs[pv][..., None])[..., 0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        inv = np.where(pv, 1.0 / np.where(pv, det, 1.0), np.nan)
+        ca = (mxz * c00 - mxy * (myz * S1 - my * Sz) + mx * (myz * my - myy * Sz)) * inv
+        cb = (mxx * (myz * S1 - my * Sz) - mxz * c01 + mx * (mxy * Sz - myz * mx)) * inv
+        cd = (mxx * (myy * Sz - myz * my) - mxy * (mxy * Sz - myz * mx) + mxz * c02) * inv
+    coef = np.stack([ca, cb, cd], axis=-1)
     a = coef[..., 0] / cell          # per metre
     b = coef[..., 1] / cell
     d = coef[..., 2]
