@@ -85,8 +85,14 @@ def make_dead_mask(s: SensorParams, rng):
     nbr = ((0, 1), (1, 0), (0, -1), (-1, 0))
     count = 0
     while count < n_cl:
-        size = min(max(int(s.dead_cluster_size), 1), n_cl - count)
-        seed = (int(rng.integers(s.rows)), int(rng.integers(s.cols)))
+        size = min(max(int(s.dead_cluster_size), 2), n_cl - count + 1)
+        if n_cl - count < 2 and count > 0:
+            # too few left for a new cluster: grow an existing one
+            cand = np.argwhere(dead)
+            seed = tuple(int(v) for v in cand[int(rng.integers(len(cand)))])
+            size = 1 + n_cl - count
+        else:
+            seed = (int(rng.integers(s.rows)), int(rng.integers(s.cols)))
         cl = [seed]
         if not dead[seed]:
             dead[seed] = True

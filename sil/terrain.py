@@ -116,12 +116,13 @@ class HeightField:
                 up = np.where(a != 0, np.maximum(ta, tb), np.where((g0 >= 0) & (g0 <= hi), np.inf, -np.inf))
                 t_lo = np.maximum(t_lo, lo)
                 t_hi = np.minimum(t_hi, up)
-            tz1 = (self._zmin - oz) / dz
-            tz2 = (self._zmax - oz) / dz
+            zlo_b, zhi_b = self._zmin - 1e-6, self._zmax + 1e-6     # band never of zero thickness
+            tz1 = (zlo_b - oz) / dz
+            tz2 = (zhi_b - oz) / dz
             zlo = np.where(dz != 0, np.minimum(tz1, tz2),
-                           np.where((oz >= self._zmin) & (oz <= self._zmax), -np.inf, np.inf))
+                           np.where((oz >= zlo_b) & (oz <= zhi_b), -np.inf, np.inf))
             zhi = np.where(dz != 0, np.maximum(tz1, tz2),
-                           np.where((oz >= self._zmin) & (oz <= self._zmax), np.inf, -np.inf))
+                           np.where((oz >= zlo_b) & (oz <= zhi_b), np.inf, -np.inf))
         # rays below zmin never hit from above; keep the band's upper entry
         t_lo_xy = t_lo.copy()
         t_lo = np.maximum(t_lo, zlo)
