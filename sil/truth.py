@@ -33,7 +33,7 @@ class Grid:
 
     @staticmethod
     def centred(rows, cols, cell, cx=0.0, cy=0.0):
-        return Grid(cx - 0.5 * cols * cell, cy - 0.5 * rows * cell, cell, rows, cols)
+        return Grid(round(cx - 0.5 * cols * cell, 12), round(cy - 0.5 * rows * cell, 12), cell, rows, cols)
 
     def xc(self):
         return self.x0 + (np.arange(self.cols) + 0.5) * self.cell
