@@ -87,7 +87,8 @@ def plot_frames(sc, path):
     fig, ax = plt.subplots(2, len(ks), figsize=(4.6 * len(ks), 8.5), squeeze=False)
     for c, k in enumerate(ks):
         r = np.where(sc.range[k] > 0, sc.range[k], np.nan)
-        im = ax[0, c].imshow(r, cmap="viridis", origin="lower")
+        lo, hi = (np.nanpercentile(r, [1, 99]) if np.isfinite(r).any() else (0, 1))
+        im = ax[0, c].imshow(r, cmap="viridis", origin="lower", vmin=lo, vmax=hi)
         fig.colorbar(im, ax=ax[0, c], shrink=0.8, label="range (m)")
         alt = sc.truth_pos[k, 2]
         ax[0, c].set_title(f"frame {k}, t={sc.t[k]:.2f} s, alt {alt:.0f} m")

@@ -39,7 +39,7 @@ class GantryTrajectoryParams:
     z_end: float = 25.0
     speed: float = 2.5
     rate_hz: float = 30.0
-    stride: int = 2
+    stride: int = 3
     max_frames: int = 0
     swing_m: float = 0.8            # lateral swing amplitude (each axis)
     swing_period_s: float = 6.0
