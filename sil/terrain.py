@@ -248,8 +248,12 @@ def _first_root(c0, c1, c2):
 
 class Terrain:
     """Composite terrain: a fine height field, optionally embedded in a
-    coarser one that covers the far field (used where the fine one has no
-    surface)."""
+    coarser one that covers the far field. A ray takes its fine hit; the
+    coarse field is cast for rays that miss the fine one or enter its side
+    below its surface (then the nearer hit wins). This assumes the far field
+    does not occlude a ray before it reaches the fine patch, which holds
+    unless a far-field slope next to the patch is steeper than the ray's
+    elevation (60 degrees and more for the default lunar approach)."""
 
     def __init__(self, fine: HeightField, coarse: HeightField | None = None):
         self.fine = fine
