@@ -19,6 +19,9 @@ AR := $(CROSS_COMPILE)ar
 NM := $(CROSS_COMPILE)nm
 
 TARGET := $(if $(CROSS_COMPILE),$(patsubst %-,%,$(CROSS_COMPILE)),host)
+ifeq ($(SAN),1)
+O ?= build/san
+endif
 O ?= build/$(TARGET)
 B := $(O)
 
@@ -114,13 +117,13 @@ setup:
 
 test: setup
 	@$(MAKE) --no-print-directory all
-	@$(MAKE) --no-print-directory unit-test pytest
+	@$(MAKE) --no-print-directory unit-test fuzz-replay pytest
 
 unit-test: $(TEST_BINS)
 	@scripts/run-unit-tests.sh $(if $(RUNNER),--runner "$(RUNNER)") $(TEST_BINS)
 
 pytest: lib app
-	@$(PY) -m pytest -q tests/python $(PYTEST_ARGS)
+	@$(PYTEST_ENV) $(PY) -m pytest -q tests/python $(PYTEST_ARGS)
 
 # ---------------------------------------------------------------- checks
 check: lib
@@ -159,3 +162,96 @@ demo-gantry: setup all
 
 clean:
 	rm -rf build out
+
+# ================================================================ robustness (issue 8)
+# make fuzz [FUZZ_SECONDS=60]  libFuzzer (clang) on every tests/fuzz/fuzz_*.c target, each for
+#                              FUZZ_SECONDS; fails on a crash, sanitizer report or timeout
+# make fuzz-replay             the same entry points built with $(CC) (no libFuzzer) on every file
+#                              of tests/fuzz/corpus/<t>/ and tests/fuzz/regress/<t>/ (part of make test)
+# make fuzz-corpus             regenerate the seed corpora (tests/fuzz/gen_corpus.c)
+# make test SAN=1              everything under ASan + UBSan in build/san (libasan preloaded for pytest)
+# make report                  flight-readiness report: memory, stack, cppcheck, clang-tidy, coverage
+#
+# The fuzz builds use small capacities so that one execution takes well under a millisecond.
+FUZZ_CAPS := -DHDA_FPA_MAX_COLS=32 -DHDA_FPA_MAX_ROWS=32 -DHDA_DEM_MAX_COLS=64 -DHDA_DEM_MAX_ROWS=64 \
+             -DHDA_HAA_MAX_RADIUS_CELLS=16
+FUZZ_SECONDS ?= 60
+FUZZ_CC ?= clang
+FUZZ_HARNESS := $(sort $(wildcard tests/fuzz/fuzz_*.c))
+FUZZ_TARGETS := $(FUZZ_HARNESS:tests/fuzz/fuzz_%.c=%)
+FUZZ_LIB_SRCS := $(LIB_SRCS) fsw/src/app/fsw.c
+FUZZ_HDRS := tests/fuzz/fuzz.h tests/fuzz/fuzz_hda.h
+
+# --- replay build (gcc, the project's flags, SANFLAGS when SAN=1)
+FR := $(B)/fuzz-replay
+FR_LIB := $(FR)/libhda_fuzzcaps.a
+FR_BINS := $(FUZZ_TARGETS:%=$(FR)/replay_%)
+FR_CFLAGS := $(TEST_WARN) $(BASEFLAGS) $(CFLAGS) $(SANFLAGS) $(FUZZ_CAPS) $(INC) -Itests/fuzz
+
+$(FR)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(FUZZ_CAPS) $(DEPFLAGS) -c $< -o $@
+
+$(FR_LIB): $(FUZZ_LIB_SRCS:%.c=$(FR)/obj/%.o)
+	rm -f $@
+	$(AR) rcs $@ $^
+
+$(FR)/h/%.o: tests/fuzz/%.c $(FUZZ_HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(FR_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(FR)/replay_%: $(FR)/h/fuzz_%.o $(FR)/h/replay.o $(FR_LIB)
+	$(CC) $(SANFLAGS) -o $@ $^ -lm
+
+$(FR)/gen_corpus: $(FR)/h/gen_corpus.o $(FR_LIB)
+	$(CC) $(SANFLAGS) -o $@ $^ -lm
+
+fuzz-replay: $(FR_BINS)
+	@fail=0; total=0; for t in $(FUZZ_TARGETS); do \
+	    out=$$($(FR)/replay_$$t tests/fuzz/corpus/$$t tests/fuzz/regress/$$t 2>&1); rc=$$?; \
+	    n=$$(printf '%s\n' "$$out" | sed -n 's/^\([0-9]*\) inputs replayed$$/\1/p'); total=$$((total + $${n:-0})); \
+	    if [ $$rc -ne 0 ]; then fail=$$((fail + 1)); printf '%s\n' "$$out"; echo "FAIL: fuzz-replay $$t (exit $$rc)"; \
+	    else echo "fuzz-replay $$t: $$n inputs"; fi; \
+	done; echo "fuzz-replay: $$((total)) inputs, $(words $(FUZZ_TARGETS)) targets, $$fail targets failed"; [ $$fail -eq 0 ]
+
+fuzz-corpus: $(FR)/gen_corpus
+	$(FR)/gen_corpus tests/fuzz/corpus
+
+# --- libFuzzer build (clang), always in build/fuzz
+FZ := build/fuzz
+FZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+FZ_CFLAGS := $(filter-out -Werror,$(WARN)) $(BASEFLAGS) -g -O1 $(FZ_SAN) $(FUZZ_CAPS) $(INC)
+
+$(FZ)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FZ_CFLAGS) -fsanitize=fuzzer-no-link $(DEPFLAGS) -c $< -o $@
+
+$(FZ)/libhda_fuzz.a: $(FUZZ_LIB_SRCS:%.c=$(FZ)/obj/%.o)
+	rm -f $@
+	$(AR) rcs $@ $^
+
+$(FZ)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_HDRS) $(FZ)/libhda_fuzz.a
+	$(FUZZ_CC) -std=c99 -Wall -Wextra -g -O1 $(FZ_SAN) -fsanitize=fuzzer $(FUZZ_CAPS) $(INC) -Itests/fuzz \
+	    $< -o $@ $(FZ)/libhda_fuzz.a -lm
+
+fuzz-build:
+	@scripts/fuzz.sh setup
+	@$(MAKE) --no-print-directory $(FUZZ_TARGETS:%=$(FZ)/fuzz_%)
+
+fuzz: fuzz-build
+	@scripts/fuzz.sh run $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
+-include $(shell find $(FZ) -name '*.d' 2>/dev/null)
+
+# --- pytest environment: the library and the app of this build (sanitized ones with SAN=1)
+PYTEST_ENV := HDA_LIB=$(abspath $(LIBSO)) HDA_FSW=$(abspath $(APP))
+ifeq ($(SAN),1)
+PYTEST_ENV += LD_PRELOAD=$(shell $(CC) -print-file-name=libasan.so) ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+              UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+endif
+
+# --- flight-readiness report
+report: setup
+	@scripts/report.sh
+
+.PHONY: fuzz fuzz-build fuzz-replay fuzz-corpus report
