@@ -19,6 +19,7 @@ static hda_haa_work_t work;
 static float dem[R * C];
 static uint16_t hits[R * C];
 static uint8_t cls[R * C], safe[R * C];
+static int runs = RUNS;
 
 static uint32_t lcg = 12345u;
 static double urand(void)
@@ -69,7 +70,7 @@ static double run(uint32_t step, hda_haa_result_t *res)
     hda_haa_params_default(&p);
     p.step = step;
     p.n_sites = 8;
-    for (r = 0; r < RUNS; r++) {
+    for (r = 0; r < runs; r++) {
         double t0 = now_ms(), t;
         int st = hda_haa_run(&work, &g, dem, hits, &p, cls, safe, res);
         t = now_ms() - t0;
@@ -84,10 +85,14 @@ static double run(uint32_t step, hda_haa_result_t *res)
     return best;
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     hda_haa_result_t res;
     double t1, t4;
+    (void)argv;
+    if (argc > 1) {
+        runs = 1;
+    }
     terrain();
     t1 = run(1u, &res);
     fprintf(stderr, "step1: evaluated %u safe %u candidates %u sites %u rock %u hole %u slope %u\n", res.n_evaluated,

@@ -126,20 +126,121 @@ static void prefix_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint
     }
 }
 
-/* Centres per block: the inner loops have a fixed trip count so that the
- * compiler can use packed arithmetic at -O2. */
-#define HAA_JB 4u /* the lanes of add_rows_fast are written out for 4 */
+/* Centres per block of the geometric moments (fixed trip count: packed
+ * arithmetic at -O2). */
+#define HAA_JB 4u
+
+/* Centres per block of the sliding z moments. */
+#define HAA_ZB 4u
+
+/* The per-row terms of the centres j .. j + HAA_ZB - 1 summed over the disk
+ * rows: rows rp[k] (di = -f) and rq[k] (di = +f, NULL for the centre row
+ * k = m), half-width hwk[k], f = fk[k], w = fwk[k]. Per lane t:
+ *   dp = a - b, sp = a + b (row -f), dq, sq (row +f)
+ *   d1 += dp + dq;  d2 += f (dq - dp);  d3 += dp sp + dq sq;
+ *   d4 += w (sp + sq) + (b_p + b_q).
+ * With GCC/Clang the lanes are vectors of two doubles (the generic vector
+ * extension: SSE2 / NEON / scalar pairs, whatever the target); otherwise
+ * plain C. Both compute every lane with the same IEEE operations in the same
+ * order (-ffp-contract=off), so the results are identical. */
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+typedef double haa_v2 __attribute__((vector_size(16)));
+typedef double haa_v2u __attribute__((vector_size(16), aligned(8))); /* unaligned loads */
+#define HAA_LD(p) (*(const haa_v2u *)(const void *)(p))
+#endif
+
+/* Row pointers and constants of the disk rows for one centre row: pair k
+ * (k < m) is row k (di = -f) and row 2m - k (di = +f), k = m the centre row;
+ * pa, pb point at a and b of the first centre j0 + 1 of the slide. */
+typedef struct haa_rows {
+    const double *pa[HDA_HAA_MAX_RADIUS_CELLS + 1], *pb[HDA_HAA_MAX_RADIUS_CELLS + 1];
+    const double *qa[HDA_HAA_MAX_RADIUS_CELLS + 1], *qb[HDA_HAA_MAX_RADIUS_CELLS + 1];
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+    haa_v2 fv[HDA_HAA_MAX_RADIUS_CELLS + 1], fwv[HDA_HAA_MAX_RADIUS_CELLS + 1];
+#endif
+    double fk[HDA_HAA_MAX_RADIUS_CELLS + 1], fwk[HDA_HAA_MAX_RADIUS_CELLS + 1];
+} haa_rows_t;
+
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+static void moment_block(const haa_rows_t *r, uint32_t m, size_t o, double *d1, double *d2, double *d3, double *d4)
+{
+    haa_v2 x1a = {0.0, 0.0}, x1b = x1a, x2a = x1a, x2b = x1a, x3a = x1a, x3b = x1a, x4a = x1a, x4b = x1a;
+    uint32_t k;
+    for (k = 0u; k < m; k++) {
+        const double *a = r->pa[k] + o, *b = r->pb[k] + o, *c = r->qa[k] + o, *e = r->qb[k] + o;
+        haa_v2 pa0 = HAA_LD(a), pb0 = HAA_LD(b), qa0 = HAA_LD(c), qb0 = HAA_LD(e);
+        haa_v2 dp = pa0 - pb0, sp = pa0 + pb0, dq = qa0 - qb0, sq = qa0 + qb0;
+        x1a += dp + dq;
+        x2a += r->fv[k] * (dq - dp);
+        x3a += dp * sp + dq * sq;
+        x4a += r->fwv[k] * (sp + sq) + (pb0 + qb0);
+        pa0 = HAA_LD(a + 2);
+        pb0 = HAA_LD(b + 2);
+        qa0 = HAA_LD(c + 2);
+        qb0 = HAA_LD(e + 2);
+        dp = pa0 - pb0;
+        sp = pa0 + pb0;
+        dq = qa0 - qb0;
+        sq = qa0 + qb0;
+        x1b += dp + dq;
+        x2b += r->fv[k] * (dq - dp);
+        x3b += dp * sp + dq * sq;
+        x4b += r->fwv[k] * (sp + sq) + (pb0 + qb0);
+    }
+    { /* the centre row, di = 0 */
+        haa_v2 zero = {0.0, 0.0};
+        const double *a = r->pa[m] + o, *b = r->pb[m] + o;
+        haa_v2 pa0 = HAA_LD(a), pb0 = HAA_LD(b), pa1 = HAA_LD(a + 2), pb1 = HAA_LD(b + 2);
+        haa_v2 dp = pa0 - pb0, sp = pa0 + pb0;
+        x1a += dp + zero;
+        x3a += dp * sp + zero;
+        x4a += r->fwv[m] * (sp + zero) + (pb0 + zero);
+        dp = pa1 - pb1;
+        sp = pa1 + pb1;
+        x1b += dp + zero;
+        x3b += dp * sp + zero;
+        x4b += r->fwv[m] * (sp + zero) + (pb1 + zero);
+    }
+    d1[0] = x1a[0]; d1[1] = x1a[1]; d1[2] = x1b[0]; d1[3] = x1b[1];
+    d2[0] = x2a[0]; d2[1] = x2a[1]; d2[2] = x2b[0]; d2[3] = x2b[1];
+    d3[0] = x3a[0]; d3[1] = x3a[1]; d3[2] = x3b[0]; d3[3] = x3b[1];
+    d4[0] = x4a[0]; d4[1] = x4a[1]; d4[2] = x4b[0]; d4[3] = x4b[1];
+}
+#else
+static void moment_block(const haa_rows_t *r, uint32_t m, size_t o, double *d1, double *d2, double *d3, double *d4)
+{
+    uint32_t k, t;
+    for (t = 0u; t < HAA_ZB; t++) {
+        d1[t] = d2[t] = d3[t] = d4[t] = 0.0;
+    }
+    for (k = 0u; k <= m; k++) {
+        const double *pa = r->pa[k] + o, *pb = r->pb[k] + o, *qa = r->qa[k] + o, *qb = r->qb[k] + o;
+        double f = r->fk[k], fw = r->fwk[k];
+        for (t = 0u; t < HAA_ZB; t++) {
+            double qat = (k < m) ? qa[t] : 0.0, qbt = (k < m) ? qb[t] : 0.0;
+            double dp = pa[t] - pb[t], sp = pa[t] + pb[t], dq = qat - qbt, sq = qat + qbt;
+            d1[t] += dp + dq;
+            d2[t] += f * (dq - dp);
+            d3[t] += dp * sp + dq * sq;
+            d4[t] += fw * (sp + sq) + (pb[t] + qbt);
+        }
+    }
+}
+#endif
 
 /* z moments of the centres j0..j1 of one centre row, sliding along the row.
  * At j0 they are summed directly; from j - 1 to j each disk row (offset di,
  * half-width w) gains a = z'(j + w) and loses b = z'(j - 1 - w):
  *   Sz  += a - b            Syz += di (a - b)         Szz += a^2 - b^2
  *   Sxz  = Sxz - Sz(j - 1) + w a + (w + 1) b   (x = dj measured from the new centre)
- * The per-row terms of HAA_JB consecutive centres are summed over the disk
- * rows first (independent, packed), then chained along the row. */
+ * The disk rows are taken in symmetric pairs di = -f, +f (same half-width),
+ * then di = 0. The per-row terms of two consecutive centres are summed over
+ * the disk rows first (two independent lanes: one packed register per
+ * moment, no spills), then chained along the row. */
 static void add_rows_fast(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
 {
-    static const double zero4[HAA_JB] = {0.0, 0.0, 0.0, 0.0};
+    haa_rows_t rows_k; /* about 5 KiB of stack at the 64-cell maximum radius */
+    haa_rows_t *r = &rows_k;
     uint32_t m = w->m, k;
     double sz = 0.0, syz = 0.0, sxz = 0.0, szz = 0.0;
     size_t j;
@@ -160,57 +261,25 @@ static void add_rows_fast(hda_haa_work_t *w, const uint32_t *slot, uint32_t span
     w->acc[A_YZ][j0] = syz;
     w->acc[A_ZJ][j0] = sxz;
     w->acc[A_ZZ][j0] = szz;
-    for (j = (size_t)j0 + 1u; j <= (size_t)j1; j += HAA_JB) {
-        /* lanes 0..3 written out so that the sums stay in registers */
-        double d1a = 0.0, d1b = 0.0, d1c = 0.0, d1d = 0.0, d2a = 0.0, d2b = 0.0, d2c = 0.0, d2d = 0.0;
-        double d3a = 0.0, d3b = 0.0, d3c = 0.0, d3d = 0.0, d4a = 0.0, d4b = 0.0, d4c = 0.0, d4d = 0.0;
-        double d1[HAA_JB], d2[HAA_JB], d3[HAA_JB], d4[HAA_JB];
+    for (k = 0u; k <= m; k++) { /* row k: di = -f, row span - 1 - k: di = +f */
+        size_t hw = (size_t)w->half[k];
+        const double *zp = w->zr[slot[k]], *zq = w->zr[slot[span - 1u - k]];
+        r->pa[k] = zp + ((size_t)j0 + 1u + hw);
+        r->pb[k] = zp + ((size_t)j0 - hw);
+        r->qa[k] = zq + ((size_t)j0 + 1u + hw);
+        r->qb[k] = zq + ((size_t)j0 - hw);
+        r->fk[k] = (double)m - (double)k;
+        r->fwk[k] = (double)hw;
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+        r->fv[k][0] = r->fv[k][1] = r->fk[k];
+        r->fwv[k][0] = r->fwv[k][1] = r->fwk[k];
+#endif
+    }
+    for (j = (size_t)j0 + 1u; j <= (size_t)j1; j += HAA_ZB) {
+        double d1[HAA_ZB], d2[HAA_ZB], d3[HAA_ZB], d4[HAA_ZB];
         uint32_t t;
-        /* disk rows in symmetric pairs di = -f, +f (same half-width), then di = 0 */
-        for (k = 0u; k <= m; k++) {
-            size_t hw = (size_t)w->half[k];
-            uint32_t k2 = span - 1u - k;
-            const double *restrict pa = w->zr[slot[k]] + (j + hw);
-            const double *restrict pb = w->zr[slot[k]] + (j - 1u - hw);
-            const double *restrict qa = w->zr[slot[k2]] + (j + hw);
-            const double *restrict qb = w->zr[slot[k2]] + (j - 1u - hw);
-            double f = (double)m - (double)k; /* row k: di = -f, row k2: di = +f */
-            double fw = (double)hw;
-            if (k2 == k) { /* the centre row, di = 0 */
-                qa = zero4;
-                qb = zero4;
-            }
-#define HAA_LANE(t, x1, x2, x3, x4) \
-    do { \
-        double dp = pa[t] - pb[t], sp = pa[t] + pb[t], dq = qa[t] - qb[t], sq = qa[t] + qb[t]; \
-        x1 += dp + dq; \
-        x2 += f * (dq - dp); \
-        x3 += dp * sp + dq * sq; \
-        x4 += fw * (sp + sq) + (pb[t] + qb[t]); \
-    } while (0)
-            HAA_LANE(0, d1a, d2a, d3a, d4a);
-            HAA_LANE(1, d1b, d2b, d3b, d4b);
-            HAA_LANE(2, d1c, d2c, d3c, d4c);
-            HAA_LANE(3, d1d, d2d, d3d, d4d);
-#undef HAA_LANE
-        }
-        d1[0] = d1a;
-        d1[1] = d1b;
-        d1[2] = d1c;
-        d1[3] = d1d;
-        d2[0] = d2a;
-        d2[1] = d2b;
-        d2[2] = d2c;
-        d2[3] = d2d;
-        d3[0] = d3a;
-        d3[1] = d3b;
-        d3[2] = d3c;
-        d3[3] = d3d;
-        d4[0] = d4a;
-        d4[1] = d4b;
-        d4[2] = d4c;
-        d4[3] = d4d;
-        for (t = 0u; t < HAA_JB && j + t <= (size_t)j1; t++) {
+        moment_block(r, m, j - (size_t)j0 - 1u, d1, d2, d3, d4);
+        for (t = 0u; t < HAA_ZB && j + t <= (size_t)j1; t++) {
             sxz = sxz - sz + d4[t];
             sz += d1[t];
             syz += d2[t];
