@@ -224,7 +224,11 @@ FZ_CFLAGS := $(filter-out -Werror,$(WARN)) $(BASEFLAGS) -g -O1 $(FZ_SAN) $(FUZZ_
 
 $(FZ)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(FZ_CFLAGS) -fsanitize=fuzzer-no-link $(DEPFLAGS) -c $< -o $@
+	$(FUZZ_CC) $(FZ_CFLAGS) -fsanitize=fuzzer-no-link $(FZ_COV) $(DEPFLAGS) -c $< -o $@
+
+# No comparison tracing in the numeric core: its float loops would spend most of the time in it.
+$(FZ)/obj/fsw/src/core/%.o $(FZ)/obj/fsw/src/sr/%.o $(FZ)/obj/fsw/src/haa/%.o $(FZ)/obj/fsw/src/hda.o: \
+    FZ_COV := -fno-sanitize-coverage=trace-cmp
 
 $(FZ)/libhda_fuzz.a: $(FUZZ_LIB_SRCS:%.c=$(FZ)/obj/%.o)
 	rm -f $@

@@ -213,6 +213,9 @@ static void rec_frame(fz_t *z)
                 if (noise >= 0xF0u && ((u + v) % 5u) == 0u) {
                     r = 0.0; /* no return */
                 }
+                if (!(r >= 0.0 && r < 65.0)) {
+                    r = 0.0; /* a raw pose far away: no return (the U16 scale ends at 65 m) */
+                }
                 if (fmt == HDA_RANGE_U16) {
                     hda_wr_u16(&w, (uint16_t)(r / scale));
                 } else if (fmt == HDA_RANGE_U32) {

@@ -160,7 +160,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (rc == HDA_OK) {
             hda_wr_init(&w, out2, sizeof out2);
             FZ_CHECK(hda_msg_encode_status(&w, &s) == HDA_OK && w.n == size);
-            FZ_CHECK(hda_msg_decode_status(out2, w.n, &s2) == HDA_OK && memcmp(&s, &s2, sizeof s) == 0);
+            FZ_CHECK(hda_msg_decode_status(out2, w.n, &s2) == HDA_OK);
+            s.reserved = 0u; /* reserved: sent as 0 */
+            FZ_CHECK(memcmp(&s, &s2, sizeof s) == 0);
         }
     }
     free(b);
