@@ -33,6 +33,7 @@ void hda_config_default(hda_config_t *cfg)
     cfg->sr.filter_iters = 6u;
     cfg->sr.filter_gain = 1.0;
     cfg->sr.filter_min_hits = 1u;
+    cfg->sr.res_weight_power = 2.0;
     cfg->reg.enable = 1u;
     cfg->reg.anchor_frames = 1u;
     cfg->reg.min_hits = 2u;

@@ -26,6 +26,14 @@ extern "C" {
 #endif
 #define HDA_PSF_MAX_SIDE (2 * (HDA_PSF_MAX_HALF) + 1)
 
+/** Most separable (rank-one) terms used to apply the PSF. */
+#ifndef HDA_PSF_MAX_RANK
+#define HDA_PSF_MAX_RANK 4
+#endif
+#if (HDA_PSF_MAX_RANK < 1) || (HDA_PSF_MAX_RANK > 8)
+#error "HDA_PSF_MAX_RANK must be in [1, 8]"
+#endif
+
 /* Pixel flags of a frame (the sensor's own knowledge of a pixel). */
 #define HDA_PIX_DEAD 0x01u      /**< non-responsive pixel */
 #define HDA_PIX_NO_RETURN 0x02u /**< no return this frame */
@@ -41,6 +49,7 @@ typedef struct hda_sr_cfg {
     uint32_t filter_iters;     /**< Van Cittert iterations of the inverse filter, 0 = none, <= 64 */
     double filter_gain;        /**< relaxation gain of each iteration, (0, 2) */
     uint32_t filter_min_hits;  /**< cells with fewer hits are not filtered (kept as back-projected) */
+    double res_weight_power;   /**< frame weight (A0 / A)^p, A the pixel footprint area: sharper frames count more, [0, 4] */
 } hda_sr_cfg_t;
 
 /** Samples of the beam profile and of its 1-D correlation tables. */
@@ -52,12 +61,17 @@ typedef struct hda_sr {
     float acorr_lut[HDA_SR_LUT_N]; /**< 1-D cross-correlation of measurement and back-projection kernels */
     float lut_half;                /**< half-extent of both tables, pixels */
     float w[HDA_DEM_MAX_CELLS];         /**< sum of back-projection weights */
-    double wz[HDA_DEM_MAX_CELLS];       /**< sum of weight * elevation */
-    double wzz[HDA_DEM_MAX_CELLS];      /**< sum of weight * elevation^2 */
+    float wz[HDA_DEM_MAX_CELLS];        /**< sum of weight * elevation (L frame: |z| stays small) */
+    float wzz[HDA_DEM_MAX_CELLS];       /**< sum of weight * elevation^2 */
     uint16_t hits[HDA_DEM_MAX_CELLS];   /**< confidence: accepted hits (saturating) */
     float dem_raw[HDA_DEM_MAX_CELLS];   /**< back-projected DEM before the inverse filter */
     float dem[HDA_DEM_MAX_CELLS];       /**< DEM after the inverse filter (NaN = no data) */
-    float scratch[3][HDA_DEM_MAX_CELLS]; /**< inverse-filter work arrays */
+    float scratch[4][HDA_DEM_MAX_CELLS]; /**< inverse-filter work arrays */
+    float psf_u[HDA_PSF_MAX_RANK][HDA_PSF_MAX_SIDE]; /**< separable factors of the PSF: */
+    float psf_v[HDA_PSF_MAX_RANK][HDA_PSF_MAX_SIDE]; /**< psf ~ sum_k s_k u_k v_k^T */
+    float psf_s[HDA_PSF_MAX_RANK];
+    uint32_t psf_rank;                  /**< number of separable terms used */
+    double psf_rank_residual;           /**< relative Frobenius residual of the separable form */
     double psf_acc[HDA_PSF_MAX_SIDE * HDA_PSF_MAX_SIDE]; /**< accumulated PSF (unnormalised) */
     float psf[HDA_PSF_MAX_SIDE * HDA_PSF_MAX_SIDE];      /**< estimated PSF, sums to 1 */
     uint32_t psf_half;                  /**< half-width of psf in cells */

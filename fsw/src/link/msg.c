@@ -63,6 +63,7 @@ int hda_msg_encode_config(hda_wr_t *w, const hda_config_t *c)
     hda_wr_u32(w, c->sr.filter_iters);
     hda_wr_f64(w, c->sr.filter_gain);
     hda_wr_u32(w, c->sr.filter_min_hits);
+    hda_wr_f64(w, c->sr.res_weight_power);
     hda_wr_u32(w, c->reg.enable);
     hda_wr_u32(w, c->reg.anchor_frames);
     hda_wr_u32(w, c->reg.min_hits);
@@ -111,6 +112,7 @@ int hda_msg_decode_config(const uint8_t *b, size_t n, hda_config_t *c)
     c->sr.filter_iters = hda_rd_u32(&r);
     c->sr.filter_gain = hda_rd_f64(&r);
     c->sr.filter_min_hits = hda_rd_u32(&r);
+    c->sr.res_weight_power = hda_rd_f64(&r);
     c->reg.enable = hda_rd_u32(&r);
     c->reg.anchor_frames = hda_rd_u32(&r);
     c->reg.min_hits = hda_rd_u32(&r);

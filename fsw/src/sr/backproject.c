@@ -45,6 +45,9 @@ int hda_sr_check_cfg(const hda_sr_cfg_t *cfg)
     if (cfg->filter_min_hits < 1u || cfg->filter_min_hits > 60000u) {
         return HDA_ERR_SR_PARAM;
     }
+    if (!isfinite(cfg->res_weight_power) || cfg->res_weight_power < 0.0 || cfg->res_weight_power > 4.0) {
+        return HDA_ERR_SR_PARAM;
+    }
     return HDA_OK;
 }
 
@@ -108,7 +111,7 @@ float hda_sr_cell_mean(const hda_sr_t *sr, uint32_t k)
     if (!(sr->w[k] > 0.0f)) {
         return NAN;
     }
-    return (float)(sr->wz[k] / (double)sr->w[k]);
+    return (float)((double)sr->wz[k] / (double)sr->w[k]);
 }
 
 /* Linearised footprint of one pixel: ground offsets per unit a and b. */
@@ -168,8 +171,8 @@ static int is_outlier(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, uint32_t k, d
     if (sr->hits[k] < cfg->outlier_min_hits || !(w > 0.0)) {
         return 0;
     }
-    mean = sr->wz[k] / w;
-    var = sr->wzz[k] / w - mean * mean;
+    mean = (double)sr->wz[k] / w;
+    var = (double)sr->wzz[k] / w - mean * mean;
     if (var < 0.0) {
         var = 0.0;
     }
@@ -224,19 +227,107 @@ static void psf_accumulate(hda_sr_t *sr, const hda_grid_t *g, const footprint_t 
     sr->psf_frames_weight += wgt;
 }
 
+/*
+ * Accumulate one pixel into every cell whose centre lies in its footprint
+ * square |a|, |b| <= scale/2, (a, b) the pixel coordinates of the cell
+ * centre relative to the pixel centre. Over the footprint's bounding box
+ * (a, b) is affine in the cell indices (i, j), so the Gaussian beam weight
+ * exp(-(a^2 + b^2) / (2 sigma^2)) = exp(-Q(i, j)), Q quadratic, follows an
+ * exact product recurrence along rows and columns: a handful of exp() per
+ * pixel, multiplications per cell. Returns the number of cells hit.
+ */
+static uint32_t splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, const footprint_t *fp,
+                      double inv2s2, float w_frame)
+{
+    const float hb = (float)(0.5 * cfg->footprint_scale) * 1.000001f;
+    const float minw = (float)cfg->min_weight;
+    const float z = (float)fp->pz, zz = (float)(fp->pz * fp->pz);
+    /* (a, b) increments per column (j) and per row (i) */
+    const double daj = fp->m[0][0] * g->cell, dbj = fp->m[1][0] * g->cell;
+    const double dai = fp->m[0][1] * g->cell, dbi = fp->m[1][1] * g->cell;
+    const double Sj = (daj * daj + dbj * dbj) * inv2s2; /* Q(j+1) - Q(j) = 2 (a daj + b dbj) inv2s2 + Sj */
+    const double Si = (dai * dai + dbi * dbi) * inv2s2;
+    const double Sij = 2.0 * (daj * dai + dbj * dbi) * inv2s2;
+    const float qj = (float)exp(-2.0 * Sj);
+    const float qi = (float)exp(-2.0 * Si);
+    const float cij = (float)exp(-Sij); /* change of the column ratio per row */
+    int32_t i0, i1, j0, j1, i, j;
+    double a0, b0;
+    float w_row, r_row, rc_row, a_row, b_row;
+    uint32_t added = 0u;
+
+    i0 = (int32_t)ceil((fp->py - fp->ext_y - g->y0) / g->cell - 0.5);
+    i1 = (int32_t)floor((fp->py + fp->ext_y - g->y0) / g->cell - 0.5);
+    j0 = (int32_t)ceil((fp->px - fp->ext_x - g->x0) / g->cell - 0.5);
+    j1 = (int32_t)floor((fp->px + fp->ext_x - g->x0) / g->cell - 0.5);
+    if (i0 < 0) {
+        i0 = 0;
+    }
+    if (j0 < 0) {
+        j0 = 0;
+    }
+    if (i1 > (int32_t)g->rows - 1) {
+        i1 = (int32_t)g->rows - 1;
+    }
+    if (j1 > (int32_t)g->cols - 1) {
+        j1 = (int32_t)g->cols - 1;
+    }
+    if (i0 > i1 || j0 > j1) {
+        return 0u;
+    }
+    {
+        const double dx0 = g->x0 + ((double)j0 + 0.5) * g->cell - fp->px;
+        const double dy0 = g->y0 + ((double)i0 + 0.5) * g->cell - fp->py;
+        a0 = fp->m[0][0] * dx0 + fp->m[0][1] * dy0;
+        b0 = fp->m[1][0] * dx0 + fp->m[1][1] * dy0;
+    }
+    /* at (i0, j0): weight, its ratio to the next column, and to the next row */
+    w_row = (float)exp(-(a0 * a0 + b0 * b0) * inv2s2);
+    rc_row = (float)exp(-2.0 * (a0 * daj + b0 * dbj) * inv2s2 - Sj);
+    r_row = (float)exp(-2.0 * (a0 * dai + b0 * dbi) * inv2s2 - Si);
+    a_row = (float)a0;
+    b_row = (float)b0;
+    for (i = i0; i <= i1; i++) {
+        const size_t row = (size_t)i * g->cols;
+        float *pw = &sr->w[row], *pwz = &sr->wz[row], *pwzz = &sr->wzz[row];
+        uint16_t *ph = &sr->hits[row];
+        float wj = w_row, rj = rc_row, a = a_row, b = b_row;
+        for (j = j0; j <= j1; j++) {
+            if (fabsf(a) <= hb && fabsf(b) <= hb && wj >= minw) {
+                const float wgt = wj * w_frame;
+                pw[j] += wgt;
+                pwz[j] += wgt * z;
+                pwzz[j] += wgt * zz;
+                ph[j] = (uint16_t)(ph[j] + (ph[j] < UINT16_MAX ? 1u : 0u));
+                added++;
+            }
+            wj *= rj;
+            rj *= qj;
+            a += (float)daj;
+            b += (float)dbj;
+        }
+        /* next row: w(i+1, j0) = w(i, j0) r_row; the row ratio and column ratio evolve */
+        w_row *= r_row;
+        r_row *= qi;
+        rc_row *= cij;
+        a_row += (float)dai;
+        b_row += (float)dbi;
+    }
+    return added;
+}
+
 int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
                        const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
                        hda_frame_result_t *res)
 {
     const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows;
     const hda_mat3_t R = hda_q_to_m3(pose->q);
-    const float minw = (float)cfg->min_weight;
-    const float lh = sr->lut_half;
-    const float lut_scale = (float)(HDA_SR_LUT_N - 1) / (2.0f * lh);
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
+    const double cell2 = g->cell * g->cell;
+    const double inv2s2 = 1.0 / (2.0 * sensor->cfg.beam_sigma_px * sensor->cfg.beam_sigma_px);
     footprint_t fp, fp_central;
-    double best_d2 = 1.0e300;
+    double best_d2 = 1.0e300, w_frame = -1.0;
     uint32_t u, v;
 
     if (sr == NULL || sensor == NULL || g == NULL || cfg == NULL || frame == NULL || pose == NULL ||
@@ -248,7 +339,6 @@ int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_
         for (u = 0; u < cols; u++) {
             const uint32_t k = v * cols + u;
             const double r = (double)frame->range[k];
-            int32_t i0, i1, j0, j1, i, j;
             uint32_t kc_i, kc_j;
             double d2;
             if (frame->flags != NULL && (frame->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
@@ -277,56 +367,13 @@ int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_
                 res->px_outlier++;
                 continue;
             }
-            /* cell index range covered by the footprint's bounding box */
-            j0 = (int32_t)ceil((fp.px - fp.ext_x - g->x0) / g->cell - 0.5);
-            j1 = (int32_t)floor((fp.px + fp.ext_x - g->x0) / g->cell - 0.5);
-            i0 = (int32_t)ceil((fp.py - fp.ext_y - g->y0) / g->cell - 0.5);
-            i1 = (int32_t)floor((fp.py + fp.ext_y - g->y0) / g->cell - 0.5);
-            if (j0 < 0) {
-                j0 = 0;
-            }
-            if (i0 < 0) {
-                i0 = 0;
-            }
-            if (j1 > (int32_t)g->cols - 1) {
-                j1 = (int32_t)g->cols - 1;
-            }
-            if (i1 > (int32_t)g->rows - 1) {
-                i1 = (int32_t)g->rows - 1;
+            if (w_frame < 0.0) {
+                /* frame weight from the first used pixel's footprint area, in cells */
+                double area = 1.0 / (cell2 * fabs(fp.m[0][0] * fp.m[1][1] - fp.m[0][1] * fp.m[1][0]));
+                w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
             }
             {
-                const float m00 = (float)fp.m[0][0], m01 = (float)fp.m[0][1];
-                const float m10 = (float)fp.m[1][0], m11 = (float)fp.m[1][1];
-                const double z = fp.pz, zz = fp.pz * fp.pz;
-                uint32_t added = 0u;
-                for (i = i0; i <= i1; i++) {
-                    const float dy = (float)(g->y0 + ((double)i + 0.5) * g->cell - fp.py);
-                    const size_t row = (size_t)i * g->cols;
-                    for (j = j0; j <= j1; j++) {
-                        const float dx = (float)(g->x0 + ((double)j + 0.5) * g->cell - fp.px);
-                        const float a = m00 * dx + m01 * dy;
-                        const float b = m10 * dx + m11 * dy;
-                        const float xa = (a + lh) * lut_scale, xb = (b + lh) * lut_scale;
-                        float wgt;
-                        size_t c;
-                        if (!(xa >= 0.0f) || !(xb >= 0.0f) || xa > (float)(HDA_SR_LUT_N - 1) ||
-                            xb > (float)(HDA_SR_LUT_N - 1)) {
-                            continue;
-                        }
-                        wgt = sr->beam_lut[(int)(xa + 0.5f)] * sr->beam_lut[(int)(xb + 0.5f)];
-                        if (wgt < minw) {
-                            continue;
-                        }
-                        c = row + (size_t)j;
-                        sr->w[c] += wgt;
-                        sr->wz[c] += (double)wgt * z;
-                        sr->wzz[c] += (double)wgt * zz;
-                        if (sr->hits[c] < UINT16_MAX) {
-                            sr->hits[c]++;
-                        }
-                        added++;
-                    }
-                }
+                const uint32_t added = splat(sr, g, cfg, &fp, inv2s2, (float)w_frame);
                 if (added == 0u) {
                     res->px_off_dem++;
                     continue;
@@ -345,6 +392,6 @@ int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_
     if (res->px_used == 0u) {
         return HDA_ERR_NO_DATA;
     }
-    psf_accumulate(sr, g, &fp_central, (double)res->px_used);
+    psf_accumulate(sr, g, &fp_central, w_frame * (double)res->cells_hit);
     return HDA_OK;
 }

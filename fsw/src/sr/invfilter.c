@@ -62,27 +62,135 @@ static void psf_finalise(hda_sr_t *sr)
     sr->psf_half = (uint32_t)half;
 }
 
-/* out(c) = sum_k psf(k) in(c+k) over the grid (cells outside contribute 0). */
-static void convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out)
+/* Power iterations per singular triplet, and the residual that ends the expansion. */
+#define HDA_PSF_POWER_ITERS 60
+#define HDA_PSF_RANK_TOL 0.01
+
+/*
+ * Separable expansion of the PSF, psf ~ sum_k s_k u_k v_k^T (truncated SVD by
+ * power iteration with deflation, bounded), so that convolving costs
+ * 2 (2h + 1) multiply-adds per cell and term instead of (2h + 1)^2.
+ */
+static void psf_separate(hda_sr_t *sr)
 {
-    const int h = (int)sr->psf_half, side = HDA_PSF_MAX_SIDE, H = HDA_PSF_MAX_HALF;
-    const int rows = (int)g->rows, cols = (int)g->cols;
-    int i, j, di, dj;
-    for (i = 0; i < rows; i++) {
-        const int di0 = (i - h < 0) ? -i : -h;
-        const int di1 = (i + h > rows - 1) ? rows - 1 - i : h;
-        for (j = 0; j < cols; j++) {
-            const int dj0 = (j - h < 0) ? -j : -h;
-            const int dj1 = (j + h > cols - 1) ? cols - 1 - j : h;
-            double acc = 0.0;
-            for (di = di0; di <= di1; di++) {
-                const float *prow = &sr->psf[(di + H) * side + H];
-                const float *zrow = &in[(size_t)(i + di) * (size_t)cols + (size_t)j];
-                for (dj = dj0; dj <= dj1; dj++) {
-                    acc += (double)prow[dj] * (double)zrow[dj];
+    const int h = (int)sr->psf_half, n = 2 * h + 1, side = HDA_PSF_MAX_SIDE, H = HDA_PSF_MAX_HALF;
+    double R[HDA_PSF_MAX_SIDE][HDA_PSF_MAX_SIDE];
+    double total = 0.0, resid = 0.0;
+    int a, b, k, it;
+    for (a = 0; a < n; a++) {
+        for (b = 0; b < n; b++) {
+            R[a][b] = (double)sr->psf[(a - h + H) * side + (b - h + H)];
+            total += R[a][b] * R[a][b];
+        }
+    }
+    sr->psf_rank = 0u;
+    resid = total;
+    for (k = 0; k < HDA_PSF_MAX_RANK && resid > HDA_PSF_RANK_TOL * HDA_PSF_RANK_TOL * total; k++) {
+        double v[HDA_PSF_MAX_SIDE], u[HDA_PSF_MAX_SIDE], nv, sigma = 0.0;
+        for (b = 0; b < n; b++) {
+            v[b] = 1.0 / (1.0 + (double)((b - h) * (b - h))); /* smooth start, not orthogonal to a PSF */
+        }
+        for (it = 0; it < HDA_PSF_POWER_ITERS; it++) {
+            /* u = R v, v = R^T u, normalise */
+            for (a = 0; a < n; a++) {
+                double sum = 0.0;
+                for (b = 0; b < n; b++) {
+                    sum += R[a][b] * v[b];
+                }
+                u[a] = sum;
+            }
+            nv = 0.0;
+            for (b = 0; b < n; b++) {
+                double sum = 0.0;
+                for (a = 0; a < n; a++) {
+                    sum += R[a][b] * u[a];
+                }
+                v[b] = sum;
+                nv += sum * sum;
+            }
+            nv = sqrt(nv);
+            if (!(nv > 0.0)) {
+                break;
+            }
+            for (b = 0; b < n; b++) {
+                v[b] /= nv;
+            }
+        }
+        for (a = 0; a < n; a++) {
+            double sum = 0.0;
+            for (b = 0; b < n; b++) {
+                sum += R[a][b] * v[b];
+            }
+            u[a] = sum;
+            sigma += sum * sum;
+        }
+        sigma = sqrt(sigma);
+        if (!(sigma > 0.0)) {
+            break;
+        }
+        resid = 0.0;
+        for (a = 0; a < n; a++) {
+            u[a] /= sigma;
+            for (b = 0; b < n; b++) {
+                R[a][b] -= sigma * u[a] * v[b];
+                resid += R[a][b] * R[a][b];
+            }
+        }
+        for (a = 0; a < n; a++) {
+            sr->psf_u[k][a] = (float)u[a];
+            sr->psf_v[k][a] = (float)v[a];
+        }
+        sr->psf_s[k] = (float)sigma;
+        sr->psf_rank = (uint32_t)k + 1u;
+    }
+    sr->psf_rank_residual = (total > 0.0) ? sqrt(resid / total) : 0.0;
+}
+
+/*
+ * out = (sum_k s_k u_k v_k^T) * in over the grid, cells outside contributing
+ * 0: per term a vertical pass with u_k into tmp, then a horizontal pass with
+ * v_k accumulated into out.
+ */
+static void convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *tmp, float *out)
+{
+    const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols;
+    const size_t n = (size_t)g->rows * g->cols;
+    uint32_t k;
+    int i, j, d;
+    size_t c;
+    for (c = 0; c < n; c++) {
+        out[c] = 0.0f;
+    }
+    for (k = 0; k < sr->psf_rank; k++) {
+        const float *u = &sr->psf_u[k][h], *v = &sr->psf_v[k][h]; /* index -h..h */
+        const double s = (double)sr->psf_s[k];
+        for (i = 0; i < rows; i++) {
+            const int d0 = (i - h < 0) ? -i : -h;
+            const int d1 = (i + h > rows - 1) ? rows - 1 - i : h;
+            float *trow = &tmp[(size_t)i * (size_t)cols];
+            for (j = 0; j < cols; j++) {
+                trow[j] = 0.0f;
+            }
+            for (d = d0; d <= d1; d++) {
+                const float wu = u[d];
+                const float *irow = &in[(size_t)(i + d) * (size_t)cols];
+                for (j = 0; j < cols; j++) {
+                    trow[j] += wu * irow[j];
                 }
             }
-            out[(size_t)i * (size_t)cols + (size_t)j] = (float)acc;
+        }
+        for (i = 0; i < rows; i++) {
+            const float *trow = &tmp[(size_t)i * (size_t)cols];
+            float *orow = &out[(size_t)i * (size_t)cols];
+            for (j = 0; j < cols; j++) {
+                const int d0 = (j - h < 0) ? -j : -h;
+                const int d1 = (j + h > cols - 1) ? cols - 1 - j : h;
+                double acc = 0.0;
+                for (d = d0; d <= d1; d++) {
+                    acc += (double)v[d] * (double)trow[j + d];
+                }
+                orow[j] += (float)(s * acc);
+            }
         }
     }
 }
@@ -96,7 +204,8 @@ static int filter_cell(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, size_t k)
  * Increment form, for accuracy in float: with e_n = z_n - d,
  *     e_{n+1} = e_n + beta (r_0 - H e_n),  r_0 = d - H d,  e_0 = 0,
  * so the iterations work on centimetre-sized values, not on elevations.
- * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = r_0.
+ * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = r_0,
+ * scratch[3] = the separable convolution's intermediate.
  */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
 {
@@ -105,6 +214,7 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
     float *inv_den = sr->scratch[1];
     float *he = sr->scratch[2];
     float *r0 = sr->dem;
+    float *tmp = sr->scratch[3];
     const float beta = (float)cfg->filter_gain;
     size_t k;
     uint32_t it;
@@ -112,11 +222,11 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
     for (k = 0; k < n; k++) {
         e[k] = filter_cell(sr, cfg, k) ? 1.0f : 0.0f;
     }
-    convolve(sr, g, e, inv_den); /* H m */
+    convolve(sr, g, e, tmp, inv_den); /* H m */
     for (k = 0; k < n; k++) {
         e[k] = filter_cell(sr, cfg, k) ? sr->dem_raw[k] : 0.0f;
     }
-    convolve(sr, g, e, he); /* H (m d) */
+    convolve(sr, g, e, tmp, he); /* H (m d) */
     for (k = 0; k < n; k++) {
         int ok = filter_cell(sr, cfg, k) && inv_den[k] > 0.0f;
         inv_den[k] = ok ? 1.0f / inv_den[k] : 0.0f;
@@ -124,7 +234,7 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
         e[k] = 0.0f;
     }
     for (it = 0u; it < cfg->filter_iters; it++) {
-        convolve(sr, g, e, he); /* e is 0 outside the mask */
+        convolve(sr, g, e, tmp, he); /* e is 0 outside the mask */
         for (k = 0; k < n; k++) {
             e[k] = (inv_den[k] > 0.0f) ? e[k] + beta * (r0[k] - he[k] * inv_den[k]) : 0.0f;
         }
@@ -144,7 +254,7 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
     }
     for (k = 0; k < n; k++) {
         if (sr->w[k] > 0.0f && sr->hits[k] > 0u) {
-            sr->dem_raw[k] = (float)(sr->wz[k] / (double)sr->w[k]);
+            sr->dem_raw[k] = (float)((double)sr->wz[k] / (double)sr->w[k]);
             n_data++;
         } else {
             sr->dem_raw[k] = NAN;
@@ -154,7 +264,8 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
         return HDA_ERR_DEM_EMPTY;
     }
     psf_finalise(sr);
-    if (cfg->filter_iters == 0u || sr->psf_half == 0u) {
+    psf_separate(sr);
+    if (cfg->filter_iters == 0u || sr->psf_half == 0u || sr->psf_rank == 0u) {
         memcpy(sr->dem, sr->dem_raw, n * sizeof sr->dem[0]);
         return HDA_OK;
     }

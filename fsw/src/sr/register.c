@@ -70,7 +70,7 @@ static int live_cell(const hda_sr_t *sr, const hda_grid_t *g, uint32_t min_hits,
     if (sr->hits[k] < min_hits || !(sr->w[k] > 0.0f)) {
         return 0;
     }
-    *z = sr->wz[k] / (double)sr->w[k];
+    *z = (double)sr->wz[k] / (double)sr->w[k];
     return 1;
 }
 
