@@ -85,6 +85,21 @@ static double run(uint32_t step, hda_haa_result_t *res)
     return best;
 }
 
+/* Separate functions so that callgrind (scripts/bench-instr.sh) counts each step. */
+#if defined(__GNUC__)
+#define BENCH_NOINLINE __attribute__((noinline))
+#else
+#define BENCH_NOINLINE
+#endif
+BENCH_NOINLINE static double run_step1(hda_haa_result_t *res)
+{
+    return run(1u, res);
+}
+BENCH_NOINLINE static double run_step4(hda_haa_result_t *res)
+{
+    return run(4u, res);
+}
+
 int main(int argc, char **argv)
 {
     hda_haa_result_t res;
@@ -94,10 +109,10 @@ int main(int argc, char **argv)
         runs = 1;
     }
     terrain();
-    t1 = run(1u, &res);
+    t1 = run_step1(&res);
     fprintf(stderr, "step1: evaluated %u safe %u candidates %u sites %u rock %u hole %u slope %u\n", res.n_evaluated,
             res.n_safe, res.n_candidates, res.n_sites, res.n_rock, res.n_hole, res.n_slope);
-    t4 = run(4u, &res);
+    t4 = run_step4(&res);
     fprintf(stderr, "step4: evaluated %u safe %u candidates %u sites %u\n", res.n_evaluated, res.n_safe,
             res.n_candidates, res.n_sites);
     if (t1 < 0.0 || t4 < 0.0) {

@@ -115,7 +115,8 @@ typedef struct hda_haa_work {
     uint8_t flag[HDA_DEM_MAX_CELLS];     /**< HAA-internal node flags */
     /* distance transform row envelope, ranking */
     int32_t env_s[HDA_DEM_MAX_COLS], env_t[HDA_DEM_MAX_COLS];
-    int32_t dist2[HDA_DEM_MAX_COLS];
+    int32_t dist2[HDA_DEM_MAX_COLS];     /**< coverage reach of a lattice row */
+    int32_t cover_hw[HDA_DEM_MAX_ROWS + 1]; /**< coverage half-width per column distance */
     double row_best[HDA_DEM_MAX_ROWS];
     int32_t row_best_j[HDA_DEM_MAX_ROWS];
 } hda_haa_work_t;

@@ -3,12 +3,16 @@
  * A footprint centred on node c holds a hazard cell (ROCK | HOLE | LOWCONF)
  * exactly when the squared Euclidean distance, in cells, from c to the nearest
  * hazard cell is <= t2 (t2 = largest integer k with k s^2 <= r^2 + 1e-9; with a
- * margin, r + margin): the footprint offsets are {di^2 + dj^2 <= t2}. The exact
- * distance transform (Meijster, Roerdink and Hesselink 2000) costs O(1) per
- * cell whatever the radius: a column pass (distance in rows to the nearest
- * hazard, down then up) and, per lattice row, the lower envelope of the
- * parabolas (j - u)^2 + g(u)^2. Hazards outside the grid do not exist, so a
- * margin footprint is clipped to the grid.
+ * margin, r + margin): the footprint offsets are {di^2 + dj^2 <= t2}. O(1) per
+ * cell whatever the radius: a column pass (g = distance in rows to the nearest
+ * hazard, down then up) and, per lattice row, min_u (j - u)^2 + g(u)^2 <= t2
+ * decided without the distances themselves: column u covers the nodes
+ * |j - u| <= hw(g(u)) = floor(sqrt(t2 - g^2)) (a table), so a left-to-right
+ * running max of u + hw and a right-to-left running min of u - hw decide every
+ * node of the row (the first pass of an exact Euclidean distance transform,
+ * Meijster et al. 2000, followed by a threshold instead of the envelope).
+ * Hazards outside the grid do not exist, so a margin footprint is clipped to
+ * the grid.
  *
  * Integer ranges: g <= rows + cols <= 16384, so every value below fits int32. */
 #include <string.h>
@@ -17,59 +21,12 @@
 
 #define HAZ_BITS (HDA_CLASS_ROCK | HDA_CLASS_HOLE | HDA_CLASS_LOWCONF)
 
-static int32_t floor_div(int32_t a, int32_t b) /* b > 0 */
+uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
+                   uint8_t *safe_map)
 {
-    int32_t q = a / b;
-    if ((a % b != 0) && (a < 0)) {
-        q--;
-    }
-    return q;
-}
-
-/* Squared distance transform of one row from the column distances gc. */
-static void row_edt(hda_haa_work_t *w, const uint16_t *gc, int32_t n, int32_t *out)
-{
-    int32_t *s = w->env_s, *t = w->env_t;
-    int32_t q = 0, u;
-    s[0] = 0;
-    t[0] = 0;
-    for (u = 1; u < n; u++) {
-        int32_t gu = (int32_t)gc[u];
-        int32_t gu2 = gu * gu;
-        for (; q >= 0; q--) { /* pop the parabolas that u hides at t[q] */
-            int32_t gs = (int32_t)gc[s[q]];
-            int32_t a = t[q] - s[q], b = t[q] - u;
-            if (a * a + gs * gs <= b * b + gu2) {
-                break;
-            }
-        }
-        if (q < 0) {
-            q = 0;
-            s[0] = u;
-        } else {
-            int32_t si = s[q];
-            int32_t gs = (int32_t)gc[si];
-            int32_t sep = floor_div(u * u - si * si + gu2 - gs * gs, 2 * (u - si));
-            int32_t wv = 1 + sep;
-            if (wv < n) {
-                q++;
-                s[q] = u;
-                t[q] = wv;
-            }
-        }
-    }
-    for (u = n - 1; u >= 0; u--) {
-        int32_t d = u - s[q], gs = (int32_t)gc[s[q]];
-        out[u] = d * d + gs * gs;
-        if (u == t[q]) {
-            q--;
-        }
-    }
-}
-
-void haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
-               uint8_t *safe_map)
-{
+    int32_t *hwt = w->cover_hw;
+    int32_t gmax;
+    uint32_t n_safe = 0u;
     uint32_t rows = g->rows, cols = g->cols, m = w->m, step = p->step;
     uint32_t i, j;
     size_t n = (size_t)rows * cols;
@@ -103,10 +60,40 @@ void haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p
             }
         }
     }
-    /* lattice rows: envelope, then the safe test */
+    /* half-widths of the coverage disk: a hazard at column distance g covers
+     * the columns u - hwt[g] .. u + hwt[g] of the row, hwt[g] the largest h with
+     * h^2 + g^2 <= t2; g > gmax covers nothing (hwt = -(cols + 1)) */
+    {
+        int64_t h = 0, t2l = (int64_t)t2;
+        int32_t gd;
+        gmax = -1;
+        while (h * h <= t2l && h <= (int64_t)rows + (int64_t)cols) { /* h = isqrt(t2) + 1, bounded */
+            h++;
+        }
+        h--;
+        for (gd = 0; gd < (int32_t)rows; gd++) {
+            int64_t g2 = (int64_t)gd * (int64_t)gd;
+            if (g2 > t2l) {
+                break;
+            }
+            while (h > 0 && h * h > t2l - g2) { /* h only decreases: O(rows) in all */
+                h--;
+            }
+            hwt[gd] = (int32_t)h;
+            gmax = gd;
+        }
+        hwt[gmax + 1] = -(int32_t)cols - 1;
+    }
+    /* lattice rows: a node is covered when some column u of its row has
+     * |j - u| <= hwt[g(u)]: running max of u + hwt (left to right) and min
+     * of u - hwt (right to left); exactly the squared Euclidean distance test
+     * min_u (j - u)^2 + g(u)^2 <= t2 */
     for (i = m; i + m < rows; i += step) {
         const uint8_t *fl = w->flag + (size_t)i * cols;
+        const uint16_t *gr = dc + (size_t)i * cols;
         uint8_t *sr = safe_map + (size_t)i * cols;
+        int32_t *reach = w->dist2;
+        int32_t hi = -(int32_t)cols - 2, lo = 2 * (int32_t)cols + 2, u;
         int any = 0;
         for (j = m; j + m < cols; j += step) {
             if ((fl[j] & HAA_F_FLAT) != 0u) {
@@ -114,12 +101,33 @@ void haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p
                 break;
             }
         }
-        if (any) {
-            row_edt(w, dc + (size_t)i * cols, (int32_t)cols, w->dist2);
+        if (!any) {
+            for (j = m; j + m < cols; j += step) {
+                sr[j] = (uint8_t)HDA_SAFE_NO;
+            }
+            continue;
+        }
+        for (u = 0; u < (int32_t)cols; u++) {
+            int32_t gi = (int32_t)gr[u];
+            int32_t e;
+            gi = (gi > gmax) ? gmax + 1 : gi;
+            e = u + hwt[gi];
+            hi = (e > hi) ? e : hi;
+            reach[u] = hi;
+        }
+        for (u = (int32_t)cols - 1; u >= 0; u--) {
+            int32_t gi = (int32_t)gr[u];
+            int32_t e;
+            gi = (gi > gmax) ? gmax + 1 : gi;
+            e = u - hwt[gi];
+            lo = (e < lo) ? e : lo;
+            reach[u] = (reach[u] >= u || lo <= u) ? 1 : 0;
         }
         for (j = m; j + m < cols; j += step) {
-            int ok = any && ((fl[j] & HAA_F_FLAT) != 0u) && (w->dist2[j] > t2);
+            int ok = ((fl[j] & HAA_F_FLAT) != 0u) && (reach[j] == 0);
             sr[j] = ok ? (uint8_t)HDA_SAFE_YES : (uint8_t)HDA_SAFE_NO;
+            n_safe += ok ? 1u : 0u;
         }
     }
+    return n_safe;
 }

@@ -137,7 +137,7 @@ int hda_haa_check_params(const hda_haa_params_t *p, const hda_grid_t *g)
 int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
                 const hda_haa_params_t *p, uint8_t *class_map, uint8_t *safe_map, hda_haa_result_t *res)
 {
-    uint32_t i, j, k;
+    uint32_t k;
     size_t n, idx;
     double ax = 0.0, ay = 0.0, sxx = 0.0, syy = 0.0;
     int st;
@@ -172,25 +172,33 @@ int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const 
         return st;
     }
     /* step 4 */
-    haa_cover(w, g, p, class_map, safe_map);
+    res->n_safe = haa_cover(w, g, p, class_map, safe_map);
     /* step 5 */
     haa_rank(w, g, hits, p, safe_map, ax, ay, res);
-    /* counts */
+    /* counts: histogram of the class values (< 32), two tables alternating */
     n = (size_t)g->rows * g->cols;
-    for (idx = 0u; idx < n; idx++) {
-        uint8_t c = class_map[idx];
-        res->n_rock += (c & HDA_CLASS_ROCK) ? 1u : 0u;
-        res->n_hole += (c & HDA_CLASS_HOLE) ? 1u : 0u;
-        res->n_slope += (c & HDA_CLASS_SLOPE) ? 1u : 0u;
-        res->n_lowconf += (c & HDA_CLASS_LOWCONF) ? 1u : 0u;
-        res->n_outside += (c & HDA_CLASS_OUTSIDE) ? 1u : 0u;
-    }
-    for (i = w->m; i + w->m < g->rows; i += p->step) {
-        for (j = w->m; j + w->m < g->cols; j += p->step) {
-            res->n_evaluated++;
-            res->n_safe += (safe_map[(size_t)i * g->cols + j] == HDA_SAFE_YES) ? 1u : 0u;
+    {
+        uint32_t hist[2][32];
+        uint32_t c;
+        memset(hist, 0, sizeof hist);
+        for (idx = 0u; idx + 1u < n; idx += 2u) {
+            hist[0][class_map[idx] & 31u]++;
+            hist[1][class_map[idx + 1u] & 31u]++;
+        }
+        if (idx < n) {
+            hist[0][class_map[idx] & 31u]++;
+        }
+        for (c = 0u; c < 32u; c++) {
+            uint32_t h = hist[0][c] + hist[1][c];
+            res->n_rock += (c & HDA_CLASS_ROCK) ? h : 0u;
+            res->n_hole += (c & HDA_CLASS_HOLE) ? h : 0u;
+            res->n_slope += (c & HDA_CLASS_SLOPE) ? h : 0u;
+            res->n_lowconf += (c & HDA_CLASS_LOWCONF) ? h : 0u;
+            res->n_outside += (c & HDA_CLASS_OUTSIDE) ? h : 0u;
         }
     }
+    /* lattice nodes: ceil((rows - 2m) / step) x ceil((cols - 2m) / step) */
+    res->n_evaluated = ((g->rows - 2u * w->m + p->step - 1u) / p->step) * ((g->cols - 2u * w->m + p->step - 1u) / p->step);
     return HDA_OK;
 }
 

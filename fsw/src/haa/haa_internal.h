@@ -46,9 +46,9 @@ uint32_t haa_t2(double radius, double cell);
 int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
                const hda_haa_params_t *p, uint8_t *class_map);
 
-/** Step 4: the safe-centre map (hazard coverage of the step lattice). */
-void haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
-               uint8_t *safe_map);
+/** Step 4: the safe-centre map (hazard coverage of the step lattice); returns the safe count. */
+uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
+                   uint8_t *safe_map);
 
 /** Step 5: scores and the top-K sites into res (n_sites, sites, n_candidates). */
 void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const uint16_t *hits, const hda_haa_params_t *p,
