@@ -10,6 +10,7 @@
  * pick only the rows within 2 r are rescanned, so K picks cost
  * O(lattice + K (4 r / s) cols). */
 #include <math.h>
+#include <stddef.h>
 
 #include "haa/haa_internal.h"
 
@@ -68,20 +69,30 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const uint16_t *hits, cons
             if (safe_map[idx] != HDA_SAFE_YES) {
                 continue;
             }
-            hda_grid_centre(g, i, j, &x, &y);
+            x = g->x0 + ((double)j + 0.5) * cell; /* hda_grid_centre, inline */
+            y = g->y0 + ((double)i + 0.5) * cell;
             dx = x - aim_x;
             dy = y - aim_y;
             divert = sqrt(dx * dx + dy * dy);
             if (!(divert <= p->divert_max_m)) {
                 continue;
             }
-            for (a = -1; a <= 1; a++) {
-                for (b = -1; b <= 1; b++) {
-                    int64_t ni = (int64_t)i + (int64_t)a * (int64_t)step;
-                    int64_t nj = (int64_t)j + (int64_t)b * (int64_t)step;
-                    if ((a != 0 || b != 0) && ni >= 0 && nj >= 0 && ni < (int64_t)rows && nj < (int64_t)cols &&
-                        safe_map[(size_t)ni * cols + (size_t)nj] == HDA_SAFE_YES) {
-                        mg++;
+            if (i >= step && j >= step && i + step < rows && j + step < cols) { /* all 8 neighbours on the grid */
+                const uint8_t *su = safe_map + (idx - (size_t)step * cols), *sd = safe_map + (idx + (size_t)step * cols);
+                const uint8_t *sm = safe_map + idx;
+                mg = (uint32_t)(su[-(ptrdiff_t)step] == HDA_SAFE_YES) + (uint32_t)(su[0] == HDA_SAFE_YES) +
+                     (uint32_t)(su[step] == HDA_SAFE_YES) + (uint32_t)(sm[-(ptrdiff_t)step] == HDA_SAFE_YES) +
+                     (uint32_t)(sm[step] == HDA_SAFE_YES) + (uint32_t)(sd[-(ptrdiff_t)step] == HDA_SAFE_YES) +
+                     (uint32_t)(sd[0] == HDA_SAFE_YES) + (uint32_t)(sd[step] == HDA_SAFE_YES);
+            } else {
+                for (a = -1; a <= 1; a++) {
+                    for (b = -1; b <= 1; b++) {
+                        int64_t ni = (int64_t)i + (int64_t)a * (int64_t)step;
+                        int64_t nj = (int64_t)j + (int64_t)b * (int64_t)step;
+                        if ((a != 0 || b != 0) && ni >= 0 && nj >= 0 && ni < (int64_t)rows && nj < (int64_t)cols &&
+                            safe_map[(size_t)ni * cols + (size_t)nj] == HDA_SAFE_YES) {
+                            mg++;
+                        }
                     }
                 }
             }
