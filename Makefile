@@ -250,7 +250,8 @@ fuzz: fuzz-build
 # --- pytest environment: the library and the app of this build (sanitized ones with SAN=1)
 PYTEST_ENV := HDA_LIB=$(abspath $(LIBSO)) HDA_FSW=$(abspath $(APP))
 ifeq ($(SAN),1)
-PYTEST_ENV += LD_PRELOAD=$(shell $(CC) -print-file-name=libasan.so) ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+# MAKEFLAGS emptied: tests that run `make build/host/libhda.so` must not inherit SAN=1
+PYTEST_ENV += MAKEFLAGS= MAKELEVEL= LD_PRELOAD=$(shell $(CC) -print-file-name=libasan.so) ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
               UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 endif
 

@@ -27,7 +27,8 @@ from . import cobs, msg, spp
 from .errors import LinkError, ERR_TIMEOUT, ERR_IO
 
 REPO = Path(__file__).resolve().parents[2]
-DEFAULT_EXE = REPO / "build" / "host" / "hda_fsw"
+# HDA_FSW: another build of the application (make test SAN=1 points it at build/san/hda_fsw)
+DEFAULT_EXE = Path(os.environ.get("HDA_FSW", REPO / "build" / "host" / "hda_fsw"))
 CAN_ID_TC = 0x6A0
 CAN_ID_TM = 0x6A8
 
