@@ -58,7 +58,8 @@ class RegCfg(C.Structure):
                 ("levels", C.c_uint32), ("max_iter", C.c_uint32), ("pixel_stride", C.c_uint32),
                 ("tol_rot_rad", C.c_double), ("tol_trans_m", C.c_double), ("huber_k_m", C.c_double),
                 ("degeneracy_ratio", C.c_double), ("max_correction_m", C.c_double),
-                ("max_correction_rad", C.c_double), ("min_inlier_frac", C.c_double)]
+                ("max_correction_rad", C.c_double), ("min_inlier_frac", C.c_double),
+                ("prior_sigma_m", C.c_double), ("prior_sigma_rad", C.c_double), ("noise_sigma_m", C.c_double)]
 
 
 class Config(C.Structure):
@@ -273,9 +274,9 @@ class Fsw:
         """Run the HAA; params is a sil.haa_binding params struct (defaults + kw)."""
         from . import haa_binding as hb
         p = params if params is not None else hb.make_params(**kw)
-        res = hb.HaaResult()
+        res = hb.Result()
         self._check("hda_run_haa", self.lib.hda_run_haa(self._ctx, C.byref(p), C.byref(res)))
-        return hb.result_to_dict(res)
+        return hb.result_dict(res)
 
     def _grid_array(self, fn, dtype) -> np.ndarray:
         ptr = getattr(self.lib, fn)(self._ctx)

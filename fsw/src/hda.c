@@ -36,17 +36,20 @@ void hda_config_default(hda_config_t *cfg)
     cfg->sr.res_weight_power = 2.0;
     cfg->reg.enable = 1u;
     cfg->reg.anchor_frames = 1u;
-    cfg->reg.min_hits = 2u;
+    cfg->reg.min_hits = 1u;
     cfg->reg.levels = 3u;
-    cfg->reg.max_iter = 8u;
-    cfg->reg.pixel_stride = 2u;
-    cfg->reg.tol_rot_rad = 1.0e-6;
-    cfg->reg.tol_trans_m = 1.0e-4;
+    cfg->reg.max_iter = 20u;
+    cfg->reg.pixel_stride = 1u;
+    cfg->reg.tol_rot_rad = 1.0e-5;
+    cfg->reg.tol_trans_m = 0.01;
     cfg->reg.huber_k_m = 0.10;
     cfg->reg.degeneracy_ratio = 1.0e-6;
     cfg->reg.max_correction_m = 10.0;
     cfg->reg.max_correction_rad = 0.05;
     cfg->reg.min_inlier_frac = 0.5;
+    cfg->reg.prior_sigma_m = 1.0;
+    cfg->reg.prior_sigma_rad = 0.001;
+    cfg->reg.noise_sigma_m = 0.05;
 }
 
 static int ctx_ok(const hda_ctx_t *ctx)

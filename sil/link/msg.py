@@ -36,10 +36,10 @@ SR_FIELDS = [("outlier_min_hits", "I"), ("outlier_abs_m", "d"), ("outlier_k_sigm
 REG_FIELDS = [("enable", "I"), ("anchor_frames", "I"), ("min_hits", "I"), ("levels", "I"), ("max_iter", "I"),
               ("pixel_stride", "I"), ("tol_rot_rad", "d"), ("tol_trans_m", "d"), ("huber_k_m", "d"),
               ("degeneracy_ratio", "d"), ("max_correction_m", "d"), ("max_correction_rad", "d"),
-              ("min_inlier_frac", "d")]
+              ("min_inlier_frac", "d"), ("prior_sigma_m", "d"), ("prior_sigma_rad", "d"), ("noise_sigma_m", "d")]
 CONFIG_GROUPS = [("sensor", SENSOR_FIELDS), ("grid", GRID_FIELDS), ("sr", SR_FIELDS), ("reg", REG_FIELDS)]
 CONFIG_FMT = ">" + "".join(t for _, fl in CONFIG_GROUPS for _, t in fl)
-assert struct.calcsize(CONFIG_FMT) == 228
+assert struct.calcsize(CONFIG_FMT) == 252
 
 
 def config_default():
@@ -50,9 +50,10 @@ def config_default():
         "grid": dict(x0=-35.84, y0=-35.84, cell=0.07, rows=1024, cols=1024),
         "sr": dict(outlier_min_hits=3, outlier_abs_m=1.0, outlier_k_sigma=5.0, min_weight=0.05, footprint_scale=1.0,
                    filter_iters=6, filter_gain=1.0, filter_min_hits=1, res_weight_power=2.0),
-        "reg": dict(enable=1, anchor_frames=1, min_hits=2, levels=3, max_iter=8, pixel_stride=2, tol_rot_rad=1e-6,
-                    tol_trans_m=1e-4, huber_k_m=0.10, degeneracy_ratio=1e-6, max_correction_m=10.0,
-                    max_correction_rad=0.05, min_inlier_frac=0.5),
+        "reg": dict(enable=1, anchor_frames=1, min_hits=1, levels=3, max_iter=20, pixel_stride=1, tol_rot_rad=1e-5,
+                    tol_trans_m=0.01, huber_k_m=0.10, degeneracy_ratio=1e-6, max_correction_m=10.0,
+                    max_correction_rad=0.05, min_inlier_frac=0.5, prior_sigma_m=1.0,
+                    prior_sigma_rad=0.001, noise_sigma_m=0.05),
     }
 
 
@@ -80,7 +81,7 @@ def encode_config(cfg):
 
 
 def decode_config(b):
-    if len(b) != 228:
+    if len(b) != 252:
         raise LinkError(ERR_MSG, "configure length %d" % len(b))
     vals = iter(struct.unpack(CONFIG_FMT, b))
     return {g: {k: next(vals) for k, _ in fl} for g, fl in CONFIG_GROUPS}

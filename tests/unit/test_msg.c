@@ -25,7 +25,7 @@ static void test_config(void **state)
     assert_int_equal(c.sr.filter_iters, 6);
     assert_int_equal(c.sr.filter_min_hits, 1);
     assert_int_equal(c.reg.enable, 0);
-    assert_int_equal(c.reg.pixel_stride, 2);
+    assert_int_equal(c.reg.pixel_stride, 1);
     assert_true(c.reg.min_inlier_frac == 0.5);
     hda_wr_init(&w, out, sizeof out);
     assert_int_equal(hda_msg_encode_config(&w, &c), HDA_OK);

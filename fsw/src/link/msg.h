@@ -41,7 +41,7 @@
 #define HDA_MAP_SAFE 5u      /**< uint8 HDA_SAFE_* */
 #define HDA_MAP_DEFAULT_TILE_BYTES 16384u
 
-#define HDA_MSG_CONFIG_LEN 228u
+#define HDA_MSG_CONFIG_LEN 252u
 #define HDA_MSG_FRAME_HDR_LEN 88u
 #define HDA_MSG_HAA_LEN 140u
 #define HDA_MSG_POSE_LEN 420u

@@ -45,7 +45,9 @@ int hda_reg_check_cfg(const hda_reg_cfg_t *c)
         !isfinite(c->degeneracy_ratio) || !(c->degeneracy_ratio > 0.0) || !(c->degeneracy_ratio < 1.0) ||
         !isfinite(c->max_correction_m) || !(c->max_correction_m > 0.0) || !isfinite(c->max_correction_rad) ||
         !(c->max_correction_rad > 0.0) || !isfinite(c->min_inlier_frac) || c->min_inlier_frac < 0.0 ||
-        c->min_inlier_frac > 1.0) {
+        c->min_inlier_frac > 1.0 || !isfinite(c->prior_sigma_m) || !(c->prior_sigma_m > 0.0) ||
+        !isfinite(c->prior_sigma_rad) || !(c->prior_sigma_rad > 0.0) || !isfinite(c->noise_sigma_m) ||
+        !(c->noise_sigma_m > 0.0)) {
         return HDA_ERR_REG_PARAM;
     }
     return HDA_OK;
@@ -222,37 +224,45 @@ static void accumulate(const hda_ctx_t *ctx, const hda_frame_t *fr, const hda_po
     }
 }
 
-/* Step delta = -H^+ b restricted to the well-constrained eigen-directions. */
-static int solve_step(const normal_eq_t *ne, double ratio, double delta[6], uint32_t *n_degenerate,
-                      double evals[6], double evecs[36])
+/* Number of eigen-directions of H below ratio times its largest eigenvalue
+ * (directions the terrain does not constrain). */
+static int count_degenerate(const normal_eq_t *ne, double ratio, uint32_t *n_degenerate, double evals[6],
+                            double evecs[36])
 {
     int st = hda_eig6_sym(ne->H, evals, evecs);
-    int a, k;
     uint32_t nd = 0u;
+    int k;
     if (st != HDA_OK) {
         return st;
     }
-    if (!(evals[5] > 0.0)) {
-        return HDA_ERR_SINGULAR;
-    }
-    for (a = 0; a < 6; a++) {
-        delta[a] = 0.0;
-    }
     for (k = 0; k < 6; k++) {
-        double proj = 0.0;
-        if (evals[k] < ratio * evals[5]) {
+        if (!(evals[k] >= ratio * evals[5]) || !(evals[5] > 0.0)) {
             nd++;
-            continue;
-        }
-        for (a = 0; a < 6; a++) {
-            proj += evecs[a * 6 + k] * ne->b[a];
-        }
-        for (a = 0; a < 6; a++) {
-            delta[a] -= evecs[a * 6 + k] * proj / evals[k];
         }
     }
     *n_degenerate = nd;
     return HDA_OK;
+}
+
+/*
+ * Regularised Gauss-Newton step (scaled unknowns, rotation times the mean
+ * range): (H + s^2 P) delta = -(b + s^2 P d), d the current deviation from
+ * the prediction, P the prediction's information, s the residual noise.
+ * Along directions the terrain constrains the data dominate; along those it
+ * does not (a plane, or the tilt/shift ambiguity of a narrow field of view)
+ * the step keeps the prediction instead of drifting.
+ */
+static int solve_step(const normal_eq_t *ne, const double pinfo[6], const double dev[6], double delta[6])
+{
+    double A[36], rhs[6];
+    int a, b;
+    for (a = 0; a < 6; a++) {
+        for (b = 0; b < 6; b++) {
+            A[a * 6 + b] = ne->H[a * 6 + b] + ((a == b) ? pinfo[a] : 0.0);
+        }
+        rhs[a] = -(ne->b[a] + pinfo[a] * dev[a]);
+    }
+    return hda_solve6_spd(A, rhs, delta, 1.0e-14, NULL);
 }
 
 static double mean_range(const hda_frame_t *fr, const hda_sensor_t *s)
@@ -274,9 +284,9 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
     const hda_reg_cfg_t *c = &ctx->cfg.reg;
     hda_pose_t cur;
     normal_eq_t ne;
-    double evals[6], evecs[36], delta[6], scale;
+    double evals[6], evecs[36], delta[6], scale, pinfo[6], dev[6];
     uint32_t levels = c->levels, l, it, nd = 0u, total_it = 0u;
-    int converged = 0, failed = 0, a, b, k;
+    int converged = 0, failed = 0, a, b;
 
     *pose = frame->prior;
     res->pose = frame->prior;
@@ -297,6 +307,16 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
         cur = hda_pose_apply_twist(&frame->prior, ctx->reg.last_dw, ctx->reg.last_dt);
     }
     scale = mean_range(frame, &ctx->sensor);
+    {
+        /* prediction information in scaled units, times the residual variance */
+        const double s2 = c->noise_sigma_m * c->noise_sigma_m;
+        const double sr = c->prior_sigma_rad * scale;
+        for (a = 0; a < 3; a++) {
+            pinfo[a] = s2 / (sr * sr);
+            pinfo[a + 3] = s2 / (c->prior_sigma_m * c->prior_sigma_m);
+        }
+    }
+    memset(dev, 0, sizeof dev);
     memset(&ne, 0, sizeof ne);
     for (l = levels; l-- > 0u;) {
         const double huber = c->huber_k_m * (double)(1u << l);
@@ -309,9 +329,12 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
                 failed = (l == 0u);
                 break;
             }
-            if (solve_step(&ne, c->degeneracy_ratio, delta, &nd, evals, evecs) != HDA_OK) {
+            if (solve_step(&ne, pinfo, dev, delta) != HDA_OK) {
                 failed = 1;
                 break;
+            }
+            for (a = 0; a < 6; a++) {
+                dev[a] += delta[a];
             }
             dw = hda_v3(delta[0] / scale, delta[1] / scale, delta[2] / scale);
             dv = hda_v3(delta[3], delta[4], delta[5]);
@@ -329,36 +352,48 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
     if (!failed) {
         /* statistics at the final pose, finest level */
         accumulate(ctx, frame, &cur, 0u, scale, c->huber_k_m, &ne);
-        if (ne.n < HDA_REG_MIN_SAMPLES || solve_step(&ne, c->degeneracy_ratio, delta, &nd, evals, evecs) != HDA_OK) {
+        if (ne.n < HDA_REG_MIN_SAMPLES || count_degenerate(&ne, c->degeneracy_ratio, &nd, evals, evecs) != HDA_OK) {
             failed = 1;
         }
     }
     if (!failed) {
         double dof = (double)ne.n > 6.0 ? (double)ne.n - 6.0 : 1.0;
         double sigma2 = ne.rss / dof;
+        double A[36], col[6], x[6];
         hda_vec3_t corr_t = hda_v3_sub(cur.t, frame->prior.t);
         res->residual_rms_m = sqrt(ne.rss / (double)ne.n);
         res->inlier_frac = (double)ne.inliers / (double)ne.n;
         res->correction_m = hda_v3_norm(corr_t);
         res->correction_rad = hda_q_angle_between(frame->prior.q, cur.q);
         res->degenerate_dirs = nd;
-        /* covariance: sigma^2 H^-1 on constrained directions, a large variance on the others;
-         * then unscale the rotation rows/columns (divide by the mean range). */
+        /* covariance (scaled units) = sigma^2 (H + sigma^2 P_s)^-1, P_s the prediction
+         * information per unit residual variance; then unscale the rotation rows/cols */
+        if (!(sigma2 > 0.0)) {
+            sigma2 = c->noise_sigma_m * c->noise_sigma_m;
+        }
+        for (a = 0; a < 36; a++) {
+            A[a] = ne.H[a];
+        }
         for (a = 0; a < 6; a++) {
-            for (b = 0; b < 6; b++) {
-                double s = 0.0;
-                for (k = 0; k < 6; k++) {
-                    double lam = (evals[k] < c->degeneracy_ratio * evals[5]) ? 1.0 / HDA_REG_UNCONSTRAINED_VAR
-                                                                             : evals[k] / sigma2;
-                    s += evecs[a * 6 + k] * evecs[b * 6 + k] / lam;
-                }
+            A[a * 6 + a] += pinfo[a] * sigma2 / (c->noise_sigma_m * c->noise_sigma_m);
+        }
+        for (b = 0; b < 6 && !failed; b++) {
+            for (a = 0; a < 6; a++) {
+                col[a] = (a == b) ? 1.0 : 0.0;
+            }
+            if (hda_solve6_spd(A, col, x, 1.0e-14, NULL) != HDA_OK) {
+                failed = 1;
+                break;
+            }
+            for (a = 0; a < 6; a++) {
+                double v = sigma2 * x[a];
                 if (a < 3) {
-                    s /= scale;
+                    v /= scale;
                 }
                 if (b < 3) {
-                    s /= scale;
+                    v /= scale;
                 }
-                res->cov[a * 6 + b] = s;
+                res->cov[a * 6 + b] = v;
             }
         }
         if (res->correction_m > c->max_correction_m || res->correction_rad > c->max_correction_rad ||

@@ -1,0 +1,327 @@
+"""Run a scenario end to end through the flight software and score it.
+
+python -m sil run --scenario FILE | --kind lunar|gantry [--seed N]
+                  --link serial|can|inproc --out DIR [--realtime] [--poses prior|truth]
+
+The flight software is either the `hda_fsw` process behind a serial (COBS)
+or CAN (SLCAN + ISO-TP) link on a pseudo-terminal, or the same library
+in-process through ctypes (`inproc`). Frames cross the link as 16-bit range
+counts; the in-process path feeds the library exactly the floats the flight
+process decodes (sil.link.msg.counts_to_float), so all three give the same
+maps bit for bit. Writes DIR/metrics.json, DIR/report.md and PNG figures.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import demeval, fswlib
+from . import scenario as scn
+from . import truth as tr
+from .link import msg
+from .link.client import default_scale
+
+# The paper's figures (design brief section 1)
+PAPER = {"hazards_detected_pct": 98.6, "safe_identified_pct": 99.7, "false_positive_pct": 0.05,
+         "false_negative_pct": 0.01}
+
+# Flight configuration used by the runs: hda_config_default() plus these
+# (docs/algorithms.md explains each choice).
+FLIGHT_OVERRIDES: dict = {}
+# Flight HAA parameters beyond the scenario's criteria (radius, h_tol, slope)
+FLIGHT_HAA = {"c_req": 2, "step": 1, "margin_m": 0.0, "divert_max_m": 30.0, "n_sites": 5}
+
+
+def flight_config(sc, overrides=None) -> dict:
+    """Configuration dict (sil.link.msg layout) for a scenario."""
+    s, g = sc.sensor, sc.meta["grid"]
+    cfg = {"sensor": dict(cols=int(s["cols"]), rows=int(s["rows"]), f=float(s["f"]), cx=float(s["cx"]),
+                          cy=float(s["cy"]), range_min=1.0, range_max=float(s["range_max_m"]),
+                          beam_sigma_px=float(s["beam_sigma_px"])),
+           "grid": dict(x0=float(g["x0"]), y0=float(g["y0"]), cell=float(g["cell"]), rows=int(g["rows"]),
+                        cols=int(g["cols"]))}
+    for key, val in {**FLIGHT_OVERRIDES, **(overrides or {})}.items():
+        grp, _, name = key.partition(".")
+        cfg.setdefault(grp, {})[name] = val
+    return msg.merge_config(cfg)
+
+
+def haa_params(sc, last_pos, last_quat, extra=None) -> dict:
+    h = sc.haa
+    p = dict(radius_m=float(h["radius"]), h_tol_m=float(h["h_tol"]), slope_tol_rad=math.radians(float(h["slope_deg"])),
+             vehicle_pos=tuple(float(v) for v in last_pos), vehicle_att=tuple(float(v) for v in last_quat))
+    p.update(FLIGHT_HAA)
+    p.update(extra or {})
+    return p
+
+
+class InprocFlight:
+    """The flight library in this process (ctypes), with the FswClient's interface."""
+
+    link = "inproc"
+
+    def __init__(self):
+        self.fsw = None
+
+    def configure(self, cfg: dict):
+        c = fswlib.Config()
+        fswlib.load_library().hda_config_default(fswlib.C.byref(c))
+        for grp, fields in cfg.items():
+            sub = getattr(c, grp)
+            for k, v in fields.items():
+                setattr(sub, k, type(getattr(sub, k))(v))
+        self.fsw = fswlib.Fsw(c)
+
+    def push_frame(self, number, time_s, ranges_f32, prior, flags=None):
+        r = self.fsw.push_frame(number, time_s, ranges_f32, flags, prior[:3], prior[3:])
+        return {"status": r.status, "t": tuple(r.pos), "q": tuple(r.quat), "reg_status": r.reg_status,
+                "degenerate_dirs": r.degenerate_dirs, "iterations": r.iterations,
+                "residual_rms_m": r.residual_rms_m, "inlier_frac": r.inlier_frac, "px_used": r.px_used,
+                "px_outlier": r.px_outlier, "cov": r.cov}
+
+    def finish_dem(self):
+        self.fsw.finish_dem()
+
+    def run_haa(self, params: dict):
+        from . import haa_binding as hb
+        kw = dict(params)
+        res = self.fsw.run_haa(hb.make_params(**kw))
+        return res
+
+    def download_map(self, name):
+        return {"dem": self.fsw.dem, "dem_raw": self.fsw.dem_raw, "confidence": self.fsw.confidence,
+                "class": self.fsw.class_map, "safe": self.fsw.safe_map}[name]()
+
+    def status(self):
+        return {}
+
+    def close(self):
+        self.fsw = None
+
+
+def open_flight(link: str, exe=None):
+    if link == "inproc":
+        return InprocFlight()
+    from .link.client import FswClient
+    return FswClient(link=link, exe=exe)
+
+
+def wire_ranges(rng: np.ndarray):
+    """Range counts and scale as the link carries them, and the floats the FSW decodes."""
+    scale = default_scale(rng, msg.RANGE_U16)
+    counts = msg.quantise(rng, scale, msg.RANGE_U16)
+    return counts, scale, msg.counts_to_float(counts, scale)
+
+
+def _sites_list(res) -> list:
+    sites = res["sites"] if isinstance(res, dict) else res
+    out = []
+    for s in sites:
+        out.append({k: (float(v) if isinstance(v, (float, np.floating)) else int(v)) for k, v in s.items()})
+    return out
+
+
+def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior", config_overrides=None,
+                 haa_extra=None, progress=True, figures=True, exe=None, faults=None, log=print) -> dict:
+    """Stream a scenario through the flight software; returns the metrics dict."""
+    cfg = flight_config(sc, config_overrides)
+    fl = open_flight(link, exe)
+    n = sc.n_frames
+    rate = float(sc.meta.get("rate_hz", 30.0)) / float(sc.meta.get("stride", 1))
+    period = 1.0 / rate if rate > 0 else 0.0
+    poses_out = np.zeros((n, 7))
+    reg_status = np.zeros(n, dtype=int)
+    frame_status = np.zeros(n, dtype=int)
+    missed = 0
+    late_ms = []
+    try:
+        fl.configure(cfg)
+        it = range(n)
+        if progress:
+            from tqdm import tqdm
+            it = tqdm(it, desc=f"{sc.kind} frames ({link})", unit="frame", leave=False)
+        t_start = time.perf_counter()
+        for k in it:
+            if realtime:
+                slot = t_start + k * period
+                now = time.perf_counter()
+                if now < slot:
+                    time.sleep(slot - now)
+            t0 = time.perf_counter()
+            if poses == "truth":
+                prior = tuple(sc.truth_pos[k]) + tuple(sc.truth_quat[k])
+            else:
+                prior = tuple(sc.prior_pos[k]) + tuple(sc.prior_quat[k])
+            counts, scale, rngf = wire_ranges(sc.range[k])
+            if link == "inproc":
+                r = fl.push_frame(k + 1, float(sc.t[k]), rngf, prior, sc.flags[k])
+            else:
+                r = fl.push_frame(k + 1, float(sc.t[k]), counts, prior, flags=sc.flags[k], scale=scale)
+            dt = time.perf_counter() - t0
+            if realtime and dt > period:
+                missed += 1
+                late_ms.append(1e3 * (dt - period))
+            poses_out[k, :3] = r["t"]
+            poses_out[k, 3:] = r["q"]
+            reg_status[k] = r["reg_status"]
+            frame_status[k] = r["status"]
+        t_frames = time.perf_counter() - t_start
+        t0 = time.perf_counter()
+        fl.finish_dem()
+        t_finish = time.perf_counter() - t0
+        params = haa_params(sc, poses_out[-1, :3], poses_out[-1, 3:], haa_extra)
+        t0 = time.perf_counter()
+        haa_res = fl.run_haa(params)
+        t_haa = time.perf_counter() - t0
+        maps = {name: fl.download_map(name) for name in ("dem", "dem_raw", "confidence", "class", "safe")}
+        status = fl.status()
+    finally:
+        fl.close()
+    sites = _sites_list(haa_res)
+    m = score(sc, maps, poses_out, sites)
+    m.update({"link": link, "frames": int(n), "frames_per_s": n / t_frames if t_frames > 0 else float("nan"),
+              "frame_period_ms": 1e3 * period, "time_frames_s": t_frames, "time_finish_dem_s": t_finish,
+              "time_haa_s": t_haa, "realtime": bool(realtime), "missed_slots": int(missed),
+              "worst_late_ms": max(late_ms) if late_ms else 0.0,
+              "reg_status_counts": {fswlib.REG_STATUS_NAMES[i]: int(np.sum(reg_status == i)) for i in range(4)},
+              "frame_errors": int(np.sum(frame_status < 0)), "poses": poses,
+              "scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(getattr(sc, "path", ""))},
+              "haa": {k: (list(v) if isinstance(v, tuple) else v) for k, v in params.items()},
+              "sites": sites, "link_status": status})
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(out / "maps.npz", poses=poses_out, **maps)
+        (out / "metrics.json").write_text(json.dumps(_jsonable(m), indent=2, sort_keys=True) + "\n")
+        if figures:
+            from . import runplots
+            m["figures"] = runplots.plot_run(sc, maps, sites, out)
+        (out / "report.md").write_text(report_md(m))
+    return m
+
+
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _jsonable(o.tolist())
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating, float)):
+        return float(o) if math.isfinite(o) else None
+    return o
+
+
+def score(sc, maps: dict, poses: np.ndarray, sites: list) -> dict:
+    grid = sc.grid
+    m = dict(tr.metrics(maps["safe"], sc.truth_safe))
+    m["class_agreement"] = tr.class_agreement(maps["class"], sc.truth_class)
+    xy = np.array([[s["x"], s["y"]] for s in sites]) if sites else np.zeros((0, 2))
+    safe = tr.site_truly_safe(xy, sc.truth_safe, grid) if len(xy) else np.zeros(0, bool)
+    m["sites_truly_safe"] = [bool(v) for v in safe]
+    m["top_site_truly_safe"] = bool(safe[0]) if len(safe) else False
+    m["n_sites"] = len(sites)
+    dirs = sc.pixel_dirs()
+    g_err, p_err, a_err = [], [], []
+    for k in range(sc.n_frames):
+        g_err.append(tr.ground_error(poses[k, :3], poses[k, 3:], sc.truth_pos[k], sc.truth_quat[k], dirs,
+                                     sc.range[k]))
+        dp, da = tr.pose_error(poses[k, :3], poses[k, 3:], sc.truth_pos[k], sc.truth_quat[k])
+        p_err.append(float(dp))
+        a_err.append(float(da))
+    g = np.array(g_err)
+    m["pose_error_ground_rms_m"] = float(np.sqrt(np.nanmean(g * g)))
+    m["pose_error_pos_rms_m"] = float(np.sqrt(np.mean(np.square(p_err))))
+    m["pose_error_att_rms_deg"] = float(np.sqrt(np.mean(np.square(a_err))))
+    # relative to the first frame (the map is anchored on the first frame's prior)
+    rel = []
+    for k in range(sc.n_frames):
+        rel.append(float(np.linalg.norm((poses[k, :3] - poses[0, :3]) - (sc.truth_pos[k] - sc.truth_pos[0]))))
+    m["pose_error_rel_first_rms_m"] = float(np.sqrt(np.mean(np.square(rel))))
+    hits = maps["confidence"]
+    mask = demeval.valid_mask(maps["dem"], hits, min_hits=int(FLIGHT_HAA["c_req"]))
+    m["dem_rms_error_m"] = demeval.rms_error(maps["dem"], sc.truth_dem, mask)
+    m["dem_raw_rms_error_m"] = demeval.rms_error(maps["dem_raw"], sc.truth_dem, mask)
+    m["dem_coverage_pct"] = 100.0 * float(mask.mean())
+    return m
+
+
+def report_md(m: dict) -> str:
+    lines = [f"# SIL run: {m['scenario']['kind']} seed {m['scenario']['seed']} over {m['link']}", "",
+             "| metric | this run | paper |", "|---|---|---|"]
+    for k, label in (("hazards_detected_pct", "hazards detected (%)"), ("safe_identified_pct", "safe identified (%)"),
+                     ("false_positive_pct", "false positives (% of scored)"),
+                     ("false_negative_pct", "false negatives (% of scored)")):
+        lines.append(f"| {label} | {m[k]:.3f} | {PAPER[k]} |")
+    lines += [f"| top site truly safe | {m['top_site_truly_safe']} | |",
+              f"| sites truly safe | {sum(m['sites_truly_safe'])}/{m['n_sites']} | |",
+              f"| pose error, ground RMS (m) | {m['pose_error_ground_rms_m']:.4f} | |",
+              f"| DEM RMS error (m) | {m['dem_rms_error_m']:.4f} (before filter {m['dem_raw_rms_error_m']:.4f}) | |",
+              f"| frames | {m['frames']} at {m['frames_per_s']:.1f} frames/s | |", "",
+              f"Registration: {m['reg_status_counts']}. Scored nodes {m['scored']}: "
+              f"{m['truth_hazardous']} truth-hazardous, {m['truth_safe']} truth-safe; "
+              f"{m['false_negative']} false negatives, {m['false_positive']} false positives.", ""]
+    if m.get("realtime"):
+        lines.append(f"Real time at {1e3 / m['frame_period_ms']:.1f} Hz: {m['missed_slots']} frames missed their slot "
+                     f"(worst {m['worst_late_ms']:.1f} ms late).")
+    for f in m.get("figures", []):
+        lines.append(f"![{Path(f).stem}]({Path(f).name})")
+    return "\n".join(lines) + "\n"
+
+
+def print_table(m: dict, file=None):
+    rows = [("hazards detected (%)", "hazards_detected_pct", ">="), ("safe identified (%)", "safe_identified_pct", ">="),
+            ("false positives (%)", "false_positive_pct", "<="), ("false negatives (%)", "false_negative_pct", "<=")]
+    print(f"{'metric':<28}{'this run':>12}{'paper':>10}", file=file)
+    for label, k, _ in rows:
+        print(f"{label:<28}{m[k]:>12.3f}{PAPER[k]:>10}", file=file)
+    print(f"{'top site truly safe':<28}{str(m['top_site_truly_safe']):>12}", file=file)
+    print(f"{'sites truly safe':<28}{sum(m['sites_truly_safe']):>9}/{m['n_sites']:<2}", file=file)
+    print(f"{'pose error ground RMS (m)':<28}{m['pose_error_ground_rms_m']:>12.4f}", file=file)
+    print(f"{'DEM RMS error (m)':<28}{m['dem_rms_error_m']:>12.4f}", file=file)
+    print(f"{'frames/s ('+m['link']+')':<28}{m['frames_per_s']:>12.1f}", file=file)
+
+
+def add_arguments(p):
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--scenario", help="scenario .npz (python -m sil scenario)")
+    src.add_argument("--kind", choices=["lunar", "gantry"], help="generate a scenario of this kind")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--link", choices=["serial", "can", "inproc"], default="serial")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--realtime", action="store_true", help="pace frames at the scenario frame rate")
+    p.add_argument("--poses", choices=["prior", "truth"], default="prior",
+                   help="pose sent as the frame's prior (truth: registration has nothing to correct)")
+    p.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
+                   help="flight configuration override, e.g. sr.filter_iters=2")
+    p.add_argument("--haa", action="append", default=[], metavar="NAME=VALUE", help="HAA parameter override")
+    p.add_argument("--no-figures", action="store_true")
+
+
+def _kv(items):
+    out = {}
+    for it in items:
+        k, _, v = it.partition("=")
+        out[k] = float(v) if any(c in v for c in ".eE") else int(v)
+    return out
+
+
+def load_or_generate(args):
+    if args.scenario:
+        return scn.load(args.scenario)
+    return scn.generate(args.kind, args.seed, progress=True)
+
+
+def main(args) -> int:
+    sc = load_or_generate(args)
+    m = run_scenario(sc, link=args.link, out_dir=args.out, realtime=args.realtime, poses=args.poses,
+                     config_overrides=_kv(args.set), haa_extra=_kv(args.haa), figures=not args.no_figures)
+    print_table(m)
+    print(f"wrote {Path(args.out) / 'metrics.json'} and {Path(args.out) / 'report.md'}")
+    return 0
