@@ -173,9 +173,13 @@ static void test_flat_plane_is_degenerate(void **state)
     assert_near(r.pose.t.x, prior.t.x, 1e-3);
     assert_near(r.pose.t.y, prior.t.y, 1e-3);
     assert_near(r.pose.t.z, truth.t.z, 0.005);
-    /* the unconstrained directions carry a large variance */
-    assert_true(r.cov[3 * 6 + 3] > 1e3);
-    assert_true(r.cov[5 * 6 + 5] < 1e-2);
+    /* the unconstrained directions keep the prediction's variance (5 m, 0.02 rad) */
+    assert_near(r.cov[3 * 6 + 3], 25.0, 1.25);
+    assert_near(r.cov[4 * 6 + 4], 25.0, 1.25);
+    assert_near(r.cov[2 * 6 + 2], 0.02 * 0.02, 0.02 * 0.02 * 0.05);
+    /* the constrained ones a small one */
+    assert_true(r.cov[5 * 6 + 5] < 1e-4);
+    assert_true(r.cov[0] < 1e-6);
 }
 
 static void test_large_error_not_silently_wrong(void **state)

@@ -368,8 +368,8 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
         res->degenerate_dirs = nd;
         /* covariance (scaled units) = sigma^2 (H + sigma^2 P_s)^-1, P_s the prediction
          * information per unit residual variance; then unscale the rotation rows/cols */
-        if (!(sigma2 > 0.0)) {
-            sigma2 = c->noise_sigma_m * c->noise_sigma_m;
+        if (!(sigma2 > c->noise_sigma_m * c->noise_sigma_m)) {
+            sigma2 = c->noise_sigma_m * c->noise_sigma_m; /* never claim better than the sensor noise */
         }
         for (a = 0; a < 36; a++) {
             A[a] = ne.H[a];
