@@ -440,6 +440,10 @@ static void cmd_map_request(const hda_spp_hdr_t *h, const uint8_t *b, size_t n)
         return;
     }
     row_bytes = g->cols * hda_msg_map_elem(q.map);
+    if (row_bytes == 0u || g->rows == 0u) { /* cannot happen for a decoded request on an initialised grid */
+        send_ack(h->apid, h->seq_count, HDA_ERR_RANGE, 0);
+        return;
+    }
     tb = (q.tile_bytes == 0u) ? HDA_MAP_DEFAULT_TILE_BYTES : q.tile_bytes;
     if (tb > HDA_SPP_MAX_BODY - TILE_HDR) {
         tb = HDA_SPP_MAX_BODY - TILE_HDR;

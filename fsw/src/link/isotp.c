@@ -126,7 +126,7 @@ int hda_isotp_on_frame(hda_isotp_t *t, const hda_can_frame_t *f, uint32_t now_ms
         off = 1;
         if (n == 0u) {
             /* escape single frame (CAN FD, DL > 8) */
-            if (f->len <= 8u || f->len < 2u) {
+            if (f->len <= 8u) {
                 t->err_framing++;
                 return HDA_ERR_FRAMING;
             }

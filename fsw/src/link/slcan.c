@@ -2,6 +2,9 @@
 #include "hda/hda_status.h"
 #include "link/slcan.h"
 
+/* frame line command letters: [brs][ext] for FD, [rtr][ext] for classic */
+static const char cmd_fd[2][2] = { { 'd', 'D' }, { 'b', 'B' } };
+static const char cmd_classic[2][2] = { { 't', 'T' }, { 'r', 'R' } };
 static const char hexd[16] = { '0', '1', '2', '3', '4', '5', '6', '7', '8', '9', 'A', 'B', 'C', 'D', 'E', 'F' };
 
 static int hexval(char c)
@@ -51,13 +54,13 @@ int hda_slcan_encode(const hda_can_frame_t *f, char *out, size_t cap, size_t *ou
             return HDA_ERR_RANGE;
         }
         dlc = hda_can_len_to_dlc(f->len);
-        c = f->brs ? (f->ext ? 'B' : 'b') : (f->ext ? 'D' : 'd');
+        c = cmd_fd[f->brs != 0u][f->ext != 0u];
     } else {
         if (f->len > 8u) {
             return HDA_ERR_RANGE;
         }
         dlc = f->len;
-        c = f->rtr ? (f->ext ? 'R' : 'r') : (f->ext ? 'T' : 't');
+        c = cmd_classic[f->rtr != 0u][f->ext != 0u];
     }
     idn = f->ext ? 8u : 3u;
     if (cap < 1u + idn + 1u + (f->rtr ? 0u : 2u * (size_t)f->len) + 1u) {
