@@ -218,12 +218,48 @@ def _jsonable(o):
     return o
 
 
-def score(sc, maps: dict, poses: np.ndarray, sites: list) -> dict:
+def anchor_offset(sc, poses: np.ndarray) -> np.ndarray:
+    """Where the map frame puts the landing-site origin: the map is anchored
+    on the first frame's (prior) pose, so it is the true frame moved by
+    E = T_est,0 T_true,0^-1; at the ground E(0) = E_t, a translation (its
+    rotation part, ~1 mrad, moves cells by under half a cell across the grid)."""
+    from . import geometry as geo
+    r_e = geo.quat_to_rot(poses[0, 3:])
+    r_t = geo.quat_to_rot(sc.truth_quat[0])
+    e_r = r_e @ r_t.T
+    return poses[0, :3] - e_r @ np.asarray(sc.truth_pos[0], float)
+
+
+def truth_in_map_frame(sc, offset):
+    """Truth DEM and maps on the flight grid as it lies in the map frame."""
+    g = sc.grid
+    hf = sc.terrain_model().fine
+    shifted = tr.Grid(g.x0 - float(offset[0]), g.y0 - float(offset[1]), g.cell, g.rows, g.cols)
+    dem = tr.truth_dem(hf, shifted).astype(np.float32) + np.float32(offset[2])
+    h = sc.haa
+    cls, safe, _ = tr.classify(dem, None, g.cell, float(h["radius"]), float(h["h_tol"]), float(h["slope_deg"]))
+    return dem, cls, safe
+
+
+def score(sc, maps: dict, poses: np.ndarray, sites: list, frame: str = "map") -> dict:
+    """Scores against truth. frame 'map' (default): truth is expressed in the
+    map frame, which the flight software anchors on the first frame's prior
+    (docs/accuracy.md); 'landing': truth as generated, in L, so the anchor
+    error of the navigation prior counts as map error."""
     grid = sc.grid
-    m = dict(tr.metrics(maps["safe"], sc.truth_safe))
-    m["class_agreement"] = tr.class_agreement(maps["class"], sc.truth_class)
+    offset = anchor_offset(sc, poses)
+    if frame == "map":
+        t_dem, t_cls, t_safe = truth_in_map_frame(sc, offset)
+    else:
+        t_dem, t_cls, t_safe = sc.truth_dem, sc.truth_class, sc.truth_safe
+    m = dict(tr.metrics(maps["safe"], t_safe))
+    m["score_frame"] = frame
+    m["anchor_offset_m"] = [float(v) for v in offset]
+    if frame == "map":
+        m["landing_frame_metrics"] = tr.metrics(maps["safe"], sc.truth_safe)
+    m["class_agreement"] = tr.class_agreement(maps["class"], t_cls)
     xy = np.array([[s["x"], s["y"]] for s in sites]) if sites else np.zeros((0, 2))
-    safe = tr.site_truly_safe(xy, sc.truth_safe, grid) if len(xy) else np.zeros(0, bool)
+    safe = tr.site_truly_safe(xy, t_safe, grid) if len(xy) else np.zeros(0, bool)
     m["sites_truly_safe"] = [bool(v) for v in safe]
     m["top_site_truly_safe"] = bool(safe[0]) if len(safe) else False
     m["n_sites"] = len(sites)
@@ -246,8 +282,8 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list) -> dict:
     m["pose_error_rel_first_rms_m"] = float(np.sqrt(np.mean(np.square(rel))))
     hits = maps["confidence"]
     mask = demeval.valid_mask(maps["dem"], hits, min_hits=int(FLIGHT_HAA["c_req"]))
-    m["dem_rms_error_m"] = demeval.rms_error(maps["dem"], sc.truth_dem, mask)
-    m["dem_raw_rms_error_m"] = demeval.rms_error(maps["dem_raw"], sc.truth_dem, mask)
+    m["dem_rms_error_m"] = demeval.rms_error(maps["dem"], t_dem, mask)
+    m["dem_raw_rms_error_m"] = demeval.rms_error(maps["dem_raw"], t_dem, mask)
     m["dem_coverage_pct"] = 100.0 * float(mask.mean())
     return m
 
