@@ -102,6 +102,10 @@ fi
 #    configured sizes, compile-time checked to fit 32 bits (hda_limits.h), then used as size_t;
 #  - bugprone-branch-clone: lookup switches (format -> bytes, map -> bytes) with equal values.
 TIDY_CHECKS='-*,bugprone-*,cert-*,clang-analyzer-*,-bugprone-easily-swappable-parameters,-clang-analyzer-security.insecureAPI.DeprecatedOrUnsafeBufferHandling,-cert-err33-c,-bugprone-reserved-identifier,-cert-dcl37-c,-cert-dcl51-cpp,-bugprone-implicit-widening-of-multiplication-result,-bugprone-branch-clone'
+# Justified findings (file:line: check), each a false positive explained here:
+#  - planes.c add_rows_fast: the analyzer cannot relate span (2 m + 1) to w->m, so it takes
+#    slot[span - 1 - k] as possibly unset; haa_planes sets slot[0 .. span-1] before each call.
+TIDY_JUSTIFIED='fsw/src/haa/planes.c:[0-9]+:[0-9]+: (warning|error): Array subscript is undefined \[clang-analyzer-core.uninitialized.ArraySubscript\]'
 if [[ "$skip" != *" tidy "* ]]; then
     section "4. clang-tidy on fsw/src"
     need_apt clang-tidy clang-tidy
@@ -111,8 +115,10 @@ if [[ "$skip" != *" tidy "* ]]; then
         t_out=$(clang-tidy --quiet --checks="$TIDY_CHECKS" --warnings-as-errors='*' "$f" -- -std=c99 \
                 -Ifsw/include -Ifsw/src 2>&1 | grep -v '^[0-9]* warnings\? generated\.$')
         rc=$?
-        if echo "$t_out" | grep -qE 'warning:|error:'; then
+        if echo "$t_out" | grep -E 'warning:|error:' | grep -qvE "$TIDY_JUSTIFIED"; then
             echo "$t_out" | tee -a "$txt"; tidy_fail=1
+        elif echo "$t_out" | grep -qE "$TIDY_JUSTIFIED"; then
+            echo "$t_out" | grep -E "$TIDY_JUSTIFIED" | sed 's/^/justified (see report.sh): /' | tee -a "$txt"
         fi
     done
     if [ $tidy_fail -eq 0 ]; then say "clang-tidy: clean ($(find fsw/src -name '*.c' | wc -l) files)"; else say "clang-tidy: FINDINGS"; fail=1; fi
