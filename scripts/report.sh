@@ -131,10 +131,11 @@ if [[ "$skip" != *" cov "* ]]; then
     find build/cov -name '*.gcda' -delete 2>/dev/null
     if make -s --no-print-directory O=build/cov CFLAGS="-O0 -g" SANFLAGS=--coverage all >/dev/null; then
         find build/cov -name '*.gcda' -delete
-        scripts/run-unit-tests.sh build/cov/tests/test_* | tail -1 | tee -a "$txt"
+        scripts/run-unit-tests.sh $(find build/cov/tests -maxdepth 1 -type f -executable -name 'test_*' | sort) | tail -1 | tee -a "$txt"
         make -s --no-print-directory O=build/cov CFLAGS="-O0 -g" SANFLAGS=--coverage fuzz-replay | tail -1 | tee -a "$txt"
         HDA_LIB=$PWD/build/cov/libhda.so HDA_FSW=$PWD/build/cov/hda_fsw MAKEFLAGS= .venv/bin/python -m pytest -q \
             tests/python -p no:cacheprovider 2>&1 | tail -1 | tee -a "$txt"
+        mkdir -p "$out/coverage"
         .venv/bin/gcovr -r . --object-directory build/cov --filter 'fsw/src/' --gcov-ignore-parse-errors=negative_hits.warn_once_per_file \
             --merge-mode-functions=separate --txt "$out/coverage.txt" --html-details "$out/coverage/index.html" \
             --print-summary --fail-under-line "$COV_MIN_LINES" build/cov 2>&1 | tee -a "$txt"

@@ -77,7 +77,9 @@ int main(int argc, char **argv)
                 nn++;
             }
             closedir(d);
-            qsort(names, nn, sizeof *names, cmp);
+            if (nn > 0u) {
+                qsort(names, nn, sizeof *names, cmp);
+            }
             for (k = 0; k < nn; k++) {
                 struct stat fs;
                 if (stat(names[k], &fs) == 0 && S_ISREG(fs.st_mode)) {
