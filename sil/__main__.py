@@ -15,6 +15,7 @@ SUBCOMMANDS = {
     "scenario": "sil.scenario",
     "plot": "sil.plots",
     "run": "sil.run",
+    "demo": "sil.demo",
     "campaign": "sil.campaign",
     "compare": "sil.compare",
 }
