@@ -42,7 +42,8 @@ say "size(1) of the flight application:"
 run size build/host/hda_fsw
 say ""
 say "largest static objects of hda_fsw (nm -S, bytes):"
-nm -S --size-sort -C build/host/hda_fsw | awk '$3 ~ /[bBdD]/ {printf "%12d  %s %s\n", strtonum("0x"$2), $3, $4}' | tail -6 | tee -a "$txt"
+nm -S --size-sort build/host/hda_fsw | awk '$3 ~ /^[bBdD]$/' | tail -6 | while read -r _ sz ty name; do
+    printf '%12d  %s %s\n' "$((16#$sz))" "$ty" "$name"; done | tee -a "$txt"
 cat >"$out/sizes.c" <<'C'
 #include <stdio.h>
 #include "hda/hda.h"
