@@ -103,6 +103,40 @@ static void test_commands_and_errors(void **state)
     assert_int_equal(d.err_lines, 5);
 }
 
+/* Regression (issue 8, clang-tidy narrowing fix): the command letter of every frame kind,
+ * encoded then decoded back to the same kind. */
+static void test_every_command_letter(void **state)
+{
+    static const struct { uint8_t ext, fd, brs, rtr; char c; } k[] = {
+        { 0, 0, 0, 0, 't' }, { 1, 0, 0, 0, 'T' }, { 0, 0, 0, 1, 'r' }, { 1, 0, 0, 1, 'R' },
+        { 0, 1, 0, 0, 'd' }, { 1, 1, 0, 0, 'D' }, { 0, 1, 1, 0, 'b' }, { 1, 1, 1, 0, 'B' },
+    };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof k / sizeof k[0]; i++) {
+        hda_can_frame_t f, g;
+        char line[HDA_SLCAN_MAX_LINE + 1];
+        size_t n = 0;
+        memset(&f, 0, sizeof f);
+        f.id = 0x12u;
+        f.ext = k[i].ext;
+        f.fd = k[i].fd;
+        f.brs = k[i].brs;
+        f.rtr = k[i].rtr;
+        f.len = 2;
+        f.data[0] = 0xAB;
+        assert_int_equal(hda_slcan_encode(&f, line, sizeof line, &n), HDA_OK);
+        assert_int_equal(line[0], k[i].c);
+        memset(&g, 0, sizeof g);
+        assert_int_equal(hda_slcan_decode_line(line, n - 1u, &g), 1);
+        assert_int_equal(g.ext, f.ext);
+        assert_int_equal(g.fd, f.fd);
+        assert_int_equal(g.brs, f.brs);
+        assert_int_equal(g.rtr, f.rtr);
+        assert_int_equal(g.len, 2);
+    }
+}
+
 static void test_encode_limits(void **state)
 {
     hda_can_frame_t f;
@@ -130,6 +164,7 @@ int main(void)
         cmocka_unit_test(test_decoder_vectors),
         cmocka_unit_test(test_commands_and_errors),
         cmocka_unit_test(test_encode_limits),
+        cmocka_unit_test(test_every_command_letter),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
