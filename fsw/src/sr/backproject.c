@@ -316,9 +316,9 @@ static uint32_t splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg
     return added;
 }
 
-int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
-                       const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
-                       hda_frame_result_t *res)
+static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
+                             const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
+                             hda_frame_result_t *res)
 {
     const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows;
     const hda_mat3_t R = hda_q_to_m3(pose->q);
@@ -330,10 +330,6 @@ int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_
     double best_d2 = 1.0e300, w_frame = -1.0;
     uint32_t u, v;
 
-    if (sr == NULL || sensor == NULL || g == NULL || cfg == NULL || frame == NULL || pose == NULL ||
-        res == NULL || frame->range == NULL) {
-        return HDA_ERR_NULL;
-    }
     memset(&fp_central, 0, sizeof fp_central);
     for (v = 0; v < rows; v++) {
         for (u = 0; u < cols; u++) {
@@ -394,4 +390,15 @@ int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_
     }
     psf_accumulate(sr, g, &fp_central, w_frame * (double)res->cells_hit);
     return HDA_OK;
+}
+
+int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
+                       const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
+                       hda_frame_result_t *res)
+{
+    if (sr == NULL || sensor == NULL || g == NULL || cfg == NULL || frame == NULL || pose == NULL ||
+        res == NULL || frame->range == NULL) {
+        return HDA_ERR_NULL;
+    }
+    return backproject_frame(sr, sensor, g, cfg, frame, pose, res);
 }

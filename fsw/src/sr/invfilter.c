@@ -247,11 +247,11 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
 
 int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
 {
-    const size_t n = (size_t)g->rows * g->cols;
-    size_t k, n_data = 0u;
+    size_t n, k, n_data = 0u;
     if (sr == NULL || g == NULL || cfg == NULL) {
         return HDA_ERR_NULL;
     }
+    n = (size_t)g->rows * g->cols;
     for (k = 0; k < n; k++) {
         if (sr->w[k] > 0.0f && sr->hits[k] > 0u) {
             sr->dem_raw[k] = (float)((double)sr->wz[k] / (double)sr->w[k]);
