@@ -92,7 +92,7 @@ def test_slcan_matches_python_can():
                  can.Message(arbitration_id=0x1ABCDEF0, data=b"\xff" * 8, is_extended_id=True)]
         for m in cases:
             bus.send(m)
-            line = bus.serialPortOrig.read(300)
+            line = bus.serialPortOrig.read_until(b"\r", 300)  # a whole line, however slow the machine
             ours = slcan.encode(slcan.Frame(m.arbitration_id, bytes(m.data), m.is_extended_id, m.is_fd,
                                             m.bitrate_switch))
             assert line == ours
