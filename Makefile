@@ -37,6 +37,10 @@ endif
 ifeq ($(TARGET),host)
 PIC := -fPIC
 endif
+# The RAD750 is a PowerPC 750 (no fsqrt/fsel): build and emulate exactly that core.
+ifeq ($(TARGET),powerpc-linux-gnu)
+BASEFLAGS += -mcpu=750
+endif
 INC := -Ifsw/include -Ifsw/src
 ALL_CFLAGS := $(WARN) $(BASEFLAGS) $(PIC) $(CFLAGS) $(SANFLAGS) $(INC) $(EXTRA_CFLAGS)
 DEPFLAGS = -MMD -MP
@@ -136,7 +140,7 @@ cross-test:
 	@$(MAKE) --no-print-directory CROSS_COMPILE=aarch64-linux-gnu- unit-test RUNNER="qemu-aarch64"
 	@scripts/cross-setup.sh powerpc-linux-gnu- build/powerpc-linux-gnu
 	@$(MAKE) --no-print-directory CROSS_COMPILE=powerpc-linux-gnu- tests
-	@$(MAKE) --no-print-directory CROSS_COMPILE=powerpc-linux-gnu- unit-test RUNNER="qemu-ppc"
+	@$(MAKE) --no-print-directory CROSS_COMPILE=powerpc-linux-gnu- unit-test RUNNER="qemu-ppc -cpu 750"
 
 ARM_FLAGS := -mcpu=cortex-r5 -mfpu=vfpv3-d16 -mfloat-abi=hard -ffreestanding
 cross-arm:

@@ -33,7 +33,8 @@ if [ ! -f "$src/src/cmocka.c" ]; then
     (cd build/cmocka-dl && apt-get source -qq --download-only cmocka >/dev/null 2>&1) || {
         echo "cross-setup: could not fetch Debian's cmocka source package" >&2; exit 1; }
     mkdir -p "$src"
-    tar -xf build/cmocka-dl/cmocka_*.orig.tar.* -C "$src" --strip-components=1
+    orig=$(ls build/cmocka-dl/cmocka_*.orig.tar.* | grep -v '\.asc$' | head -n 1)
+    tar -xf "$orig" -C "$src" --strip-components=1
 fi
 
 lib=$out/cmocka/libcmocka.a
@@ -43,7 +44,10 @@ if [ ! -f "$lib" ]; then
           -DHAVE_SIGLONGJMP -DHAVE_STRUCT_TIMESPEC -DHAVE_CLOCK_GETTIME -DHAVE_CLOCK_REALTIME
           -DHAVE_STRSIGNAL -DHAVE_GCC_THREAD_LOCAL_STORAGE"
     # shellcheck disable=SC2086
-    "${prefix}gcc" -O1 -std=gnu99 $defs -I"$src/include" -c "$src/src/cmocka.c" -o "$out/cmocka/cmocka.o"
+    cpu=""
+    [ "$arch" = powerpc ] && cpu="-mcpu=750"
+    # shellcheck disable=SC2086
+    "${prefix}gcc" -O1 -std=gnu99 $cpu $defs -I"$src/include" -c "$src/src/cmocka.c" -o "$out/cmocka/cmocka.o"
     "${prefix}ar" rcs "$lib" "$out/cmocka/cmocka.o"
     cp "$src/include/cmocka.h" "$out/cmocka/"
 fi

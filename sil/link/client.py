@@ -145,7 +145,7 @@ class _CanTransport:
 class FswClient:
     """hda_fsw over a pseudo-terminal. link: 'serial' or 'can' (SLCAN + ISO-TP, CAN FD unless can_fd=False)."""
 
-    def __init__(self, link="serial", exe=None, can_fd=True, timeout=20.0, stderr=None):
+    def __init__(self, link="serial", exe=None, can_fd=True, timeout=20.0, stderr=None, isotp_timeout_ms=10000):
         if link not in ("serial", "can"):
             raise ValueError("link must be 'serial' or 'can'")
         exe = Path(exe) if exe else DEFAULT_EXE
@@ -164,6 +164,10 @@ class FswClient:
         args = [str(exe), "--link", ("serial:" if link == "serial" else "slcan:") + path, "--quiet"]
         if link == "can" and not can_fd:
             args.append("--can-classic")
+        if link == "can":
+            # python-can reads the pty a byte at a time: on a loaded host its flow-control
+            # frames can take longer than a flight N_Bs of 1 s
+            args += ["--isotp-timeout", str(int(isotp_timeout_ms))]
         self.proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                      stderr=stderr if stderr is not None else subprocess.DEVNULL)
         if link == "serial":

@@ -47,6 +47,7 @@ static void usage(FILE *f)
             "  --baud N             set the tty rate (real serial ports; ignored by ptys)\n"
             "  --can-classic        classic CAN 8-byte frames instead of CAN FD 64-byte\n"
             "  --tc-id HEX --tm-id HEX   CAN identifiers (default 6A0 / 6A8)\n"
+            "  --isotp-timeout MS   ISO-TP N_Bs / N_Cr timeout, 1..60000 ms (default 1000)\n"
             "  --quiet              no start-up line on stderr\n"
             "  --help               this text\n");
 }
@@ -88,6 +89,13 @@ int main(int argc, char **argv)
             cfg.can_tc_id = (uint32_t)strtoul(argv[++i], NULL, 16);
         } else if (strcmp(argv[i], "--tm-id") == 0 && i + 1 < argc) {
             cfg.can_tm_id = (uint32_t)strtoul(argv[++i], NULL, 16);
+        } else if (strcmp(argv[i], "--isotp-timeout") == 0 && i + 1 < argc) {
+            unsigned long ms = strtoul(argv[++i], NULL, 10);
+            if (ms < 1u || ms > 60000u) {
+                fprintf(stderr, "hda_fsw: --isotp-timeout must be 1..60000 ms\n");
+                return 2;
+            }
+            cfg.isotp_timeout_ms = (uint32_t)ms;
         } else if (strcmp(argv[i], "--quiet") == 0) {
             quiet = 1;
         } else {
