@@ -106,7 +106,7 @@ TIDY_CHECKS='-*,bugprone-*,cert-*,clang-analyzer-*,-bugprone-easily-swappable-pa
 # Justified findings (file:line: check), each a false positive explained here:
 #  - planes.c add_rows_fast: the analyzer cannot relate span (2 m + 1) to w->m, so it takes
 #    slot[span - 1 - k] as possibly unset; haa_planes sets slot[0 .. span-1] before each call.
-TIDY_JUSTIFIED='fsw/src/haa/planes.c:[0-9]+:[0-9]+: (warning|error): Array subscript is undefined \[clang-analyzer-core.uninitialized.ArraySubscript\]'
+TIDY_JUSTIFIED='fsw/src/haa/planes.c:[0-9]+:[0-9]+: (warning|error): Array subscript is undefined \[clang-analyzer-core.uninitialized.ArraySubscript'
 if [[ "$skip" != *" tidy "* ]]; then
     section "4. clang-tidy on fsw/src"
     need_apt clang-tidy clang-tidy
