@@ -33,7 +33,7 @@ PAPER = {"hazards_detected_pct": 98.6, "safe_identified_pct": 99.7, "false_posit
 # (docs/algorithms.md explains each choice).
 FLIGHT_OVERRIDES: dict = {}
 # Flight HAA parameters beyond the scenario's criteria (radius, h_tol, slope)
-FLIGHT_HAA = {"c_req": 2, "step": 1, "margin_m": 0.0, "divert_max_m": 30.0, "n_sites": 5}
+FLIGHT_HAA = {"c_req": 2, "step": 1, "margin_m": 0.10, "h_tol_m": 0.14, "divert_max_m": 30.0, "n_sites": 5}
 
 
 def flight_config(sc, overrides=None) -> dict:
@@ -230,6 +230,30 @@ def anchor_offset(sc, poses: np.ndarray) -> np.ndarray:
     return poses[0, :3] - e_r @ np.asarray(sc.truth_pos[0], float)
 
 
+def relative_ground_errors(sc, poses: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    """Per frame: RMS horizontal distance between each pixel's ground point seen
+    with the flight pose and with the true pose carried into the map frame
+    (E = T_est,0 T_true,0^-1): the registration error relative to the anchor."""
+    from . import geometry as geo
+    r_e0 = geo.quat_to_rot(poses[0, 3:])
+    r_t0 = geo.quat_to_rot(sc.truth_quat[0])
+    e_r = r_e0 @ r_t0.T
+    e_t = poses[0, :3] - e_r @ np.asarray(sc.truth_pos[0], float)
+    d = np.asarray(dirs, float).reshape(-1, 3)
+    out = np.full(sc.n_frames, np.nan)
+    for k in range(sc.n_frames):
+        r = np.asarray(sc.range[k], float).reshape(-1)
+        ok = np.isfinite(r) & (r > 0)
+        if not ok.any():
+            continue
+        ps = d[ok] * r[ok, None]
+        pe = ps @ geo.quat_to_rot(poses[k, 3:]).T + poses[k, :3]
+        pt = (ps @ geo.quat_to_rot(sc.truth_quat[k]).T + np.asarray(sc.truth_pos[k], float)) @ e_r.T + e_t
+        dh = pe[:, :2] - pt[:, :2]
+        out[k] = np.sqrt(np.mean(np.sum(dh * dh, axis=1)))
+    return out
+
+
 def truth_in_map_frame(sc, offset):
     """Truth DEM and maps on the flight grid as it lies in the map frame."""
     g = sc.grid
@@ -275,11 +299,11 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list, frame: str = "map") ->
     m["pose_error_ground_rms_m"] = float(np.sqrt(np.nanmean(g * g)))
     m["pose_error_pos_rms_m"] = float(np.sqrt(np.mean(np.square(p_err))))
     m["pose_error_att_rms_deg"] = float(np.sqrt(np.mean(np.square(a_err))))
-    # relative to the first frame (the map is anchored on the first frame's prior)
-    rel = []
-    for k in range(sc.n_frames):
-        rel.append(float(np.linalg.norm((poses[k, :3] - poses[0, :3]) - (sc.truth_pos[k] - sc.truth_pos[0]))))
-    m["pose_error_rel_first_rms_m"] = float(np.sqrt(np.mean(np.square(rel))))
+    # relative to the first frame (the map is anchored on the first frame's prior): the ground
+    # points of frame k with the flight pose against the truth moved into the map frame
+    rel = relative_ground_errors(sc, poses, dirs)
+    m["pose_error_rel_ground_rms_m"] = float(np.sqrt(np.nanmean(rel * rel)))
+    m["pose_error_rel_ground_max_m"] = float(np.nanmax(rel))
     hits = maps["confidence"]
     mask = demeval.valid_mask(maps["dem"], hits, min_hits=int(FLIGHT_HAA["c_req"]))
     m["dem_rms_error_m"] = demeval.rms_error(maps["dem"], t_dem, mask)

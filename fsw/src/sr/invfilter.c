@@ -179,17 +179,19 @@ static void convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, f
                 }
             }
         }
+        /* horizontal pass by tap, not by cell: contiguous float loops the
+         * compiler vectorises (the filter works on centimetre increments) */
         for (i = 0; i < rows; i++) {
             const float *trow = &tmp[(size_t)i * (size_t)cols];
             float *orow = &out[(size_t)i * (size_t)cols];
-            for (j = 0; j < cols; j++) {
-                const int d0 = (j - h < 0) ? -j : -h;
-                const int d1 = (j + h > cols - 1) ? cols - 1 - j : h;
-                double acc = 0.0;
-                for (d = d0; d <= d1; d++) {
-                    acc += (double)v[d] * (double)trow[j + d];
+            for (d = -h; d <= h; d++) {
+                const float wv = (float)(s * (double)v[d]);
+                const int j0 = (d < 0) ? -d : 0;
+                const int j1 = (d > 0) ? cols - d : cols;
+                const float *src = &trow[d];
+                for (j = j0; j < j1; j++) {
+                    orow[j] += wv * src[j];
                 }
-                orow[j] += (float)(s * acc);
             }
         }
     }
