@@ -1,0 +1,66 @@
+"""Registration on the default lunar scenario with navigation priors (issue 5):
+registered poses against truth relative to the first frame, the DEM built with
+registered poses against the one built with truth poses and with priors only,
+and a large prior error: converged and right, or reported as not converged."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sil import fswlib as fl
+from sil import geometry as geo
+from sil import run as R
+
+
+@pytest.fixture(scope="module")
+def runs(lunar_default):
+    sc = lunar_default
+    out = {}
+    for label, poses, ov in (("truth", "truth", {"reg.enable": 0}), ("registered", "prior", {}),
+                             ("prior_only", "prior", {"reg.enable": 0})):
+        out[label] = R.run_scenario(sc, link="inproc", poses=poses, config_overrides=ov, progress=False,
+                                    figures=False)
+    return out
+
+
+def test_registration_beats_the_prior(runs):
+    reg, pri = runs["registered"], runs["prior_only"]
+    assert reg["reg_status_counts"]["converged"] + reg["reg_status_counts"]["degenerate"] >= 0.9 * reg["frames"]
+    assert reg["pose_error_rel_ground_rms_m"] < 0.5 * pri["pose_error_rel_ground_rms_m"]
+    assert reg["pose_error_rel_ground_rms_m"] < 0.12
+
+
+def test_dem_with_registered_poses_close_to_truth_poses(runs):
+    t, reg, pri = runs["truth"], runs["registered"], runs["prior_only"]
+    assert reg["dem_raw_rms_error_m"] <= 1.25 * t["dem_raw_rms_error_m"]
+    assert pri["dem_raw_rms_error_m"] >= 2.0 * reg["dem_raw_rms_error_m"]
+
+
+def test_large_prior_error_converges_or_is_reported(lunar_default):
+    """Every frame after the anchor gets a prior 5 m and 1 degree off: each frame is
+    either registered close to the truth (relative to the anchor) or reported
+    NOT_CONVERGED and kept out of the map; never silently wrong."""
+    sc = lunar_default
+    f = fl.Fsw(fl.config_from_scenario(sc))
+    rot = geo.quat_from_rotvec(np.radians(1.0) * np.array([0.6, 0.8, 0.0]))
+    dirs = sc.pixel_dirs()
+    poses = np.zeros((sc.n_frames, 7))
+    status = []
+    for k in range(sc.n_frames):
+        pos, quat = sc.prior_pos[k].copy(), sc.prior_quat[k].copy()
+        if k > 0:
+            pos = pos + np.array([3.0, -4.0, 0.0])
+            quat = geo.quat_mul(rot, quat)
+        r = f.push_frame(k + 1, float(sc.t[k]), sc.range[k], sc.flags[k], pos, quat)
+        poses[k, :3], poses[k, 3:] = r.pos, r.quat
+        status.append(r.reg_status)
+        if r.reg_status == fl.REG_NOT_CONVERGED:
+            assert r.px_used == 0
+            assert np.allclose(r.pos, pos)
+    rel = R.relative_ground_errors(sc, poses, dirs)
+    status = np.array(status)
+    ok = (status == fl.REG_CONVERGED) | (status == fl.REG_DEGENERATE)
+    # converged frames are right (well under the 5 m offset) ...
+    assert np.all(rel[ok] < 0.5), rel[ok].max()
+    # ... and the others say so
+    assert np.all(status[~ok][1:] == fl.REG_NOT_CONVERGED)
