@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import demeval, fswlib
+from . import faults as faults_mod
 from . import scenario as scn
 from . import truth as tr
 from .link import msg
@@ -130,6 +131,7 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
     """Stream a scenario through the flight software; returns the metrics dict."""
     cfg = flight_config(sc, config_overrides)
     fl = open_flight(link, exe)
+    fi = faults_mod.Injector(faults, link, sc) if faults else None  # FAULTS (sil/faults.py)
     n = sc.n_frames
     rate = float(sc.meta.get("rate_hz", 30.0)) / float(sc.meta.get("stride", 1))
     period = 1.0 / rate if rate > 0 else 0.0
@@ -139,7 +141,7 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
     missed = 0
     late_ms = []
     try:
-        fl.configure(cfg)
+        fi.configure(fl, cfg) if fi else fl.configure(cfg)  # FAULTS: invalid configurations first
         it = range(n)
         if progress:
             from tqdm import tqdm
@@ -157,7 +159,10 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
             else:
                 prior = tuple(sc.prior_pos[k]) + tuple(sc.prior_quat[k])
             counts, scale, rngf = wire_ranges(sc.range[k])
-            if link == "inproc":
+            if fi is not None:  # FAULTS: lost / faulted frames; None = no pose came back (prior kept)
+                r = fi.push_frame(fl, k, sc.range[k], sc.flags[k], prior, float(sc.t[k]), wire_ranges) or \
+                    {"t": prior[:3], "q": prior[3:], "reg_status": 0, "status": -1}
+            elif link == "inproc":
                 r = fl.push_frame(k + 1, float(sc.t[k]), rngf, prior, sc.flags[k])
             else:
                 r = fl.push_frame(k + 1, float(sc.t[k]), counts, prior, flags=sc.flags[k], scale=scale)
@@ -170,15 +175,18 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
             reg_status[k] = r["reg_status"]
             frame_status[k] = r["status"]
         t_frames = time.perf_counter() - t_start
+        if fi is not None:  # FAULTS: delayed packets out, poses of the frames without one
+            fi.flush(fl, poses_out)
         t0 = time.perf_counter()
         fl.finish_dem()
         t_finish = time.perf_counter() - t0
         params = haa_params(sc, poses_out[-1, :3], poses_out[-1, 3:], haa_extra)
         t0 = time.perf_counter()
-        haa_res = fl.run_haa(params)
+        haa_res = fi.run_haa(fl, params) if fi else fl.run_haa(params)  # FAULTS: oversize footprint first
         t_haa = time.perf_counter() - t0
         maps = {name: fl.download_map(name) for name in ("dem", "dem_raw", "confidence", "class", "safe")}
         status = fl.status()
+        fault_rep = fi.report(fl) if fi else None  # FAULTS: what was injected, what the FSW reported
     finally:
         fl.close()
     sites = _sites_list(haa_res)
@@ -192,6 +200,8 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
               "scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(getattr(sc, "path", ""))},
               "haa": {k: (list(v) if isinstance(v, tuple) else v) for k, v in params.items()},
               "sites": sites, "link_status": status})
+    if fault_rep is not None:  # FAULTS
+        m["faults"] = fault_rep
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -362,6 +372,8 @@ def add_arguments(p):
                    help="flight configuration override, e.g. sr.filter_iters=2")
     p.add_argument("--haa", action="append", default=[], metavar="NAME=VALUE", help="HAA parameter override")
     p.add_argument("--no-figures", action="store_true")
+    p.add_argument("--faults", metavar="SPEC", default=None,
+                   help="fault injection, e.g. lose=0.1,dead=0.05 or ber=1e-6,drop=0.02 (sil/faults.py)")
 
 
 def _kv(items):
@@ -381,7 +393,8 @@ def load_or_generate(args):
 def main(args) -> int:
     sc = load_or_generate(args)
     m = run_scenario(sc, link=args.link, out_dir=args.out, realtime=args.realtime, poses=args.poses,
-                     config_overrides=_kv(args.set), haa_extra=_kv(args.haa), figures=not args.no_figures)
+                     config_overrides=_kv(args.set), haa_extra=_kv(args.haa), figures=not args.no_figures,
+                     faults=args.faults)
     print_table(m)
     print(f"wrote {Path(args.out) / 'metrics.json'} and {Path(args.out) / 'report.md'}")
     return 0
