@@ -305,7 +305,7 @@ class Injector:
         res = fl.fsw.push_frame(k + 1, float(t), rf, flg, prior[:3], prior[3:], allowed=range(-1000, 1000))
         d = {"status": res.status, "t": tuple(res.pos), "q": tuple(res.quat), "reg_status": res.reg_status,
              "px_used": res.px_used, "px_flagged": res.px_flagged, "px_no_return": res.px_no_return,
-             "px_outlier": res.px_outlier}
+             "px_off_dem": res.px_off_dem, "px_outlier": res.px_outlier}
         return self._record(k, d)
 
     def _record(self, k, d, late=False):
@@ -313,7 +313,7 @@ class Injector:
         if k in self.log:
             self.log[k]["late_status" if late else "status"] = status_name(d["status"])
             self.log[k]["reg_status"] = int(d.get("reg_status", 0))
-        for key in ("px_used", "px_flagged", "px_no_return", "px_outlier"):
+        for key in ("px_used", "px_flagged", "px_no_return", "px_off_dem", "px_outlier"):
             self.px[key] += int(d.get(key, 0))
         if d["status"] < 0 or not all(math.isfinite(v) for v in tuple(d["t"]) + tuple(d["q"])):
             return None
@@ -415,7 +415,7 @@ class Injector:
                "injected": dict(self.injected), "frame_status": dict(self.frame_status),
                "late_frame_status": dict(self.late_status), "rejects": dict(self.rejects),
                "pixels": dict(self.px), "config_status": self.config_status, "haa_status": self.haa_status,
-               "frames_served": int(self.served.sum()), "frames_sent": int(self.sc.n_frames - self.injected["lose"]),
+               "frames_served": int(self.served.sum()), "served_frames": [int(k) for k in np.flatnonzero(self.served)], "frames_sent": int(self.sc.n_frames - self.injected["lose"]),
                "frame_log": {str(k): v for k, v in sorted(self.log.items())}}
         if self.link == "inproc":
             rep["answering"] = fl.fsw is not None

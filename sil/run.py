@@ -161,7 +161,7 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
             counts, scale, rngf = wire_ranges(sc.range[k])
             if fi is not None:  # FAULTS: lost / faulted frames; None = no pose came back (prior kept)
                 r = fi.push_frame(fl, k, sc.range[k], sc.flags[k], prior, float(sc.t[k]), wire_ranges) or \
-                    {"t": prior[:3], "q": prior[3:], "reg_status": 0, "status": -1}
+                    {"t": prior[:3], "q": prior[3:], "reg_status": -1, "status": -1}
             elif link == "inproc":
                 r = fl.push_frame(k + 1, float(sc.t[k]), rngf, prior, sc.flags[k])
             else:
