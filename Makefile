@@ -38,8 +38,12 @@ ifeq ($(TARGET),host)
 PIC := -fPIC
 endif
 # The RAD750 is a PowerPC 750 (no fsqrt/fsel): build and emulate exactly that core.
+# qemu-ppc 7.2 rejects the ISA 3.0 mffs forms glibc's libm uses (a POWER9-era
+# encoding that older cores execute as mffs): the test programs carry a shim.
 ifeq ($(TARGET),powerpc-linux-gnu)
 BASEFLAGS += -mcpu=750
+TEST_SUPPORT := tests/unit/support/qemu_ppc_mffs.c
+TEST_SUPPORT_LDFLAGS := -Wl,--wrap=signal
 endif
 INC := -Ifsw/include -Ifsw/src
 ALL_CFLAGS := $(WARN) $(BASEFLAGS) $(PIC) $(CFLAGS) $(SANFLAGS) $(INC) $(EXTRA_CFLAGS)
@@ -107,7 +111,7 @@ $(APP): $(APP_OBJS) $(LIBA)
 $(B)/tests/%: tests/unit/%.c $(LIBA)
 	@mkdir -p $(dir $@)
 	$(CC) $(TEST_WARN) $(BASEFLAGS) $(CFLAGS) $(SANFLAGS) $(INC) -Itests/unit $(CMOCKA_INC) $(DEPFLAGS) \
-	    $< -o $@ $(TEST_LDFLAGS) $(LIBA) $(CMOCKA_LIB) -lm
+	    $< $(TEST_SUPPORT) -o $@ $(TEST_LDFLAGS) $(TEST_SUPPORT_LDFLAGS) $(LIBA) $(CMOCKA_LIB) -lm
 
 $(B)/bench/%: bench/%.c $(LIBA)
 	@mkdir -p $(dir $@)
