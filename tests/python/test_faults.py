@@ -191,23 +191,14 @@ def test_nan_fields(lunar_small, field, code, link):
         assert f["pixels"]["px_no_return"] > 0
 
 
-def test_nan_scale_absorbed(lunar_small):
-    """A non-finite range scale in the FRAME header: not crashed on, the frame is not used (registration
-    finds no pixel: NOT_CONVERGED) and the next frames are served."""
+def test_nan_scale_rejected(lunar_small):
+    """A non-finite range scale in the FRAME header is a malformed message: rejected with HDA_ERR_MSG,
+    counted, and the next frames are served."""
     m, f = _run(lunar_small, "nan=0.4,nan_field=scale,seed=1")
     k = f["injected"]["nan_scale"]
     assert k >= 1
-    bad = [v for v in f["frame_log"].values() if "nan_scale" in v["faults"]]
-    assert all(v["reg_status"] == 3 for v in bad)  # HDA_REG_NOT_CONVERGED: not smeared into the map
-    assert f["frames_served"] == lunar_small.n_frames
-
-
-@pytest.mark.xfail(strict=True, reason="hda_msg_decode_frame does not check range_scale: a NaN / inf scale is "
-                   "accepted (ACK HDA_OK, every range NaN) instead of REJECT HDA_ERR_MSG or HDA_ERR_NOT_FINITE")
-def test_nan_scale_rejected(lunar_small):
-    m, f = _run(lunar_small, "nan=0.4,nan_field=scale,seed=1")
-    k = f["injected"]["nan_scale"]
     assert f["counter_deltas"]["rej_msg"] + f["frame_status"].get("HDA_ERR_NOT_FINITE", 0) == k
+    assert f["frames_served"] == lunar_small.n_frames - k
 
 
 # ------------------------------------------------------------------ configuration faults

@@ -80,6 +80,20 @@ static void test_frame(void **state)
     assert_int_equal(hda_msg_encode_frame_hdr(&w, &h), HDA_OK);
     assert_memory_equal(out, msg_frame, HDA_MSG_FRAME_HDR_LEN);
     assert_int_equal(hda_msg_decode_frame(msg_frame, msg_frame_len - 1, &h, &pl), HDA_ERR_MSG);
+    {
+        /* integer ranges with an unusable scale (bytes 24..31, big-endian f64) are malformed */
+        static uint8_t bad[sizeof msg_frame];
+        static const uint8_t scales[4][8] = {{0x7F, 0xF8, 0, 0, 0, 0, 0, 0},  /* NaN */
+                                             {0x7F, 0xF0, 0, 0, 0, 0, 0, 0},  /* +inf */
+                                             {0, 0, 0, 0, 0, 0, 0, 0},        /* 0 */
+                                             {0xBF, 0x50, 0x62, 0x4D, 0xD2, 0xF1, 0xA9, 0xFC}}; /* -0.001 */
+        int k;
+        for (k = 0; k < 4; k++) {
+            memcpy(bad, msg_frame, msg_frame_len);
+            memcpy(&bad[24], scales[k], 8);
+            assert_int_equal(hda_msg_decode_frame(bad, msg_frame_len, &h, &pl), HDA_ERR_MSG);
+        }
+    }
     assert_int_equal(hda_msg_decode_frame(msg_frame_f32, msg_frame_f32_len, &h, &pl), HDA_OK);
     assert_int_equal(h.row0, 2);
     assert_int_equal(h.nrows, 1);

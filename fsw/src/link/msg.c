@@ -197,6 +197,11 @@ int hda_msg_decode_frame(const uint8_t *b, size_t n, hda_msg_frame_hdr_t *h, con
         (uint32_t)h->row0 + h->nrows > h->rows) {
         return HDA_ERR_MSG;
     }
+    /* integer ranges need a usable scale: finite, positive, at most 1 m per count */
+    if (h->format != HDA_RANGE_F32 &&
+        (!(h->range_scale > 0.0) || !(h->range_scale <= 1.0))) {
+        return HDA_ERR_MSG;
+    }
     cells = (size_t)h->cols * h->nrows;
     if (n != HDA_MSG_FRAME_HDR_LEN + cells * (es + h->has_flags)) {
         return HDA_ERR_MSG;
