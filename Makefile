@@ -81,7 +81,7 @@ endif
 PY := .venv/bin/python
 
 .PHONY: all lib app tests benches setup test unit-test pytest check cross-test cross-arm \
-        bench bench-instr demo demo-gantry clean help
+        bench bench-instr demo demo-gantry compare clean help
 .DEFAULT_GOAL := all
 
 all: lib app tests
@@ -167,6 +167,13 @@ demo: setup all
 
 demo-gantry: setup all
 	@$(PY) -m sil demo --kind gantry --link serial --out out/demo-gantry
+
+# side-by-side comparison with GDAL gdal_grid, small_gicp and KISS-ICP (issue 9)
+compare: setup all
+	@command -v gdal_grid >/dev/null 2>&1 || { apt-get update -qq >/dev/null 2>&1 || true; \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq gdal-bin >/dev/null; }
+	@$(PY) -m pip install -q --disable-pip-version-check -r sil/requirements-compare.txt
+	@$(PY) -m sil compare --kind lunar --seed 1 --out out/compare
 
 clean:
 	rm -rf build out
