@@ -60,6 +60,7 @@ RANGES = {
 # Small scenarios (--small and the tests): a run takes seconds.
 SMALL = {
     "lunar": {"cols": 48, "rows": 48, "fov_deg": 3.0, "stride": 50, "grid_rows": 192, "grid_cols": 192,
+              "fine_half": 15.0, "coarse_half": 100.0,
               "grid_cell": 0.1},
     "gantry": {"cols": 48, "rows": 48, "stride": 15, "grid_rows": 256, "grid_cols": 256, "grid_cell": 0.03},
 }
@@ -297,8 +298,9 @@ def summary_md(s: dict) -> str:
                   f"{p['false_positive']} FP of {p['truth_safe']} safe nodes)."]
     lines += ["", "Worst runs:", ""]
     for w in s.get("worst_runs", []):
-        lines.append(f"- {w['metric']}: run {w['run']} = {w['value']:.4g}; rel. ground error "
-                     f"{w['pose_error_rel_ground_rms_m']:.3f} m, DEM error {w['dem_rms_error_m']:.3f} m, "
+        g = lambda v, f=".3f": "-" if v is None else format(v, f)
+        lines.append(f"- {w['metric']}: run {w['run']} = {g(w['value'], '.4g')}; rel. ground error "
+                     f"{g(w['pose_error_rel_ground_rms_m'])} m, DEM error {g(w['dem_rms_error_m'])} m, "
                      f"FN {w['false_negative']}/{w['truth_hazardous']}, FP {w['false_positive']}/{w['truth_safe']}, "
                      f"registration {w['reg_status_counts']}; params "
                      + ", ".join(f"{k}={v:.3g}" for k, v in w["opts"].items()))

@@ -1,0 +1,83 @@
+"""sil.campaign (deterministic draws, kept runs, resume, summary, Dask) and sil.compare on tiny scenarios."""
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from sil import campaign  # noqa: E402
+
+TINY = {"cols": 32, "rows": 32, "fov_deg": 2.5, "stride": 60, "max_frames": 4, "grid_rows": 96, "grid_cols": 96,
+        "fine_half": 6.0, "coarse_half": 60.0,
+        "grid_cell": 0.1}
+
+
+@pytest.fixture
+def tiny(monkeypatch):
+    monkeypatch.setitem(campaign.SMALL, "lunar", dict(TINY))
+
+
+def test_draws_deterministic_and_in_range():
+    a = [campaign.draw_params("lunar", 7, i) for i in range(5)]
+    b = [campaign.draw_params("lunar", 7, i) for i in range(5)]
+    assert a == b
+    assert a[0] != campaign.draw_params("lunar", 8, 0)
+    assert len({s["scenario_seed"] for s in a}) == 5
+    for s in a:
+        for k, (lo, hi) in campaign.RANGES["lunar"].items():
+            assert lo <= s["opts"][k] <= hi
+
+
+def test_campaign_keeps_runs_resumes_and_summarises(tiny, tmp_path):
+    out = tmp_path / "c"
+    s = campaign.run_campaign("lunar", 2, 5, workers=1, out=out, small=True, progress=False, log=lambda m: None)
+    assert s["runs_ok"] == 2 and not s["runs_failed"]
+    for f in ("summary.md", "summary.json", "summary.png", "runs/000.json", "runs/001.json"):
+        assert (out / f).exists(), f
+    st = json.loads((out / "summary.json").read_text())["stats"]
+    for k in ("hazards_detected_pct", "safe_identified_pct", "false_positive_pct", "false_negative_pct",
+              "pose_error_rel_ground_rms_m", "dem_rms_error_m"):
+        assert {"mean", "worst", "p5", "p95"} <= set(st[k])
+    assert "98.6" in (out / "summary.md").read_text()
+    # resume: a kept run is not redone; a missing one is
+    t0 = (out / "runs/000.json").stat().st_mtime_ns
+    (out / "runs/001.json").unlink()
+    msgs = []
+    campaign.run_campaign("lunar", 2, 5, workers=1, out=out, small=True, progress=False, log=msgs.append)
+    assert (out / "runs/000.json").stat().st_mtime_ns == t0
+    assert (out / "runs/001.json").exists()
+    assert any("1 of 2 runs already" in m for m in msgs)
+
+
+def test_campaign_on_local_dask_cluster(tiny, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
+        s = campaign.run_campaign("lunar", 1, 9, out=tmp_path, small=True, scheduler=cl.scheduler_address,
+                                  progress=False, log=lambda m: None)
+    assert s["runs_ok"] == 1 and s["scheduler"]
+    rec = json.loads((tmp_path / "runs/000.json").read_text())
+    assert rec["spec"] == campaign.draw_params("lunar", 9, 0, small=True)
+    assert 0.0 <= rec["hazards_detected_pct"] <= 100.0
+
+
+def test_compare_runs_the_three_comparisons():
+    from sil import compare
+    from sil import scenario as scn
+    sc = scn.generate("lunar", 3, **TINY)
+    res = compare.compare(sc, log=lambda m: None)
+    g = res["gridding"]["methods"]
+    assert g["flight (back-projection + inverse filter)"]["rms_error_m"] < 1.0
+    if shutil.which("gdal_grid"):
+        assert "gdal_grid average" in g and "gdal_grid invdistnn (power 2)" in g
+    assert "flight (hda_push_frame, incl. DEM update)" in res["registration"]["methods"]
+    assert res["haa"]["c_safe_where_ref_hazardous"] == 0
+    assert res["haa"]["safe_map_agreement_pct"] > 99.0
+    text = compare.table(res)
+    assert "(a) DEM gridding" in text and "(b) registration" in text and "(c) HAA" in text
