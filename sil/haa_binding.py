@@ -41,7 +41,7 @@ class Params(C.Structure):
                 ("c_req", C.c_uint32), ("step", C.c_uint32), ("margin_m", C.c_double),
                 ("vehicle_pos", Vec3), ("vehicle_att", Quat), ("divert_max_m", C.c_double),
                 ("w_rough", C.c_double), ("w_slope", C.c_double), ("w_margin", C.c_double),
-                ("w_divert", C.c_double), ("n_sites", C.c_uint32)]
+                ("w_divert", C.c_double), ("n_sites", C.c_uint32), ("h_tol_psf", C.c_uint32)]
 
 
 class Site(C.Structure):
@@ -55,7 +55,8 @@ class Result(C.Structure):
     _fields_ = [("n_sites", C.c_uint32), ("sites", Site * HDA_MAX_SITES), ("aim_x", C.c_double),
                 ("aim_y", C.c_double), ("n_evaluated", C.c_uint32), ("n_safe", C.c_uint32),
                 ("n_candidates", C.c_uint32), ("n_rock", C.c_uint32), ("n_hole", C.c_uint32),
-                ("n_slope", C.c_uint32), ("n_lowconf", C.c_uint32), ("n_outside", C.c_uint32)]
+                ("n_slope", C.c_uint32), ("n_lowconf", C.c_uint32), ("n_outside", C.c_uint32),
+                ("h_tol_used_m", C.c_double)]
 
 
 class HaaError(RuntimeError):

@@ -33,8 +33,10 @@ PAPER = {"hazards_detected_pct": 98.6, "safe_identified_pct": 99.7, "false_posit
 # Flight configuration used by the runs: hda_config_default() plus these
 # (docs/algorithms.md explains each choice).
 FLIGHT_OVERRIDES: dict = {}
-# Flight HAA parameters beyond the scenario's criteria (radius, h_tol, slope)
-FLIGHT_HAA = {"c_req": 2, "step": 1, "margin_m": 0.10, "h_tol_m": 0.14, "divert_max_m": 30.0, "n_sites": 5}
+# Flight HAA parameters beyond the scenario's criteria (radius, h_tol, slope): the elevation
+# tolerance is the criterion's, scaled onboard by the finished DEM's rock gain (h_tol_psf), plus a
+# safety margin (docs/accuracy.md, docs/algorithms.md).
+FLIGHT_HAA = {"c_req": 2, "step": 1, "margin_m": 0.10, "h_tol_psf": 1, "divert_max_m": 30.0, "n_sites": 5}
 
 
 def flight_config(sc, overrides=None) -> dict:
@@ -199,7 +201,9 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
               "frame_errors": int(np.sum(frame_status < 0)), "poses": poses,
               "scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(getattr(sc, "path", ""))},
               "haa": {k: (list(v) if isinstance(v, tuple) else v) for k, v in params.items()},
-              "sites": sites, "link_status": status})
+              "sites": sites, "link_status": status,
+              "h_tol_used_m": float(haa_res.get("h_tol_used_m", float("nan"))) if isinstance(haa_res, dict)
+              else float("nan")})
     if fault_rep is not None:  # FAULTS
         m["faults"] = fault_rep
     if out_dir is not None:

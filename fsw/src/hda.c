@@ -253,8 +253,15 @@ int hda_run_haa(hda_ctx_t *ctx, const hda_haa_params_t *params, hda_haa_result_t
     if (ctx->state != HDA_STATE_FINISHED && ctx->state != HDA_STATE_HAA_DONE) {
         return HDA_ERR_STATE;
     }
-    st = hda_haa_run(&ctx->haa, &ctx->cfg.grid, ctx->sr.dem, ctx->sr.hits, params, ctx->class_map,
-                     ctx->safe_map, &ctx->haa_result);
+    {
+        /* PSF-compensated threshold: the DEM keeps rock_gain of a reference rock's height */
+        hda_haa_params_t p = *params;
+        if (p.h_tol_psf == 1u && isfinite(p.h_tol_m)) {
+            p.h_tol_m *= ctx->sr.rock_gain;
+        }
+        st = hda_haa_run(&ctx->haa, &ctx->cfg.grid, ctx->sr.dem, ctx->sr.hits, &p, ctx->class_map,
+                         ctx->safe_map, &ctx->haa_result);
+    }
     if (st != HDA_OK) {
         return st;
     }
@@ -269,6 +276,7 @@ const uint16_t *hda_confidence(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx-
 const uint8_t *hda_class_map(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->class_map : NULL; }
 const uint8_t *hda_safe_map(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->safe_map : NULL; }
 const hda_grid_t *hda_get_grid(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? &ctx->cfg.grid : NULL; }
+double hda_rock_gain(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->sr.rock_gain : 0.0; }
 
 const float *hda_psf(const hda_ctx_t *ctx, uint32_t *half_width)
 {

@@ -166,16 +166,17 @@ def decode_frame(b):
 # ------------------------------------------------------------------ HAA parameters
 HAA_FIELDS = [("radius_m", "d"), ("h_tol_m", "d"), ("slope_tol_rad", "d"), ("c_req", "I"), ("step", "I"),
               ("margin_m", "d"), ("vehicle_pos", "3d"), ("vehicle_att", "4d"), ("divert_max_m", "d"),
-              ("w_rough", "d"), ("w_slope", "d"), ("w_margin", "d"), ("w_divert", "d"), ("n_sites", "I")]
+              ("w_rough", "d"), ("w_slope", "d"), ("w_margin", "d"), ("w_divert", "d"), ("n_sites", "I"),
+              ("h_tol_psf", "I")]
 HAA_FMT = ">" + "".join(t for _, t in HAA_FIELDS)
-assert struct.calcsize(HAA_FMT) == 140
+assert struct.calcsize(HAA_FMT) == 144
 
 
 def haa_default():
     """hda_haa_params_default() of fsw/src/haa/haa.c."""
     return dict(radius_m=1.5, h_tol_m=0.30, slope_tol_rad=10.0 * math.pi / 180.0, c_req=1, step=1, margin_m=0.0,
                 vehicle_pos=(0.0, 0.0, 500.0), vehicle_att=(0.0, 1.0, 0.0, 0.0), divert_max_m=30.0, w_rough=1.0,
-                w_slope=1.0, w_margin=1.0, w_divert=1.0, n_sites=5)
+                w_slope=1.0, w_margin=1.0, w_divert=1.0, n_sites=5, h_tol_psf=0)
 
 
 def encode_haa(params=None):
@@ -194,7 +195,7 @@ def encode_haa(params=None):
 
 
 def decode_haa(b):
-    if len(b) != 140:
+    if len(b) != 144:
         raise LinkError(ERR_MSG, "haa length")
     v = list(struct.unpack(HAA_FMT, b))
     out = {}
@@ -229,30 +230,31 @@ def decode_pose(b):
 
 
 # ------------------------------------------------------------------ sites
-SITES_HDR_FMT = ">iI2d8I"
+SITES_HDR_FMT = ">iI2d8Id"
 SITE_FMT = ">3d2I2dI3d"
 SITE_NAMES = ["x", "y", "z", "row", "col", "slope_rad", "roughness_m", "margin", "confidence", "divert_m", "score"]
-assert struct.calcsize(SITES_HDR_FMT) == 56 and struct.calcsize(SITE_FMT) == 76
+assert struct.calcsize(SITES_HDR_FMT) == 64 and struct.calcsize(SITE_FMT) == 76
 
 
 def encode_sites(status, r):
     b = struct.pack(SITES_HDR_FMT, status, len(r["sites"]), r["aim_x"], r["aim_y"], r["n_evaluated"], r["n_safe"],
-                    r["n_candidates"], r["n_rock"], r["n_hole"], r["n_slope"], r["n_lowconf"], r["n_outside"])
+                    r["n_candidates"], r["n_rock"], r["n_hole"], r["n_slope"], r["n_lowconf"], r["n_outside"],
+                    r.get("h_tol_used_m", 0.0))
     for s in r["sites"]:
         b += struct.pack(SITE_FMT, *[s[k] for k in SITE_NAMES])
     return b
 
 
 def decode_sites(b):
-    if len(b) < 56:
+    if len(b) < 64:
         raise LinkError(ERR_MSG, "sites length")
     v = struct.unpack_from(SITES_HDR_FMT, b, 0)
     n = v[1]
-    if len(b) != 56 + 76 * n:
+    if len(b) != 64 + 76 * n:
         raise LinkError(ERR_MSG, "sites length")
     out = dict(status=v[0], n_sites=n, aim_x=v[2], aim_y=v[3], n_evaluated=v[4], n_safe=v[5], n_candidates=v[6],
-               n_rock=v[7], n_hole=v[8], n_slope=v[9], n_lowconf=v[10], n_outside=v[11])
-    out["sites"] = [dict(zip(SITE_NAMES, struct.unpack_from(SITE_FMT, b, 56 + 76 * k))) for k in range(n)]
+               n_rock=v[7], n_hole=v[8], n_slope=v[9], n_lowconf=v[10], n_outside=v[11], h_tol_used_m=v[12])
+    out["sites"] = [dict(zip(SITE_NAMES, struct.unpack_from(SITE_FMT, b, 64 + 76 * k))) for k in range(n)]
     return out
 
 

@@ -332,6 +332,78 @@ static void test_outliers_rejected_not_counted(void **state)
     assert_int_equal(r.px_off_dem, NC * NR - 3);
 }
 
+static void test_rock_gain_and_psf_compensated_threshold(void **state)
+{
+    hda_config_t c = small_cfg();
+    hda_frame_t f;
+    hda_frame_result_t r;
+    hda_haa_params_t hp;
+    hda_haa_result_t hr;
+    double g_blur, g_filt;
+    (void)state;
+    /* 0.4 m pixels over 0.1 m cells blur a 0.3 m rock: the raw gain is well below 1 */
+    c.sr.filter_iters = 0;
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    assert_near(hda_rock_gain(&ctx), 1.0, 0.0); /* nothing finished yet */
+    memset(flg, 0, sizeof flg);
+    render_flat(&c, 100.0, 0.0);
+    f = make_frame(1, nadir(0, 0, 100.0));
+    assert_int_equal(hda_push_frame(&ctx, &f, &r), HDA_OK);
+    assert_int_equal(hda_finish_dem(&ctx), HDA_OK);
+    g_blur = hda_rock_gain(&ctx);
+    assert_true(g_blur > 0.05 && g_blur < 0.9);
+    /* the inverse filter recovers part of it */
+    c.sr.filter_iters = 6;
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    assert_int_equal(hda_push_frame(&ctx, &f, &r), HDA_OK);
+    assert_int_equal(hda_finish_dem(&ctx), HDA_OK);
+    g_filt = hda_rock_gain(&ctx);
+    assert_true(g_filt > g_blur && g_filt <= 1.0);
+    /* h_tol_psf scales the applied tolerance by the gain; 0 leaves it */
+    hda_haa_params_default(&hp);
+    hp.radius_m = 0.5;
+    hp.vehicle_pos = hda_v3(0, 0, 100);
+    hp.vehicle_att = nadir(0, 0, 100).q;
+    assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_OK);
+    assert_near(hr.h_tol_used_m, hp.h_tol_m, 0.0);
+    hp.h_tol_psf = 1u;
+    assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_OK);
+    assert_near(hr.h_tol_used_m, hp.h_tol_m * g_filt, 1e-12);
+    hp.h_tol_psf = 2u;
+    assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_ERR_HAA_TOL);
+    /* an external DEM carries no blur knowledge: gain 1 */
+    {
+        static float dem[160 * 160];
+        size_t k;
+        for (k = 0; k < 160 * 160; k++) {
+            dem[k] = 0.0f;
+        }
+        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160 * 160), HDA_OK);
+        assert_near(hda_rock_gain(&ctx), 1.0, 0.0);
+    }
+    /* a DEM sharp enough (pixels no larger than the cells) is not filtered */
+    c = small_cfg();
+    c.grid.cell = 0.4;
+    c.grid.x0 = -32.0;
+    c.grid.y0 = -32.0;
+    c.sensor.f = 2500.0; /* 4 cm pixels at 100 m over 0.4 m cells */
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    render_flat(&c, 100.0, 0.0);
+    f = make_frame(1, nadir(0, 0, 100.0));
+    assert_int_equal(hda_push_frame(&ctx, &f, &r), HDA_OK);
+    assert_int_equal(hda_finish_dem(&ctx), HDA_OK);
+    assert_true(hda_rock_gain(&ctx) >= 0.9);
+    {
+        size_t k;
+        const float *d = hda_dem(&ctx), *raw = hda_dem_raw(&ctx);
+        for (k = 0; k < (size_t)c.grid.rows * c.grid.cols; k++) {
+            if (isfinite(raw[k])) {
+                assert_true(d[k] == raw[k]);
+            }
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -340,6 +412,7 @@ int main(void)
         cmocka_unit_test(test_flat_frame_exact_dem_and_hits),
         cmocka_unit_test(test_dead_pixel_filled_by_motion),
         cmocka_unit_test(test_outliers_rejected_not_counted),
+        cmocka_unit_test(test_rock_gain_and_psf_compensated_threshold),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

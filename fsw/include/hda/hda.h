@@ -150,6 +150,9 @@ const uint8_t *hda_safe_map(const hda_ctx_t *ctx);
 /** PSF: HDA_PSF_MAX_SIDE^2 floats centred at [HDA_PSF_MAX_HALF][HDA_PSF_MAX_HALF]; *half_width its extent. */
 const float *hda_psf(const hda_ctx_t *ctx, uint32_t *half_width);
 const hda_grid_t *hda_get_grid(const hda_ctx_t *ctx);
+/** Peak the finished DEM keeps of a reference rock (HDA_SR_REF_ROCK_RADIUS_M), (0, 1]; 1 before
+ *  hda_finish_dem or after hda_load_dem; 0 when ctx is not initialised. */
+double hda_rock_gain(const hda_ctx_t *ctx);
 
 /** sizeof(hda_ctx_t), for bindings that allocate the context themselves. */
 size_t hda_ctx_size(void);

@@ -51,6 +51,8 @@ typedef struct hda_haa_params {
     double w_margin;        /**< score weight of safe neighbours (>= 0) */
     double w_divert;        /**< score weight of divert distance (>= 0) */
     uint32_t n_sites;       /**< number of sites wanted, 1..HDA_MAX_SITES */
+    uint32_t h_tol_psf;     /**< 1: hda_run_haa scales h_tol by the DEM's rock gain (PSF-compensated
+                                 threshold, docs/algorithms.md); 0: h_tol as given */
 } hda_haa_params_t;
 
 typedef struct hda_haa_site {
@@ -72,6 +74,7 @@ typedef struct hda_haa_result {
     uint32_t n_safe;                       /**< safe footprints */
     uint32_t n_candidates;                 /**< safe footprints within the divert limit */
     uint32_t n_rock, n_hole, n_slope, n_lowconf, n_outside; /**< cells with each label */
+    double h_tol_used_m;                   /**< elevation tolerance applied (h_tol, or h_tol x rock gain) */
 } hda_haa_result_t;
 
 /* ------------------------------------------------------------------ workspace

@@ -26,6 +26,17 @@ extern "C" {
 #endif
 #define HDA_PSF_MAX_SIDE (2 * (HDA_PSF_MAX_HALF) + 1)
 
+/** Radius of the reference rock (a paraboloid cap) whose filtered peak gives the rock gain, m. */
+#ifndef HDA_SR_REF_ROCK_RADIUS_M
+#define HDA_SR_REF_ROCK_RADIUS_M 0.30
+#endif
+/** Back-projected DEMs keeping at least this much of the reference rock are not filtered. */
+#ifndef HDA_SR_SHARP_GAIN
+#define HDA_SR_SHARP_GAIN 0.9
+#endif
+/** Side of the patch on which the rock gain is computed (cells; must fit one scratch array). */
+#define HDA_SR_GAIN_PATCH (2 * (HDA_PSF_MAX_HALF) + 41)
+
 /** Most separable (rank-one) terms used to apply the PSF. */
 #ifndef HDA_PSF_MAX_RANK
 #define HDA_PSF_MAX_RANK 4
@@ -77,6 +88,7 @@ typedef struct hda_sr {
     uint32_t psf_half;                  /**< half-width of psf in cells */
     double psf_frames_weight;           /**< total weight accumulated into psf_acc */
     uint32_t psf_truncated;             /**< frames whose footprint exceeded the PSF kernel */
+    double rock_gain;                   /**< peak of the finished DEM's response to the reference rock, (0, 1] */
 } hda_sr_t;
 
 #ifdef __cplusplus

@@ -36,6 +36,7 @@ void hda_haa_params_default(hda_haa_params_t *p)
     p->w_margin = 1.0;
     p->w_divert = 1.0;
     p->n_sites = (HDA_MAX_SITES < 5) ? (uint32_t)HDA_MAX_SITES : 5u;
+    p->h_tol_psf = 0u;
 }
 
 static int weight_ok(double x)
@@ -128,6 +129,9 @@ int hda_haa_check_params(const hda_haa_params_t *p, const hda_grid_t *g)
         !(p->w_rough + p->w_slope + p->w_margin + p->w_divert > 0.0)) {
         return HDA_ERR_HAA_WEIGHTS;
     }
+    if (p->h_tol_psf > 1u) {
+        return HDA_ERR_HAA_TOL;
+    }
     if (p->n_sites < 1u || p->n_sites > (uint32_t)HDA_MAX_SITES) {
         return HDA_ERR_HAA_SITES;
     }
@@ -150,6 +154,7 @@ int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const 
     }
     (void)aim_point(p, &ax, &ay); /* checked above */
     memset(res, 0, sizeof *res);
+    res->h_tol_used_m = p->h_tol_m;
     res->aim_x = ax;
     res->aim_y = ay;
     /* step 1: footprint shape */

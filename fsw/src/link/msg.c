@@ -254,6 +254,7 @@ int hda_msg_encode_haa(hda_wr_t *w, const hda_haa_params_t *p)
     hda_wr_f64(w, p->w_margin);
     hda_wr_f64(w, p->w_divert);
     hda_wr_u32(w, p->n_sites);
+    hda_wr_u32(w, p->h_tol_psf);
     return wr_done(w);
 }
 
@@ -287,6 +288,7 @@ int hda_msg_decode_haa(const uint8_t *b, size_t n, hda_haa_params_t *p)
     p->w_margin = hda_rd_f64(&r);
     p->w_divert = hda_rd_f64(&r);
     p->n_sites = hda_rd_u32(&r);
+    p->h_tol_psf = hda_rd_u32(&r);
     return rd_done(&r);
 }
 
@@ -373,6 +375,7 @@ int hda_msg_encode_sites(hda_wr_t *w, int32_t status, const hda_haa_result_t *r)
     hda_wr_u32(w, r->n_slope);
     hda_wr_u32(w, r->n_lowconf);
     hda_wr_u32(w, r->n_outside);
+    hda_wr_f64(w, r->h_tol_used_m);
     for (k = 0; k < n; k++) {
         const hda_haa_site_t *s = &r->sites[k];
         hda_wr_f64(w, s->x);
@@ -417,6 +420,7 @@ int hda_msg_decode_sites(const uint8_t *b, size_t n, int32_t *status, hda_haa_re
     r->n_slope = hda_rd_u32(&rd);
     r->n_lowconf = hda_rd_u32(&rd);
     r->n_outside = hda_rd_u32(&rd);
+    r->h_tol_used_m = hda_rd_f64(&rd);
     for (k = 0; k < r->n_sites; k++) {
         hda_haa_site_t *s = &r->sites[k];
         s->x = hda_rd_f64(&rd);

@@ -104,6 +104,7 @@ void hda_sr_clear(hda_sr_t *sr, const hda_grid_t *g)
     sr->psf_half = 0u;
     sr->psf_frames_weight = 0.0;
     sr->psf_truncated = 0u;
+    sr->rock_gain = 1.0;
 }
 
 float hda_sr_cell_mean(const hda_sr_t *sr, uint32_t k)

@@ -247,8 +247,57 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
     return HDA_OK;
 }
 
+/*
+ * Rock gain: how much of a reference rock (a paraboloid cap of radius
+ * HDA_SR_REF_ROCK_RADIUS_M, height 1) the finished DEM keeps at its peak:
+ * the cap blurred by the PSF, then put through the same inverse filter, on a
+ * patch with full data (zero outside, far enough from the cap). Computed
+ * once per map in the scratch arrays, after the DEM is final.
+ */
+static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, uint32_t iters)
+{
+    const uint32_t side = 2u * sr->psf_half + 41u;
+    const double rr = HDA_SR_REF_ROCK_RADIUS_M;
+    const int c = (int)side / 2;
+    const size_t n = (size_t)side * side;
+    const float beta = (float)cfg->filter_gain;
+    float *d = sr->scratch[0], *z = sr->scratch[1], *hz = sr->scratch[2], *tmp = sr->scratch[3];
+    hda_grid_t pg;
+    uint32_t it;
+    size_t k;
+    int i, j;
+    double gain;
+    if (sr->psf_half == 0u || sr->psf_rank == 0u) {
+        return 1.0;
+    }
+    pg = *g;
+    pg.rows = side;
+    pg.cols = side;
+    for (i = 0; i < (int)side; i++) {
+        for (j = 0; j < (int)side; j++) {
+            double x = (double)(j - c) * g->cell, y = (double)(i - c) * g->cell;
+            double q = (x * x + y * y) / (rr * rr);
+            hz[(size_t)i * side + (size_t)j] = (q < 1.0) ? (float)(1.0 - q) : 0.0f;
+        }
+    }
+    hz[(size_t)c * side + (size_t)c] = 1.0f; /* a cap narrower than a cell is that cell */
+    convolve(sr, &pg, hz, tmp, d); /* d = H t */
+    for (k = 0; k < n; k++) {
+        z[k] = d[k];
+    }
+    for (it = 0u; it < iters; it++) {
+        convolve(sr, &pg, z, tmp, hz);
+        for (k = 0; k < n; k++) {
+            z[k] += beta * (d[k] - hz[k]);
+        }
+    }
+    gain = (double)z[(size_t)c * side + (size_t)c];
+    return (gain > 1.0) ? 1.0 : ((gain < 1.0e-3) ? 1.0e-3 : gain);
+}
+
 int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
 {
+    int st;
     size_t n, k, n_data = 0u;
     if (sr == NULL || g == NULL || cfg == NULL) {
         return HDA_ERR_NULL;
@@ -267,9 +316,17 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
     }
     psf_finalise(sr);
     psf_separate(sr);
-    if (cfg->filter_iters == 0u || sr->psf_half == 0u || sr->psf_rank == 0u) {
+    /* A DEM that already keeps most of a reference rock needs no inverse filter: the filter
+     * would only amplify noise and ring beside sharp edges. */
+    sr->rock_gain = rock_gain(sr, g, cfg, 0u);
+    if (cfg->filter_iters == 0u || sr->psf_half == 0u || sr->psf_rank == 0u ||
+        sr->rock_gain >= HDA_SR_SHARP_GAIN) {
         memcpy(sr->dem, sr->dem_raw, n * sizeof sr->dem[0]);
         return HDA_OK;
     }
-    return hda_sr_inverse_filter(sr, g, cfg);
+    st = hda_sr_inverse_filter(sr, g, cfg);
+    if (st == HDA_OK) {
+        sr->rock_gain = rock_gain(sr, g, cfg, cfg->filter_iters);
+    }
+    return st;
 }
