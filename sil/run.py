@@ -186,7 +186,9 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
         t0 = time.perf_counter()
         haa_res = fi.run_haa(fl, params) if fi else fl.run_haa(params)  # FAULTS: oversize footprint first
         t_haa = time.perf_counter() - t0
+        t0 = time.perf_counter()
         maps = {name: fl.download_map(name) for name in ("dem", "dem_raw", "confidence", "class", "safe")}
+        t_downlink = time.perf_counter() - t0
         status = fl.status()
         fault_rep = fi.report(fl) if fi else None  # FAULTS: what was injected, what the FSW reported
     finally:
@@ -195,7 +197,8 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
     m = score(sc, maps, poses_out, sites)
     m.update({"link": link, "frames": int(n), "frames_per_s": n / t_frames if t_frames > 0 else float("nan"),
               "frame_period_ms": 1e3 * period, "time_frames_s": t_frames, "time_finish_dem_s": t_finish,
-              "time_haa_s": t_haa, "realtime": bool(realtime), "missed_slots": int(missed),
+              "time_haa_s": t_haa, "time_downlink_s": t_downlink, "realtime": bool(realtime),
+              "missed_slots": int(missed),
               "worst_late_ms": max(late_ms) if late_ms else 0.0,
               "reg_status_counts": {fswlib.REG_STATUS_NAMES[i]: int(np.sum(reg_status == i)) for i in range(4)},
               "frame_errors": int(np.sum(frame_status < 0)), "poses": poses,

@@ -322,8 +322,11 @@ class FswClient:
     def download_map(self, name, tile_bytes=0):
         """'dem', 'dem_raw', 'confidence', 'class', 'safe' -> numpy array (rows, cols), native byte order."""
         mid = msg.MAP_NAMES[name] if isinstance(name, str) else int(name)
+        # a 1024 x 1024 float map is 4 MiB: over the SLCAN pty (hex text, python-can reading a byte at a
+        # time) that is minutes, so the CAN link waits longer for the ACK that ends the stream
+        wait = max(self.timeout, 60.0 if self.link == "serial" else 900.0)
         ack, tms = self.transact(msg.MAP_REQUEST, msg.encode_map_request(mid, msg.ALL_TILES, tile_bytes),
-                                 timeout=max(self.timeout, 60.0))
+                                 timeout=wait)
         out = None
         got = 0
         for a, b in tms:
