@@ -34,8 +34,6 @@ extern "C" {
 #ifndef HDA_SR_SHARP_GAIN
 #define HDA_SR_SHARP_GAIN 0.9
 #endif
-/** Side of the patch on which the rock gain is computed (cells; must fit one scratch array). */
-#define HDA_SR_GAIN_PATCH (2 * (HDA_PSF_MAX_HALF) + 41)
 
 /** Most separable (rank-one) terms used to apply the PSF. */
 #ifndef HDA_PSF_MAX_RANK

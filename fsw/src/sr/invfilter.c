@@ -254,9 +254,19 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
  * patch with full data (zero outside, far enough from the cap). Computed
  * once per map in the scratch arrays, after the DEM is final.
  */
+/* Largest odd patch side whose square fits one scratch array (small -D capacities). */
+static uint32_t gain_patch_side(uint32_t wanted)
+{
+    uint32_t s = wanted;
+    while (s > 1u && (size_t)s * s > (size_t)HDA_DEM_MAX_CELLS) {
+        s -= 2u;
+    }
+    return s;
+}
+
 static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, uint32_t iters)
 {
-    const uint32_t side = 2u * sr->psf_half + 41u;
+    const uint32_t side = gain_patch_side(2u * sr->psf_half + 41u);
     const double rr = HDA_SR_REF_ROCK_RADIUS_M;
     const int c = (int)side / 2;
     const size_t n = (size_t)side * side;
