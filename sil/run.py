@@ -235,16 +235,19 @@ def _jsonable(o):
     return o
 
 
-def anchor_offset(sc, poses: np.ndarray) -> np.ndarray:
-    """Where the map frame puts the landing-site origin: the map is anchored
-    on the first frame's (prior) pose, so it is the true frame moved by
-    E = T_est,0 T_true,0^-1; at the ground E(0) = E_t, a translation (its
-    rotation part, ~1 mrad, moves cells by under half a cell across the grid)."""
+def anchor_transform(sc, poses: np.ndarray):
+    """The map frame is anchored on the first frame's (prior) pose, so it is
+    the true frame moved by E = T_est,0 T_true,0^-1: p_map = E_R p_L + E_t."""
     from . import geometry as geo
-    r_e = geo.quat_to_rot(poses[0, 3:])
-    r_t = geo.quat_to_rot(sc.truth_quat[0])
-    e_r = r_e @ r_t.T
-    return poses[0, :3] - e_r @ np.asarray(sc.truth_pos[0], float)
+    e_r = geo.quat_to_rot(poses[0, 3:]) @ geo.quat_to_rot(sc.truth_quat[0]).T
+    return e_r, poses[0, :3] - e_r @ np.asarray(sc.truth_pos[0], float)
+
+
+def anchor_offset(sc, poses: np.ndarray) -> np.ndarray:
+    """Where the map frame puts the landing-site origin: E(0) = E_t, a
+    translation (E's rotation, ~1 mrad, moves cells by under half a cell
+    across the grid)."""
+    return anchor_transform(sc, poses)[1]
 
 
 def relative_ground_errors(sc, poses: np.ndarray, dirs: np.ndarray) -> np.ndarray:
@@ -252,10 +255,7 @@ def relative_ground_errors(sc, poses: np.ndarray, dirs: np.ndarray) -> np.ndarra
     with the flight pose and with the true pose carried into the map frame
     (E = T_est,0 T_true,0^-1): the registration error relative to the anchor."""
     from . import geometry as geo
-    r_e0 = geo.quat_to_rot(poses[0, 3:])
-    r_t0 = geo.quat_to_rot(sc.truth_quat[0])
-    e_r = r_e0 @ r_t0.T
-    e_t = poses[0, :3] - e_r @ np.asarray(sc.truth_pos[0], float)
+    e_r, e_t = anchor_transform(sc, poses)
     d = np.asarray(dirs, float).reshape(-1, 3)
     out = np.full(sc.n_frames, np.nan)
     for k in range(sc.n_frames):

@@ -61,14 +61,13 @@ typedef struct hda_sr_cfg {
     double res_weight_power;   /**< frame weight (A0 / A)^p, A the pixel footprint area: sharper frames count more, [0, 4] */
 } hda_sr_cfg_t;
 
-/** Samples of the beam profile and of its 1-D correlation tables. */
+/** Samples of the 1-D kernel correlation table. */
 #define HDA_SR_LUT_N 1024
 
 /** Super-resolution accumulators and products (fixed memory, in the context). */
 typedef struct hda_sr {
-    float beam_lut[HDA_SR_LUT_N];  /**< beam profile g(a), a in [-lut_half, lut_half] pixels */
     float acorr_lut[HDA_SR_LUT_N]; /**< 1-D cross-correlation of measurement and back-projection kernels */
-    float lut_half;                /**< half-extent of both tables, pixels */
+    float lut_half;                /**< half-extent of the table (lags), pixels */
     float w[HDA_DEM_MAX_CELLS];         /**< sum of back-projection weights */
     float wz[HDA_DEM_MAX_CELLS];        /**< sum of weight * elevation (L frame: |z| stays small) */
     float wzz[HDA_DEM_MAX_CELLS];       /**< sum of weight * elevation^2 */

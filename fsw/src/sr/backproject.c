@@ -63,8 +63,8 @@ static int lut_index(float a, float half)
 
 void hda_sr_prepare(hda_sr_t *sr, const hda_sensor_cfg_t *sensor, const hda_sr_cfg_t *cfg)
 {
-    /* Tables span the larger of the measurement square (1/2) and the
-     * back-projection square (scale/2) plus the correlation lag. */
+    /* The table spans the measurement square (1/2) plus the back-projection
+     * square (scale/2): every lag at which the two kernels overlap. */
     const double s2 = 2.0 * sensor->beam_sigma_px * sensor->beam_sigma_px;
     const double hb = 0.5 * cfg->footprint_scale;
     const double half = 0.5 + hb;
@@ -74,7 +74,6 @@ void hda_sr_prepare(hda_sr_t *sr, const hda_sensor_cfg_t *sensor, const hda_sr_c
     for (k = 0; k < HDA_SR_LUT_N; k++) {
         double a = -half + 2.0 * half * (double)k / (double)(HDA_SR_LUT_N - 1);
         double acc = 0.0;
-        sr->beam_lut[k] = (fabs(a) <= hb) ? (float)exp(-a * a / s2) : 0.0f;
         /* A(lag) = integral over the measurement square of g(x) gb(x + lag) dx */
         for (q = 0; q < n_int; q++) {
             double x = -0.5 + ((double)q + 0.5) / (double)n_int;
