@@ -59,7 +59,7 @@ class RegCfg(C.Structure):
                 ("tol_rot_rad", C.c_double), ("tol_trans_m", C.c_double), ("huber_k_m", C.c_double),
                 ("degeneracy_ratio", C.c_double), ("max_correction_m", C.c_double),
                 ("max_correction_rad", C.c_double), ("min_inlier_frac", C.c_double),
-                ("prior_sigma_m", C.c_double), ("prior_sigma_rad", C.c_double), ("noise_sigma_m", C.c_double)]
+                ("pred_rw_m", C.c_double), ("pred_rw_rad", C.c_double), ("noise_sigma_m", C.c_double)]
 
 
 class Config(C.Structure):

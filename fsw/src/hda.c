@@ -47,8 +47,8 @@ void hda_config_default(hda_config_t *cfg)
     cfg->reg.max_correction_m = 10.0;
     cfg->reg.max_correction_rad = 0.05;
     cfg->reg.min_inlier_frac = 0.5;
-    cfg->reg.prior_sigma_m = 1.0;
-    cfg->reg.prior_sigma_rad = 0.001;
+    cfg->reg.pred_rw_m = 0.1;
+    cfg->reg.pred_rw_rad = 3.5e-4;
     cfg->reg.noise_sigma_m = 0.05;
 }
 

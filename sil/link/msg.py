@@ -36,7 +36,7 @@ SR_FIELDS = [("outlier_min_hits", "I"), ("outlier_abs_m", "d"), ("outlier_k_sigm
 REG_FIELDS = [("enable", "I"), ("anchor_frames", "I"), ("min_hits", "I"), ("levels", "I"), ("max_iter", "I"),
               ("pixel_stride", "I"), ("tol_rot_rad", "d"), ("tol_trans_m", "d"), ("huber_k_m", "d"),
               ("degeneracy_ratio", "d"), ("max_correction_m", "d"), ("max_correction_rad", "d"),
-              ("min_inlier_frac", "d"), ("prior_sigma_m", "d"), ("prior_sigma_rad", "d"), ("noise_sigma_m", "d")]
+              ("min_inlier_frac", "d"), ("pred_rw_m", "d"), ("pred_rw_rad", "d"), ("noise_sigma_m", "d")]
 CONFIG_GROUPS = [("sensor", SENSOR_FIELDS), ("grid", GRID_FIELDS), ("sr", SR_FIELDS), ("reg", REG_FIELDS)]
 CONFIG_FMT = ">" + "".join(t for _, fl in CONFIG_GROUPS for _, t in fl)
 assert struct.calcsize(CONFIG_FMT) == 252
@@ -52,8 +52,8 @@ def config_default():
                    filter_iters=6, filter_gain=1.0, filter_min_hits=1, res_weight_power=2.0),
         "reg": dict(enable=1, anchor_frames=1, min_hits=1, levels=3, max_iter=20, pixel_stride=1, tol_rot_rad=1e-5,
                     tol_trans_m=0.01, huber_k_m=0.10, degeneracy_ratio=1e-6, max_correction_m=10.0,
-                    max_correction_rad=0.05, min_inlier_frac=0.5, prior_sigma_m=1.0,
-                    prior_sigma_rad=0.001, noise_sigma_m=0.05),
+                    max_correction_rad=0.05, min_inlier_frac=0.5, pred_rw_m=0.1,
+                    pred_rw_rad=3.5e-4, noise_sigma_m=0.05),
     }
 
 

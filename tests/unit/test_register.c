@@ -28,8 +28,8 @@ static hda_config_t cfg(void)
     c.reg.max_iter = 15;
     c.sr.filter_iters = 0;
     /* a poor prediction: the tests below offset it by several sigma of the default */
-    c.reg.prior_sigma_m = 5.0;
-    c.reg.prior_sigma_rad = 0.02;
+    c.reg.pred_rw_m = 5.0;
+    c.reg.pred_rw_rad = 0.02;
     return c;
 }
 
@@ -173,10 +173,11 @@ static void test_flat_plane_is_degenerate(void **state)
     assert_near(r.pose.t.x, prior.t.x, 1e-3);
     assert_near(r.pose.t.y, prior.t.y, 1e-3);
     assert_near(r.pose.t.z, truth.t.z, 0.005);
-    /* the unconstrained directions keep the prediction's variance (5 m, 0.02 rad) */
-    assert_near(r.cov[3 * 6 + 3], 25.0, 1.25);
-    assert_near(r.cov[4 * 6 + 4], 25.0, 1.25);
-    assert_near(r.cov[2 * 6 + 2], 0.02 * 0.02, 0.02 * 0.02 * 0.05);
+    /* the unconstrained directions keep the prediction's variance: the random walk
+     * (5 m/sqrt(s), 0.02 rad/sqrt(s)) over the 0.3 s since the last map frame (frame 4) */
+    assert_near(r.cov[3 * 6 + 3], 25.0 * 0.3, 25.0 * 0.3 * 0.05);
+    assert_near(r.cov[4 * 6 + 4], 25.0 * 0.3, 25.0 * 0.3 * 0.05);
+    assert_near(r.cov[2 * 6 + 2], 0.02 * 0.02 * 0.3, 0.02 * 0.02 * 0.3 * 0.05);
     /* the constrained ones a small one */
     assert_true(r.cov[5 * 6 + 5] < 1e-4);
     assert_true(r.cov[0] < 1e-6);
@@ -234,6 +235,39 @@ static void test_anchor_frames(void **state)
     assert_near(r.pose.t.z, p[2].t.z, 0.01);
 }
 
+/* A map of one frame is a staircase of pixel-sized plateaus (each cell holds the one pixel
+ * that covered it). Registering the next frame, shifted by a fraction of a pixel, against it
+ * must find the shift, not the plateau edges ("pixel locking"): the template is the map
+ * box-averaged over a pixel footprint (docs/algorithms.md). */
+static void test_single_frame_map_no_pixel_locking(void **state)
+{
+    hda_config_t c = cfg();
+    hda_frame_result_t r;
+    hda_pose_t p0, truth, prior;
+    int k;
+    (void)state;
+    c.grid.x0 = -8.0;
+    c.grid.y0 = -8.0;
+    c.grid.cell = 0.04; /* 5 cells per 0.2 m pixel */
+    c.grid.rows = 400;
+    c.grid.cols = 400;
+    for (k = 0; k < 2; k++) {
+        assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+        p0 = nadir(0.0, 0.0, 100.0, hda_v3(0, 0, 0));
+        render(&c, &p0, 1);
+        assert_int_equal(push(1, &p0, &r), HDA_OK);
+        /* 0.37 and -0.21 pixel */
+        truth = nadir(0.074, -0.042, 99.9, hda_v3(0, 0, 0));
+        render(&c, &truth, 1);
+        /* prior exact (k = 0), or off by half a pixel (k = 1) */
+        prior = (k == 0) ? truth : hda_pose_apply_twist(&truth, hda_v3(0, 0, 0), hda_v3(0.06, 0.08, 0.0));
+        assert_int_equal(push(2, &prior, &r), HDA_OK);
+        assert_int_equal(r.reg_status, HDA_REG_CONVERGED);
+        /* within 0.1 pixel on the ground */
+        assert_true(ground_err_max(&c, &r.pose, &truth) < 0.02);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -241,6 +275,7 @@ int main(void)
         cmocka_unit_test(test_flat_plane_is_degenerate),
         cmocka_unit_test(test_large_error_not_silently_wrong),
         cmocka_unit_test(test_anchor_frames),
+        cmocka_unit_test(test_single_frame_map_no_pixel_locking),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -79,17 +79,23 @@ typedef struct hda_frame_result {
     uint32_t cells_hit;       /**< cell hits added */
 } hda_frame_result_t;
 
-/** Registration pyramid (coarse levels of the DEM; the finest level is live). */
+/** Registration pyramid (coarse levels of the registration template). */
 #define HDA_REG_PYR_CELLS (HDA_DEM_MAX_CELLS / 2)
 
 typedef struct hda_reg {
+    float tmpl[HDA_DEM_MAX_CELLS];            /**< level 0: live mean elevation, box-smoothed over a pixel footprint */
+    double col_acc[HDA_DEM_MAX_COLS];         /**< work: running column sums of the template's box */
+    uint32_t col_n[HDA_DEM_MAX_COLS];         /**< work: running column counts */
     float pyr[HDA_REG_PYR_CELLS];             /**< levels 1..levels-1, concatenated */
+    uint32_t tmpl_half;                       /**< half-width (cells) of the template's box */
     uint32_t pyr_off[HDA_REG_MAX_LEVELS];     /**< offset of each level in pyr */
     uint32_t pyr_rows[HDA_REG_MAX_LEVELS];
     uint32_t pyr_cols[HDA_REG_MAX_LEVELS];
     uint32_t pyr_frame;                       /**< frames in the map when the pyramid was built */
     uint32_t pyr_valid;                       /**< 1 when the pyramid has been built */
     hda_vec3_t last_dw, last_dt;              /**< last frame's correction (rotation vector, translation) */
+    double last_cov[36];                      /**< covariance of the last correction (rad, m; 0 at the anchor) */
+    double last_time_s;                       /**< time of the last registered (or anchor) frame */
     uint32_t have_last;
 } hda_reg_t;
 

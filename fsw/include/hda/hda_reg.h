@@ -36,8 +36,8 @@ typedef struct hda_reg_cfg {
     double max_correction_m;  /**< larger total correction from the prior: not converged */
     double max_correction_rad;/**< same for rotation */
     double min_inlier_frac;   /**< fewer inliers: not converged */
-    double prior_sigma_m;     /**< 1-sigma of the predicted position (prior + last correction), m */
-    double prior_sigma_rad;   /**< 1-sigma of the predicted attitude, rad */
+    double pred_rw_m;         /**< growth of the prediction's position 1-sigma (navigation random walk), m/sqrt(s) */
+    double pred_rw_rad;       /**< growth of the prediction's attitude 1-sigma, rad/sqrt(s) */
     double noise_sigma_m;     /**< 1-sigma of an elevation residual (range noise), m */
 } hda_reg_cfg_t;
 

@@ -77,8 +77,8 @@ int hda_msg_encode_config(hda_wr_t *w, const hda_config_t *c)
     hda_wr_f64(w, c->reg.max_correction_m);
     hda_wr_f64(w, c->reg.max_correction_rad);
     hda_wr_f64(w, c->reg.min_inlier_frac);
-    hda_wr_f64(w, c->reg.prior_sigma_m);
-    hda_wr_f64(w, c->reg.prior_sigma_rad);
+    hda_wr_f64(w, c->reg.pred_rw_m);
+    hda_wr_f64(w, c->reg.pred_rw_rad);
     hda_wr_f64(w, c->reg.noise_sigma_m);
     return wr_done(w);
 }
@@ -129,8 +129,8 @@ int hda_msg_decode_config(const uint8_t *b, size_t n, hda_config_t *c)
     c->reg.max_correction_m = hda_rd_f64(&r);
     c->reg.max_correction_rad = hda_rd_f64(&r);
     c->reg.min_inlier_frac = hda_rd_f64(&r);
-    c->reg.prior_sigma_m = hda_rd_f64(&r);
-    c->reg.prior_sigma_rad = hda_rd_f64(&r);
+    c->reg.pred_rw_m = hda_rd_f64(&r);
+    c->reg.pred_rw_rad = hda_rd_f64(&r);
     c->reg.noise_sigma_m = hda_rd_f64(&r);
     return rd_done(&r);
 }

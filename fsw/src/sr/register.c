@@ -18,9 +18,21 @@
 #include "sr/reg.h"
 #include "sr/sr.h"
 
-/** Rebuild the coarse pyramid levels after this many new frames. */
+/** Rebuild the template and its pyramid after this many new frames... */
 #ifndef HDA_REG_PYR_INTERVAL
 #define HDA_REG_PYR_INTERVAL 8u
+#endif
+/** ...and after every frame while the map holds fewer frames than this. */
+#ifndef HDA_REG_YOUNG_FRAMES
+#define HDA_REG_YOUNG_FRAMES 16u
+#endif
+/** Width of the template's box filter in pixel footprints (0 = no smoothing). */
+#ifndef HDA_REG_TEMPLATE_FOOTPRINTS
+#define HDA_REG_TEMPLATE_FOOTPRINTS 1.0
+#endif
+/** Largest half-width of the template's box filter, cells. */
+#ifndef HDA_REG_TEMPLATE_MAX_HALF
+#define HDA_REG_TEMPLATE_MAX_HALF 32u
 #endif
 /** Fewest samples for a Gauss-Newton step. */
 #define HDA_REG_MIN_SAMPLES 64u
@@ -45,8 +57,8 @@ int hda_reg_check_cfg(const hda_reg_cfg_t *c)
         !isfinite(c->degeneracy_ratio) || !(c->degeneracy_ratio > 0.0) || !(c->degeneracy_ratio < 1.0) ||
         !isfinite(c->max_correction_m) || !(c->max_correction_m > 0.0) || !isfinite(c->max_correction_rad) ||
         !(c->max_correction_rad > 0.0) || !isfinite(c->min_inlier_frac) || c->min_inlier_frac < 0.0 ||
-        c->min_inlier_frac > 1.0 || !isfinite(c->prior_sigma_m) || !(c->prior_sigma_m > 0.0) ||
-        !isfinite(c->prior_sigma_rad) || !(c->prior_sigma_rad > 0.0) || !isfinite(c->noise_sigma_m) ||
+        c->min_inlier_frac > 1.0 || !isfinite(c->pred_rw_m) || !(c->pred_rw_m > 0.0) ||
+        !isfinite(c->pred_rw_rad) || !(c->pred_rw_rad > 0.0) || !isfinite(c->noise_sigma_m) ||
         !(c->noise_sigma_m > 0.0)) {
         return HDA_ERR_REG_PARAM;
     }
@@ -56,10 +68,13 @@ int hda_reg_check_cfg(const hda_reg_cfg_t *c)
 void hda_reg_clear(hda_reg_t *reg)
 {
     reg->pyr_valid = 0u;
+    reg->tmpl_half = 0u;
     reg->pyr_frame = 0u;
     reg->have_last = 0u;
     reg->last_dw = hda_v3(0.0, 0.0, 0.0);
     reg->last_dt = hda_v3(0.0, 0.0, 0.0);
+    memset(reg->last_cov, 0, sizeof reg->last_cov);
+    reg->last_time_s = 0.0;
     memset(reg->pyr_off, 0, sizeof reg->pyr_off);
     memset(reg->pyr_rows, 0, sizeof reg->pyr_rows);
     memset(reg->pyr_cols, 0, sizeof reg->pyr_cols);
@@ -76,35 +91,116 @@ static int live_cell(const hda_sr_t *sr, const hda_grid_t *g, uint32_t min_hits,
     return 1;
 }
 
-static void build_pyramid(hda_ctx_t *ctx, uint32_t levels)
+/*
+ * Registration template, level 0: the live mean elevation wz / w (cells with
+ * at least min_hits) averaged over a (2h + 1)^2 box, h = half the pixel
+ * footprint at the frame's mean range, in cells; a cell whose box has fewer
+ * than 3/4 valid cells (dead pixels, the edge of the coverage) is no-data. Without it, a map built from few frames is a
+ * staircase of pixel-sized plateaus (each cell holds the one pixel that
+ * covered it), and Gauss-Newton locks onto the plateau edges instead of the
+ * terrain ("pixel locking"). The box is what a pixel of the frame averages,
+ * so the template is the map as the frame would see it. Separable running
+ * sums: rows into sr.scratch[0] (sums) and sr.scratch[1] (counts), free
+ * between frames (hda_sr_finish uses them only after the last frame), then
+ * columns by running per-column accumulators.
+ */
+static void build_template(hda_ctx_t *ctx, double footprint_m)
+{
+    hda_reg_t *reg = &ctx->reg;
+    const hda_grid_t *g = &ctx->cfg.grid;
+    const uint32_t rows = g->rows, cols = g->cols, min_hits = ctx->cfg.reg.min_hits;
+    float *hs = ctx->sr.scratch[0], *hn = ctx->sr.scratch[1];
+    double hw = 0.5 * HDA_REG_TEMPLATE_FOOTPRINTS * footprint_m / g->cell;
+    uint32_t h, i, j, full;
+    if (!(hw >= 0.0) || !isfinite(hw)) {
+        hw = 0.0;
+    }
+    h = (hw >= (double)HDA_REG_TEMPLATE_MAX_HALF) ? HDA_REG_TEMPLATE_MAX_HALF : (uint32_t)(hw + 0.5);
+    if (2u * h + 1u > rows || 2u * h + 1u > cols) {
+        h = ((rows < cols ? rows : cols) - 1u) / 2u;
+    }
+    reg->tmpl_half = h;
+    full = (2u * h + 1u) * (2u * h + 1u);
+    /* rows: window sums of the valid cells' means */
+    for (i = 0u; i < rows; i++) {
+        const size_t r0 = (size_t)i * cols;
+        double acc = 0.0;
+        uint32_t n = 0u;
+        for (j = 0u; j < cols + h; j++) {
+            if (j < cols) { /* cell j enters the window centred at j - h */
+                double z;
+                if (live_cell(&ctx->sr, g, min_hits, i, j, &z)) {
+                    acc += z;
+                    n++;
+                }
+            }
+            if (j >= 2u * h + 1u) { /* cell j - 2h - 1 leaves */
+                double z;
+                if (live_cell(&ctx->sr, g, min_hits, i, j - 2u * h - 1u, &z)) {
+                    acc -= z;
+                    n--;
+                }
+            }
+            if (j >= h) {
+                hs[r0 + j - h] = (float)acc;
+                hn[r0 + j - h] = (float)n;
+            }
+        }
+    }
+    /* columns: running sums over the row results, one accumulator per column */
+    for (j = 0u; j < cols; j++) {
+        reg->col_acc[j] = 0.0;
+        reg->col_n[j] = 0u;
+    }
+    for (i = 0u; i < rows + h; i++) {
+        if (i < rows) {
+            const size_t r0 = (size_t)i * cols;
+            for (j = 0u; j < cols; j++) {
+                reg->col_acc[j] += (double)hs[r0 + j];
+                reg->col_n[j] += (uint32_t)hn[r0 + j];
+            }
+        }
+        if (i >= 2u * h + 1u) {
+            const size_t r0 = (size_t)(i - 2u * h - 1u) * cols;
+            for (j = 0u; j < cols; j++) {
+                reg->col_acc[j] -= (double)hs[r0 + j];
+                reg->col_n[j] -= (uint32_t)hn[r0 + j];
+            }
+        }
+        if (i >= h) {
+            const size_t o0 = (size_t)(i - h) * cols;
+            for (j = 0u; j < cols; j++) {
+                reg->tmpl[o0 + j] = (4u * reg->col_n[j] >= 3u * full)
+                                          ? (float)(reg->col_acc[j] / (double)reg->col_n[j]) : NAN;
+            }
+        }
+    }
+}
+
+static void build_pyramid(hda_ctx_t *ctx, uint32_t levels, double footprint_m)
 {
     hda_reg_t *reg = &ctx->reg;
     const hda_grid_t *g = &ctx->cfg.grid;
     uint32_t off = 0u, l, i, j;
+    build_template(ctx, footprint_m);
     reg->pyr_rows[0] = g->rows;
     reg->pyr_cols[0] = g->cols;
     for (l = 1u; l < levels; l++) {
-        uint32_t r = reg->pyr_rows[l - 1u] / 2u, c = reg->pyr_cols[l - 1u] / 2u;
+        const uint32_t r = reg->pyr_rows[l - 1u] / 2u, c = reg->pyr_cols[l - 1u] / 2u;
+        const uint32_t pc = reg->pyr_cols[l - 1u];
+        const float *src = (l == 1u) ? reg->tmpl : &reg->pyr[reg->pyr_off[l - 1u]];
         reg->pyr_off[l] = off;
         reg->pyr_rows[l] = r;
         reg->pyr_cols[l] = c;
         for (i = 0u; i < r; i++) {
             for (j = 0u; j < c; j++) {
-                double s = 0.0, z = 0.0;
+                double s = 0.0;
                 uint32_t n = 0u, a, b;
                 for (a = 0u; a < 2u; a++) {
                     for (b = 0u; b < 2u; b++) {
-                        uint32_t ii = 2u * i + a, jj = 2u * j + b;
-                        int ok;
-                        if (l == 1u) {
-                            ok = live_cell(&ctx->sr, g, ctx->cfg.reg.min_hits, ii, jj, &z);
-                        } else {
-                            float zf = reg->pyr[reg->pyr_off[l - 1u] + ii * reg->pyr_cols[l - 1u] + jj];
-                            ok = isfinite(zf);
-                            z = (double)zf;
-                        }
-                        if (ok) {
-                            s += z;
+                        const float zf = src[(size_t)(2u * i + a) * pc + 2u * j + b];
+                        if (isfinite(zf)) {
+                            s += (double)zf;
                             n++;
                         }
                     }
@@ -137,17 +233,12 @@ static int sample_level(const hda_ctx_t *ctx, uint32_t l, double x, double y, do
     fv = v - (double)i0;
     for (q = 0u; q < 4u; q++) {
         uint32_t ii = i0 + (q >> 1), jj = j0 + (q & 1u);
-        if (l == 0u) {
-            if (!live_cell(&ctx->sr, g, ctx->cfg.reg.min_hits, ii, jj, &c[q])) {
-                return 0;
-            }
-        } else {
-            float zf = ctx->reg.pyr[ctx->reg.pyr_off[l] + ii * cols + jj];
-            if (!isfinite(zf)) {
-                return 0;
-            }
-            c[q] = (double)zf;
+        const float zf = (l == 0u) ? ctx->reg.tmpl[(size_t)ii * cols + jj]
+                                   : ctx->reg.pyr[ctx->reg.pyr_off[l] + ii * cols + jj];
+        if (!isfinite(zf)) {
+            return 0;
         }
+        c[q] = (double)zf;
     }
     *z = (1.0 - fv) * ((1.0 - fu) * c[0] + fu * c[1]) + fv * ((1.0 - fu) * c[2] + fu * c[3]);
     grad[0] = ((1.0 - fv) * (c[1] - c[0]) + fv * (c[3] - c[2])) / cell;
@@ -252,17 +343,82 @@ static int count_degenerate(const normal_eq_t *ne, double ratio, uint32_t *n_deg
  * does not (a plane, or the tilt/shift ambiguity of a narrow field of view)
  * the step keeps the prediction instead of drifting.
  */
-static int solve_step(const normal_eq_t *ne, const double pinfo[6], const double dev[6], double delta[6])
+static int solve_step(const normal_eq_t *ne, const double pinfo[36], const double dev[6], double delta[6])
 {
     double A[36], rhs[6];
     int a, b;
     for (a = 0; a < 6; a++) {
+        double pd = 0.0;
         for (b = 0; b < 6; b++) {
-            A[a * 6 + b] = ne->H[a * 6 + b] + ((a == b) ? pinfo[a] : 0.0);
+            A[a * 6 + b] = ne->H[a * 6 + b] + pinfo[a * 6 + b];
+            pd += pinfo[a * 6 + b] * dev[b];
         }
-        rhs[a] = -(ne->b[a] + pinfo[a] * dev[a]);
+        rhs[a] = -(ne->b[a] + pd);
     }
     return hda_solve6_spd(A, rhs, delta, 1.0e-14, NULL);
+}
+
+/*
+ * Information of the prediction in scaled units (rotation times the mean
+ * range L), times the residual variance s^2: s^2 P_s^-1 with
+ *     P = P_last + Q dt,  Q = diag(rw_rad^2 x 3, rw_m^2 x 3),
+ * P_last the covariance of the last registered frame's correction (0 for
+ * the anchor, which defines the map frame) and dt the time since it: the
+ * navigation prior's error is a bias (common to all frames, taken out by
+ * the anchor) plus a random walk, so the prediction prior + last correction
+ * is as good as the last registration plus the walk since then.
+ */
+static int prediction_info(const hda_ctx_t *ctx, double t_s, double scale, double pinfo[36])
+{
+    const hda_reg_cfg_t *c = &ctx->cfg.reg;
+    const double s2 = c->noise_sigma_m * c->noise_sigma_m;
+    double P[36], col[6], x[6], dt = t_s - ctx->reg.last_time_s;
+    int a, b;
+    if (!(dt >= 0.0)) {
+        dt = 0.0;
+    }
+    if (dt > 1.0e4) {
+        dt = 1.0e4;
+    }
+    for (a = 0; a < 6; a++) {
+        const double sa = (a < 3) ? scale : 1.0;
+        for (b = 0; b < 6; b++) {
+            const double sb = (b < 3) ? scale : 1.0;
+            P[a * 6 + b] = ctx->reg.last_cov[a * 6 + b] * sa * sb;
+        }
+        /* walk since the last frame, and a floor (0.1 mm) that keeps P invertible */
+        P[a * 6 + a] += ((a < 3) ? c->pred_rw_rad * c->pred_rw_rad * scale * scale : c->pred_rw_m * c->pred_rw_m) * dt
+                        + 1.0e-8;
+    }
+    for (b = 0; b < 6; b++) {
+        for (a = 0; a < 6; a++) {
+            col[a] = (a == b) ? s2 : 0.0;
+        }
+        if (hda_solve6_spd(P, col, x, 1.0e-14, NULL) != HDA_OK) {
+            return HDA_ERR_SINGULAR;
+        }
+        for (a = 0; a < 6; a++) {
+            pinfo[a * 6 + b] = x[a];
+        }
+    }
+    for (a = 0; a < 6; a++) { /* exact symmetry for the Cholesky solve */
+        for (b = a + 1; b < 6; b++) {
+            const double m = 0.5 * (pinfo[a * 6 + b] + pinfo[b * 6 + a]);
+            pinfo[a * 6 + b] = m;
+            pinfo[b * 6 + a] = m;
+        }
+    }
+    return HDA_OK;
+}
+
+/* The anchor frame defines the map frame: zero correction, zero covariance. */
+static void set_anchor(hda_reg_t *reg, double t_s)
+{
+    reg->last_dw = hda_v3(0.0, 0.0, 0.0);
+    reg->last_dt = hda_v3(0.0, 0.0, 0.0);
+    memset(reg->last_cov, 0, sizeof reg->last_cov);
+    reg->last_time_s = t_s;
+    reg->have_last = 1u;
 }
 
 static double mean_range(const hda_frame_t *fr, const hda_sensor_t *s)
@@ -284,7 +440,7 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
     const hda_reg_cfg_t *c = &ctx->cfg.reg;
     hda_pose_t cur;
     normal_eq_t ne;
-    double evals[6], evecs[36], delta[6], scale, pinfo[6], dev[6];
+    double evals[6], evecs[36], delta[6], scale, pinfo[36], dev[6];
     uint32_t levels = c->levels, l, it, nd = 0u, total_it = 0u;
     int converged = 0, failed = 0, a, b;
 
@@ -292,33 +448,33 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
     res->pose = frame->prior;
     res->reg_status = HDA_REG_PRIOR_USED;
     memset(res->cov, 0, sizeof res->cov);
-    if (!c->enable || ctx->frames < c->anchor_frames) {
+    if (!c->enable) {
         return HDA_OK;
+    }
+    if (ctx->frames < c->anchor_frames) {
+        set_anchor(&ctx->reg, frame->time_s);
+        return HDA_OK;
+    }
+    if (!ctx->reg.have_last) {
+        /* registration switched on over a map built on priors: the last frame is the anchor */
+        set_anchor(&ctx->reg, ctx->last_time_s);
     }
     /* the coarsest level must keep at least 8 x 8 cells */
     while (levels > 1u && ((ctx->cfg.grid.rows >> (levels - 1u)) < 8u || (ctx->cfg.grid.cols >> (levels - 1u)) < 8u)) {
         levels--;
     }
-    if (levels > 1u && (!ctx->reg.pyr_valid || ctx->frames - ctx->reg.pyr_frame >= HDA_REG_PYR_INTERVAL)) {
-        build_pyramid(ctx, levels);
-    }
-    cur = frame->prior;
-    if (ctx->reg.have_last) {
-        cur = hda_pose_apply_twist(&frame->prior, ctx->reg.last_dw, ctx->reg.last_dt);
-    }
     scale = mean_range(frame, &ctx->sensor);
-    {
-        /* prediction information in scaled units, times the residual variance */
-        const double s2 = c->noise_sigma_m * c->noise_sigma_m;
-        const double sr = c->prior_sigma_rad * scale;
-        for (a = 0; a < 3; a++) {
-            pinfo[a] = s2 / (sr * sr);
-            pinfo[a + 3] = s2 / (c->prior_sigma_m * c->prior_sigma_m);
-        }
+    if (!ctx->reg.pyr_valid || ctx->frames < HDA_REG_YOUNG_FRAMES ||
+        ctx->frames - ctx->reg.pyr_frame >= HDA_REG_PYR_INTERVAL) {
+        build_pyramid(ctx, levels, scale / ctx->sensor.cfg.f);
+    }
+    cur = hda_pose_apply_twist(&frame->prior, ctx->reg.last_dw, ctx->reg.last_dt);
+    if (prediction_info(ctx, frame->time_s, scale, pinfo) != HDA_OK) {
+        failed = 1;
     }
     memset(dev, 0, sizeof dev);
     memset(&ne, 0, sizeof ne);
-    for (l = levels; l-- > 0u;) {
+    for (l = levels; !failed && l-- > 0u;) {
         const double huber = c->huber_k_m * (double)(1u << l);
         converged = 0;
         for (it = 0u; it < c->max_iter; it++) {
@@ -374,8 +530,8 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
         for (a = 0; a < 36; a++) {
             A[a] = ne.H[a];
         }
-        for (a = 0; a < 6; a++) {
-            A[a * 6 + a] += pinfo[a] * sigma2 / (c->noise_sigma_m * c->noise_sigma_m);
+        for (a = 0; a < 36; a++) {
+            A[a] += pinfo[a] * sigma2 / (c->noise_sigma_m * c->noise_sigma_m);
         }
         for (b = 0; b < 6 && !failed; b++) {
             for (a = 0; a < 6; a++) {
@@ -413,6 +569,8 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
     /* remember the correction to predict the next frame */
     ctx->reg.last_dt = hda_v3_sub(cur.t, frame->prior.t);
     ctx->reg.last_dw = hda_q_to_rotvec(hda_q_mul(cur.q, hda_q_conj(frame->prior.q)));
+    memcpy(ctx->reg.last_cov, res->cov, sizeof ctx->reg.last_cov);
+    ctx->reg.last_time_s = frame->time_s;
     ctx->reg.have_last = 1u;
     return HDA_OK;
 }
