@@ -37,6 +37,11 @@ FLIGHT_OVERRIDES: dict = {}
 # tolerance is the criterion's, scaled onboard by the finished DEM's rock gain (h_tol_psf), plus a
 # safety margin (docs/accuracy.md, docs/algorithms.md).
 FLIGHT_HAA = {"c_req": 2, "step": 1, "margin_m": 0.10, "h_tol_psf": 1, "divert_max_m": 30.0, "n_sites": 5}
+# Per scenario kind (the mission's HAA configuration): the gantry DEM is sharp (3-7 cm pixels), so a
+# 0.05 m margin covers its blur; its slope tolerance is lowered by 0.5 degree, the DEM's slope error at
+# the crater walls and ramp edges (docs/accuracy.md).
+FLIGHT_HAA_KIND = {"lunar": {}, "gantry": {"margin_m": 0.05}}
+FLIGHT_SLOPE_MARGIN_DEG = {"lunar": 0.0, "gantry": 0.5}
 
 
 def flight_config(sc, overrides=None) -> dict:
@@ -55,9 +60,12 @@ def flight_config(sc, overrides=None) -> dict:
 
 def haa_params(sc, last_pos, last_quat, extra=None) -> dict:
     h = sc.haa
-    p = dict(radius_m=float(h["radius"]), h_tol_m=float(h["h_tol"]), slope_tol_rad=math.radians(float(h["slope_deg"])),
+    kind = sc.kind
+    slope = float(h["slope_deg"]) - FLIGHT_SLOPE_MARGIN_DEG.get(kind, 0.0)
+    p = dict(radius_m=float(h["radius"]), h_tol_m=float(h["h_tol"]), slope_tol_rad=math.radians(slope),
              vehicle_pos=tuple(float(v) for v in last_pos), vehicle_att=tuple(float(v) for v in last_quat))
     p.update(FLIGHT_HAA)
+    p.update(FLIGHT_HAA_KIND.get(kind, {}))
     p.update(extra or {})
     return p
 
