@@ -78,7 +78,7 @@ METRICS = [
     ("dem_rms_error_m", "DEM RMS error (m)", -1, None),
 ]
 KEEP = ["hazards_detected_pct", "safe_identified_pct", "false_positive_pct", "false_negative_pct",
-        "top_site_truly_safe", "sites_truly_safe", "n_sites", "pose_error_rel_ground_rms_m",
+        "top_site_truly_safe", "sites_truly_safe", "n_sites", "pose_error_rel_ground_rms_m", "pose_error_rel_ground_px_rms",
         "pose_error_rel_ground_max_m", "pose_error_ground_rms_m", "pose_error_pos_rms_m",
         "pose_error_att_rms_deg", "dem_rms_error_m", "dem_raw_rms_error_m", "dem_coverage_pct",
         "frames", "frames_per_s", "reg_status_counts", "frame_errors", "scored", "truth_hazardous",

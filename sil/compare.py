@@ -104,8 +104,7 @@ def gdal_grid_dem(points: np.ndarray, grid: tr.Grid, method: str, workdir: Path)
 
 def compare_gridding(sc, flight_poses, log=print) -> dict:
     grid = sc.grid
-    offset = srun.anchor_offset(sc, flight_poses)
-    t_dem, _, _ = srun.truth_in_map_frame(sc, offset)
+    t_dem, _, _ = srun.truth_in_map_frame(sc, flight_poses)
     fsw, _, dt, t_fin = _flight(sc, priors=flight_poses, reg=False)
     ours = fsw.dem()
     raw = fsw.dem_raw()

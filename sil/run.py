@@ -252,9 +252,7 @@ def anchor_transform(sc, poses: np.ndarray):
 
 
 def anchor_offset(sc, poses: np.ndarray) -> np.ndarray:
-    """Where the map frame puts the landing-site origin: E(0) = E_t, a
-    translation (E's rotation, ~1 mrad, moves cells by under half a cell
-    across the grid)."""
+    """Where the map frame puts the landing-site origin: E(0) = E_t."""
     return anchor_transform(sc, poses)[1]
 
 
@@ -279,13 +277,43 @@ def relative_ground_errors(sc, poses: np.ndarray, dirs: np.ndarray) -> np.ndarra
     return out
 
 
-def truth_in_map_frame(sc, offset):
-    """Truth DEM and maps on the flight grid as it lies in the map frame."""
+def truth_dem_in_map_frame(sc, e_r: np.ndarray, e_t: np.ndarray) -> np.ndarray:
+    """The truth terrain as the map frame holds it, p_map = E_R p_L + E_t, averaged onto the flight
+    grid: each cell the mean of 2 x 2 sub-samples of the fine truth surface moved by E (for each
+    sub-sample point (x, y) of the map grid, the point of the truth surface that E puts above it,
+    found by fixed-point iteration). Cells whose sub-samples leave the fine terrain are NaN. With
+    E a pure translation this is the area mean of truth_dem on the shifted grid."""
     g = sc.grid
     hf = sc.terrain_model().fine
-    shifted = tr.Grid(g.x0 - float(offset[0]), g.y0 - float(offset[1]), g.cell, g.rows, g.cols)
-    dem = tr.truth_dem(hf, shifted).astype(np.float32) + np.float32(offset[2])
-    h = sc.haa
+    q = g.cell / 4.0
+    xs = g.x0 + (np.arange(g.cols) + 0.5) * g.cell
+    ys = g.y0 + (np.arange(g.rows) + 0.5) * g.cell
+    acc = np.zeros((g.rows, g.cols))
+    bad = np.zeros((g.rows, g.cols), dtype=bool)
+    rt = np.asarray(e_r, float).T
+    for dy in (-q, q):
+        for dx in (-q, q):
+            xm, ym = np.meshgrid(xs + dx, ys + dy)
+            # start: E's translation only
+            xl, yl = xm - e_t[0], ym - e_t[1]
+            for _ in range(4):
+                zl = hf.height(xl, yl)
+                pm_x = e_r[0, 0] * xl + e_r[0, 1] * yl + e_r[0, 2] * zl + e_t[0]
+                pm_y = e_r[1, 0] * xl + e_r[1, 1] * yl + e_r[1, 2] * zl + e_t[1]
+                ex, ey = pm_x - xm, pm_y - ym
+                xl = xl - (rt[0, 0] * ex + rt[0, 1] * ey)
+                yl = yl - (rt[1, 0] * ex + rt[1, 1] * ey)
+            zl = hf.height(xl, yl)
+            acc += e_r[2, 0] * xl + e_r[2, 1] * yl + e_r[2, 2] * zl + e_t[2]
+            bad |= ~hf.inside(xl, yl)
+    return np.where(bad, np.nan, acc / 4.0).astype(np.float32)
+
+
+def truth_in_map_frame(sc, poses):
+    """Truth DEM and maps on the flight grid in the map frame (anchor_transform)."""
+    e_r, e_t = anchor_transform(sc, poses)
+    dem = truth_dem_in_map_frame(sc, e_r, e_t)
+    g, h = sc.grid, sc.haa
     cls, safe, _ = tr.classify(dem, None, g.cell, float(h["radius"]), float(h["h_tol"]), float(h["slope_deg"]))
     return dem, cls, safe
 
@@ -298,7 +326,7 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list, frame: str = "map") ->
     grid = sc.grid
     offset = anchor_offset(sc, poses)
     if frame == "map":
-        t_dem, t_cls, t_safe = truth_in_map_frame(sc, offset)
+        t_dem, t_cls, t_safe = truth_in_map_frame(sc, poses)
     else:
         t_dem, t_cls, t_safe = sc.truth_dem, sc.truth_class, sc.truth_safe
     m = dict(tr.metrics(maps["safe"], t_safe))
@@ -329,6 +357,10 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list, frame: str = "map") ->
     rel = relative_ground_errors(sc, poses, dirs)
     m["pose_error_rel_ground_rms_m"] = float(np.sqrt(np.nanmean(rel * rel)))
     m["pose_error_rel_ground_max_m"] = float(np.nanmax(rel))
+    # the same in units of each frame's pixel footprint (median range / focal length in pixels):
+    # the issue's "0.1 pixel footprint on the ground"
+    fp = np.array([float(np.median(r[r > 0])) if np.any(r > 0) else np.nan for r in sc.range]) / float(sc.sensor["f"])
+    m["pose_error_rel_ground_px_rms"] = float(np.sqrt(np.nanmean((rel / fp) ** 2)))
     hits = maps["confidence"]
     mask = demeval.valid_mask(maps["dem"], hits, min_hits=int(FLIGHT_HAA["c_req"]))
     m["dem_rms_error_m"] = demeval.rms_error(maps["dem"], t_dem, mask)

@@ -35,7 +35,7 @@ DEFAULT_GRID = {
 DEFAULT_HAA = {"radius": 1.5, "h_tol": 0.30, "slope_deg": 10.0}
 SENSOR_OVERRIDES = {
     "lunar": {},
-    "gantry": {"fov_deg": 20.0, "range_max_m": 100.0},
+    "gantry": {"fov_deg": 20.0, "range_max_m": 100.0, "range_noise_m": 0.01},
 }
 
 

@@ -14,10 +14,19 @@ if str(ROOT) not in sys.path:
 CACHE = ROOT / "build" / "test-scenarios"
 
 
+def _generator_digest() -> str:
+    """Hash of the simulator's sources: a cached scenario from other generator code is not reused."""
+    import hashlib
+    h = hashlib.sha256()
+    for f in ("scenario.py", "terrain.py", "trajectory.py", "lidar.py", "truth.py", "geometry.py"):
+        h.update((ROOT / "sil" / f).read_bytes())
+    return h.hexdigest()[:12]
+
+
 def cached_scenario(name: str, kind: str, seed: int, **opts):
     from sil import scenario as scn
     CACHE.mkdir(parents=True, exist_ok=True)
-    path = CACHE / f"{name}.npz"
+    path = CACHE / f"{name}-{_generator_digest()}.npz"
     if not path.exists():
         sc = scn.generate(kind, seed, **opts)
         tmp = path.with_suffix(".tmp.npz")
@@ -38,3 +47,9 @@ def lunar_small():
     48 x 48 FPA with a 3 degree field of view, 192 x 192 DEM at 0.1 m."""
     return cached_scenario("lunar-small-seed3", "lunar", 3, stride=50, cols=48, rows=48, fov_deg=3.0,
                            grid_rows=192, grid_cols=192, grid_cell=0.1)
+
+
+@pytest.fixture(scope="session")
+def gantry_default():
+    """The default gantry scenario, seed 1 (101 frames lowered from 50 m to 25 m with lateral swing)."""
+    return cached_scenario("gantry-seed1", "gantry", 1)

@@ -53,8 +53,7 @@ def test_run_outputs_and_scores(runs, lunar_small):
     assert (d / "classification_sites.png").stat().st_size > 10000
     # the scores are the truth module's metrics on the downlinked safe-centre map
     from sil import truth as tr
-    off = R.anchor_offset(lunar_small, maps["poses"])
-    _, _, t_safe = R.truth_in_map_frame(lunar_small, off)
+    _, _, t_safe = R.truth_in_map_frame(lunar_small, maps["poses"])
     ref = tr.metrics(maps["safe"], t_safe)
     assert m["false_negative"] == ref["false_negative"] and m["false_positive"] == ref["false_positive"]
     # rates are consistent with the counts
