@@ -28,8 +28,8 @@ def main(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{args.kind}-seed{args.seed}.npz"
     t0 = time.perf_counter()
-    if path.exists():
-        sc = scn.load(path)
+    sc = scn.load(path) if path.exists() else None
+    if sc is not None and sc.meta.get("generator_digest") == scn.generator_digest():
         print(f"scenario: {path} (cached)")
     else:
         print(f"scenario: generating {args.kind} seed {args.seed} -> {path}")

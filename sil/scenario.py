@@ -6,6 +6,7 @@ import io
 import json
 import sys
 import time
+from pathlib import Path
 import zipfile
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -221,6 +222,17 @@ def load(path) -> Scenario:
 
 
 # ------------------------------------------------------------------ generate
+def generator_digest() -> str:
+    """Hash of the simulator's sources (stored in every scenario's meta): a cached scenario made by
+    other generator code is regenerated, not silently reused (sil demo, the test fixtures)."""
+    import hashlib
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for f in ("scenario.py", "terrain.py", "trajectory.py", "lidar.py", "truth.py", "geometry.py"):
+        h.update((here / f).read_bytes())
+    return h.hexdigest()[:12]
+
+
 def generate(kind: str, seed: int, progress: bool = False, log: Callable[[str], None] | None = None,
              **opts) -> Scenario:
     """Generate a scenario. opts: any field of the kind's terrain,
@@ -261,6 +273,7 @@ def generate(kind: str, seed: int, progress: bool = False, log: Callable[[str], 
     meta = {
         "format_version": FORMAT_VERSION,
         "generator": "sil.scenario",
+        "generator_digest": generator_digest(),
         "kind": kind,
         "seed": int(seed),
         "n_frames": int(n),

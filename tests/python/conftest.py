@@ -14,19 +14,10 @@ if str(ROOT) not in sys.path:
 CACHE = ROOT / "build" / "test-scenarios"
 
 
-def _generator_digest() -> str:
-    """Hash of the simulator's sources: a cached scenario from other generator code is not reused."""
-    import hashlib
-    h = hashlib.sha256()
-    for f in ("scenario.py", "terrain.py", "trajectory.py", "lidar.py", "truth.py", "geometry.py"):
-        h.update((ROOT / "sil" / f).read_bytes())
-    return h.hexdigest()[:12]
-
-
 def cached_scenario(name: str, kind: str, seed: int, **opts):
     from sil import scenario as scn
     CACHE.mkdir(parents=True, exist_ok=True)
-    path = CACHE / f"{name}-{_generator_digest()}.npz"
+    path = CACHE / f"{name}-{scn.generator_digest()}.npz"
     if not path.exists():
         sc = scn.generate(kind, seed, **opts)
         tmp = path.with_suffix(".tmp.npz")
