@@ -79,12 +79,8 @@ class InprocFlight:
         self.fsw = None
 
     def configure(self, cfg: dict):
-        c = fswlib.Config()
-        fswlib.load_library().hda_config_default(fswlib.C.byref(c))
-        for grp, fields in cfg.items():
-            sub = getattr(c, grp)
-            for k, v in fields.items():
-                setattr(sub, k, type(getattr(sub, k))(v))
+        c = fswlib.default_config()
+        fswlib.apply_overrides(c, {f"{grp}.{k}": v for grp, fields in cfg.items() for k, v in fields.items()})
         self.fsw = fswlib.Fsw(c)
 
     def push_frame(self, number, time_s, ranges_f32, prior, flags=None):
