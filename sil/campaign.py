@@ -140,7 +140,9 @@ def _save(out: Path, rec: dict):
 
 
 def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", scheduler=None, small=False,
-                 progress=True, log=print) -> dict:
+                 progress=True, log=print, summary_only=False) -> dict:
+    """Run (or resume) a campaign and summarise it. summary_only: run nothing, summarise the runs
+    already in DIR/runs (an interrupted campaign), labelled partial."""
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     specs = [draw_params(kind, seed, i, small) for i in range(runs)]
@@ -152,8 +154,12 @@ def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", sch
             records[s["index"]] = rec
         else:
             todo.append(s)
-    if records:
+    if records and not summary_only:
         log(f"campaign: {len(records)} of {runs} runs already in {out / 'runs'}, {len(todo)} to run")
+    if summary_only:
+        log(f"campaign: summary only, {len(records)} of {runs} runs present in {out / 'runs'}")
+        todo = []
+        progress = False
     bar = None
     if progress:
         from tqdm import tqdm
@@ -189,12 +195,13 @@ def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", sch
                 take(futs[f], f.result)
     if bar is not None:
         bar.close()
-    recs = [records[i] for i in range(runs)]
+    recs = [records[i] for i in range(runs) if i in records]
     summary = summarise(recs, kind)
     summary.update({"kind": kind, "runs": runs, "seed": seed, "small": bool(small), "link": link,
                     "scheduler": scheduler, "workers": workers, "ranges": RANGES[kind],
                     "fixed_opts": SMALL[kind] if small else {},
-                    "wall_time_s_this_invocation": time.perf_counter() - t0})
+                    "wall_time_s_this_invocation": time.perf_counter() - t0,
+                    "runs_present": len(recs), "partial": len(recs) < runs})
     (out / "summary.json").write_text(json.dumps(_clean(summary), indent=2, sort_keys=True) + "\n")
     (out / "summary.md").write_text(summary_md(summary))
     try:
@@ -276,7 +283,8 @@ def _fmt(v, key):
 
 def summary_md(s: dict) -> str:
     lines = [f"# Campaign: {s['runs']} {s['kind']} runs, seed {s['seed']}"
-             f"{' (small scenarios)' if s['small'] else ''}, link {s['link']}", "",
+             f"{' (small scenarios)' if s['small'] else ''}, link {s['link']}"
+             f"{' - PARTIAL: %d of %d runs present' % (s['runs_present'], s['runs']) if s.get('partial') else ''}", "",
              f"Runs completed: {s['runs_ok']}; failed: {s['runs_failed'] or 'none'}. "
              f"Top site truly safe in {s['top_site_truly_safe_count']} of {s['runs_ok']} runs. "
              f"Mean time per run (generation + flight + scoring): {s['mean_time_per_run_s'] or 0:.1f} s.", "",
@@ -347,11 +355,13 @@ def add_arguments(p):
                    help="Dask distributed scheduler address (e.g. tcp://host:8786) instead of local workers")
     p.add_argument("--small", action="store_true", help="small scenarios (48x48 FPA, few frames): seconds a run")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--summary-only", action="store_true",
+                   help="run nothing: summarise the runs already in OUT/runs (an interrupted campaign)")
 
 
 def main(args) -> int:
     s = run_campaign(args.kind, args.runs, args.seed, workers=args.workers, out=args.out, link=args.link,
                      scheduler=args.scheduler, small=args.small, progress=not args.quiet,
-                     log=lambda m: print(m, file=sys.stderr))
+                     log=lambda m: print(m, file=sys.stderr), summary_only=args.summary_only)
     print(Path(args.out, "summary.md").read_text())
     return 1 if s["runs_failed"] else 0

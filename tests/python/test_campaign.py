@@ -54,6 +54,13 @@ def test_campaign_keeps_runs_resumes_and_summarises(tiny, tmp_path):
     assert (out / "runs/000.json").stat().st_mtime_ns == t0
     assert (out / "runs/001.json").exists()
     assert any("1 of 2 runs already" in m for m in msgs)
+    # summary only (an interrupted campaign): nothing is run, the summary says it is partial
+    (out / "runs/001.json").unlink()
+    s = campaign.run_campaign("lunar", 2, 5, workers=1, out=out, small=True, progress=False, log=lambda m: None,
+                              summary_only=True)
+    assert not (out / "runs/001.json").exists()
+    assert s["partial"] and s["runs_present"] == 1 and s["runs_ok"] == 1
+    assert "PARTIAL: 1 of 2 runs present" in (out / "summary.md").read_text()
 
 
 def test_campaign_on_local_dask_cluster(tiny, tmp_path):
