@@ -199,6 +199,7 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
         fl.close()
     sites = _sites_list(haa_res)
     m = score(sc, maps, poses_out, sites)
+    truth_safe_map = m.pop("_truth_safe_map")
     m.update({"link": link, "frames": int(n), "frames_per_s": n / t_frames if t_frames > 0 else float("nan"),
               "frame_period_ms": 1e3 * period, "time_frames_s": t_frames, "time_finish_dem_s": t_finish,
               "time_haa_s": t_haa, "time_downlink_s": t_downlink, "realtime": bool(realtime),
@@ -220,7 +221,7 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
         (out / "metrics.json").write_text(json.dumps(_jsonable(m), indent=2, sort_keys=True) + "\n")
         if figures:
             from . import runplots
-            m["figures"] = runplots.plot_run(sc, maps, sites, out)
+            m["figures"] = runplots.plot_run(sc, maps, sites, out, truth_safe=truth_safe_map)
         (out / "report.md").write_text(report_md(m))
     return m
 
@@ -327,6 +328,7 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list, frame: str = "map") ->
         t_dem, t_cls, t_safe = sc.truth_dem, sc.truth_class, sc.truth_safe
     m = dict(tr.metrics(maps["safe"], t_safe))
     m["score_frame"] = frame
+    m["_truth_safe_map"] = t_safe  # for the figures (popped before metrics.json)
     m["anchor_offset_m"] = [float(v) for v in offset]
     if frame == "map":
         m["landing_frame_metrics"] = tr.metrics(maps["safe"], sc.truth_safe)

@@ -17,12 +17,16 @@ def _safe_rgb(sm, truth=None):
     rgb[sm == tr.SAFE_NO] = (0.85, 0.2, 0.2)
     rgb[sm == tr.SAFE_UNSCORED] = (0.55, 0.55, 0.55)
     if truth is not None:
+        fp = (truth == tr.SAFE_YES) & (sm == tr.SAFE_NO)
+        rgb[fp] = (0.55, 0.1, 0.1)  # safe ground lost (false positives), darker than true hazards
         fn = (truth == tr.SAFE_NO) & (sm == tr.SAFE_YES)
         rgb[fn] = (1.0, 0.0, 1.0)  # false negatives stand out
     return rgb
 
 
-def plot_run(sc, maps: dict, sites: list, out_dir) -> list:
+def plot_run(sc, maps: dict, sites: list, out_dir, truth_safe=None) -> list:
+    """truth_safe: the truth safe-centre map the run was scored against (the map frame, sil/run.py
+    score); default the scenario's own (the landing-site frame)."""
     plt = _plt()
     from matplotlib.patches import Circle, Patch
     out = Path(out_dir)
@@ -54,10 +58,12 @@ def plot_run(sc, maps: dict, sites: list, out_dir) -> list:
     ax[0].imshow(class_rgb(maps["class"]), origin="lower", extent=ext, interpolation="nearest")
     ax[0].legend(handles=[Patch(color=c, label=l) for _, c, l in CLASS_COLOURS], loc="lower right", fontsize=8)
     ax[0].set_title("classification map (flight)")
-    ax[1].imshow(_safe_rgb(maps["safe"], sc.truth_safe), origin="lower", extent=ext, interpolation="nearest")
+    ts = sc.truth_safe if truth_safe is None else truth_safe
+    frame = "landing-site frame" if truth_safe is None else "map frame, as scored"
+    ax[1].imshow(_safe_rgb(maps["safe"], ts), origin="lower", extent=ext, interpolation="nearest")
     ax[1].set_title("hazard-free zones (flight) and landing sites")
-    ax[2].imshow(_safe_rgb(sc.truth_safe), origin="lower", extent=ext, interpolation="nearest")
-    ax[2].set_title("truth safe-centre map")
+    ax[2].imshow(_safe_rgb(ts), origin="lower", extent=ext, interpolation="nearest")
+    ax[2].set_title(f"truth safe-centre map ({frame})")
     r = float(sc.haa["radius"])
     for k, s in enumerate(sites):
         for a in (ax[1], ax[2]):
@@ -65,6 +71,7 @@ def plot_run(sc, maps: dict, sites: list, out_dir) -> list:
             a.text(s["x"], s["y"], str(k + 1), color="black", ha="center", va="center", fontsize=9,
                    fontweight="bold")
     ax[1].legend(handles=[Patch(color=(0.2, 0.75, 0.3), label="safe"), Patch(color=(0.85, 0.2, 0.2), label="hazard"),
+                          Patch(color=(0.55, 0.1, 0.1), label="safe ground lost (FP)"),
                           Patch(color=(1.0, 0.0, 1.0), label="false negative"),
                           Patch(color=(0.55, 0.55, 0.55), label="not evaluated")], loc="lower right", fontsize=8)
     for a in ax:
