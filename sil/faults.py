@@ -184,32 +184,28 @@ class Injector:
             self.status0 = fl.status()
         for kind, c in self._bad_configs(cfg):
             self.injected["badcfg_" + kind] += 1
-            if self.link == "inproc":
-                from .fswlib import HdaError
-                try:
-                    fl.configure(c)
-                    code = 0
-                except HdaError as e:
-                    code = e.code
-            else:
-                code = command(fl, msg.CONFIGURE, msg.encode_config(c))
+            code = self._attempt(fl, fl.configure, c, msg.CONFIGURE, msg.encode_config)
             self.config_status[kind] = status_name(code)
         return fl.configure(cfg)
+
+    def _attempt(self, fl, call, arg, apid, encode) -> int:
+        """Status code of one bad command: in-process the library's exception, over a link the
+        status the flight process answers."""
+        if self.link != "inproc":
+            return command(fl, apid, encode(arg))
+        from .fswlib import HdaError
+        try:
+            call(arg)
+            return 0
+        except HdaError as e:
+            return e.code
 
     def run_haa(self, fl, params):
         if "footprint" in self.p["badcfg"].split("+"):
             g = self.sc.meta["grid"]
             bad = dict(params, radius_m=float(max(g["rows"], g["cols"]) * g["cell"]))
             self.injected["badcfg_footprint"] += 1
-            if self.link == "inproc":
-                from .fswlib import HdaError
-                try:
-                    fl.run_haa(bad)
-                    code = 0
-                except HdaError as e:
-                    code = e.code
-            else:
-                code = command(fl, msg.RUN_HAA, msg.encode_haa(bad))
+            code = self._attempt(fl, fl.run_haa, bad, msg.RUN_HAA, msg.encode_haa)
             self.haa_status["footprint"] = status_name(code)
         return fl.run_haa(params)
 
