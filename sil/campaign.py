@@ -17,7 +17,6 @@ At the end: DIR/summary.md, DIR/summary.json and DIR/summary.png (mean, worst,
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -202,25 +201,14 @@ def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", sch
                     "fixed_opts": SMALL[kind] if small else {},
                     "wall_time_s_this_invocation": time.perf_counter() - t0,
                     "runs_present": len(recs), "partial": len(recs) < runs})
-    (out / "summary.json").write_text(json.dumps(_clean(summary), indent=2, sort_keys=True) + "\n")
+    from . import run as srun
+    (out / "summary.json").write_text(json.dumps(srun._jsonable(summary), indent=2, sort_keys=True) + "\n")
     (out / "summary.md").write_text(summary_md(summary))
     try:
         plot_summary(recs, out / "summary.png", kind)
     except Exception as e:  # the plot is a convenience
         log(f"campaign: no plot ({e})")
     return summary
-
-
-def _clean(o):
-    if isinstance(o, dict):
-        return {str(k): _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, (float, np.floating)):
-        return float(o) if math.isfinite(o) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    return o
 
 
 def summarise(recs: list, kind: str) -> dict:
