@@ -124,22 +124,21 @@ static void build_template(hda_ctx_t *ctx, double footprint_m)
     /* rows: window sums of the valid cells' means */
     for (i = 0u; i < rows; i++) {
         const size_t r0 = (size_t)i * cols;
+        double *zrow = reg->col_acc; /* the row's cell means (NaN: not live), before the column pass */
         double acc = 0.0;
         uint32_t n = 0u;
+        for (j = 0u; j < cols; j++) {
+            double z;
+            zrow[j] = live_cell(&ctx->sr, g, min_hits, i, j, &z) ? z : NAN;
+        }
         for (j = 0u; j < cols + h; j++) {
-            if (j < cols) { /* cell j enters the window centred at j - h */
-                double z;
-                if (live_cell(&ctx->sr, g, min_hits, i, j, &z)) {
-                    acc += z;
-                    n++;
-                }
+            if (j < cols && !isnan(zrow[j])) { /* cell j enters the window centred at j - h */
+                acc += zrow[j];
+                n++;
             }
-            if (j >= 2u * h + 1u) { /* cell j - 2h - 1 leaves */
-                double z;
-                if (live_cell(&ctx->sr, g, min_hits, i, j - 2u * h - 1u, &z)) {
-                    acc -= z;
-                    n--;
-                }
+            if (j >= 2u * h + 1u && !isnan(zrow[j - 2u * h - 1u])) { /* cell j - 2h - 1 leaves */
+                acc -= zrow[j - 2u * h - 1u];
+                n--;
             }
             if (j >= h) {
                 hs[r0 + j - h] = (float)acc;
