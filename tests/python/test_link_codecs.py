@@ -29,6 +29,15 @@ def test_crc_check_values():
         d = bytes.fromhex(v["data"])
         assert crc.crc16(d) == v["crc16"] and crc.crc32c(d) == v["crc32c"]
         assert crc.crc32c(d[500:], crc.crc32c(d[:500])) == v["crc32c"]
+        assert crc.crc32c_table(d) == v["crc32c"]
+
+
+def test_crc32c_package_matches_table_reference():
+    rng = np.random.default_rng(7)
+    for n in (0, 1, 7, 64, 255, 4096, 32768):
+        d = rng.integers(0, 256, n).astype(np.uint8).tobytes()
+        assert crc.crc32c(d) == crc.crc32c_table(d)
+        assert crc.crc32c(d, 0x12345678) == crc.crc32c_table(d, 0x12345678)
 
 
 def test_cobs_vectors_and_random():
