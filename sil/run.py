@@ -124,6 +124,21 @@ def wire_ranges(rng: np.ndarray):
     return counts, scale, msg.counts_to_float(counts, scale)
 
 
+def realtime_figures(latency_s: np.ndarray, period_s: float) -> dict:
+    """Real-time figures of a paced run from each frame's latency (pose arrival - slot start).
+
+    A frame misses its slot when its pose arrives after the next frame's slot start (latency >
+    period); frames_backlog_over_1 counts those later than two periods, which a one-frame input
+    buffer would no longer absorb (the backlog exceeded one frame)."""
+    lat = 1e3 * np.asarray(latency_s, dtype=float)
+    per = 1e3 * period_s
+    late = lat[lat > per] - per
+    return {"latency_p50_ms": float(np.percentile(lat, 50)), "latency_p95_ms": float(np.percentile(lat, 95)),
+            "latency_max_ms": float(lat.max()), "margin_p50_ms": float(per - np.percentile(lat, 50)),
+            "missed_slots": int(late.size), "worst_late_ms": float(late.max()) if late.size else 0.0,
+            "frames_backlog_over_1": int(np.count_nonzero(lat > 2.0 * per))}
+
+
 def _sites_list(res) -> list:
     sites = res["sites"] if isinstance(res, dict) else res
     out = []
@@ -144,8 +159,7 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
     poses_out = np.zeros((n, 7))
     reg_status = np.zeros(n, dtype=int)
     frame_status = np.zeros(n, dtype=int)
-    missed = 0
-    late_ms = []
+    latency = np.zeros(n)  # realtime: pose arrival - the frame's slot start, s
     try:
         fi.configure(fl, cfg) if fi else fl.configure(cfg)  # FAULTS: invalid configurations first
         it = range(n)
@@ -154,12 +168,14 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
             it = tqdm(it, desc=f"{sc.kind} frames ({link})", unit="frame", leave=False)
         t_start = time.perf_counter()
         for k in it:
+            # realtime: frame k exists at its slot start (the sensor does not wait); a frame sent
+            # after its slot because the previous one overran waits in the input buffer, and that
+            # wait counts in its latency
+            slot = t_start + k * period
             if realtime:
-                slot = t_start + k * period
                 now = time.perf_counter()
                 if now < slot:
                     time.sleep(slot - now)
-            t0 = time.perf_counter()
             if poses == "truth":
                 prior = tuple(sc.truth_pos[k]) + tuple(sc.truth_quat[k])
             else:
@@ -172,10 +188,7 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
                 r = fl.push_frame(k + 1, float(sc.t[k]), rngf, prior, sc.flags[k])
             else:
                 r = fl.push_frame(k + 1, float(sc.t[k]), counts, prior, flags=sc.flags[k], scale=scale)
-            dt = time.perf_counter() - t0
-            if realtime and dt > period:
-                missed += 1
-                late_ms.append(1e3 * (dt - period))
+            latency[k] = time.perf_counter() - slot
             poses_out[k, :3] = r["t"]
             poses_out[k, 3:] = r["q"]
             reg_status[k] = r["reg_status"]
@@ -203,8 +216,7 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
     m.update({"link": link, "frames": int(n), "frames_per_s": n / t_frames if t_frames > 0 else float("nan"),
               "frame_period_ms": 1e3 * period, "time_frames_s": t_frames, "time_finish_dem_s": t_finish,
               "time_haa_s": t_haa, "time_downlink_s": t_downlink, "realtime": bool(realtime),
-              "missed_slots": int(missed),
-              "worst_late_ms": max(late_ms) if late_ms else 0.0,
+              **(realtime_figures(latency, period) if realtime else {}),
               "reg_status_counts": {fswlib.REG_STATUS_NAMES[i]: int(np.sum(reg_status == i)) for i in range(4)},
               "frame_errors": int(np.sum(frame_status < 0)), "poses": poses,
               "scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(getattr(sc, "path", ""))},
@@ -383,8 +395,11 @@ def report_md(m: dict) -> str:
               f"{m['truth_hazardous']} truth-hazardous, {m['truth_safe']} truth-safe; "
               f"{m['false_negative']} false negatives, {m['false_positive']} false positives.", ""]
     if m.get("realtime"):
-        lines.append(f"Real time at {1e3 / m['frame_period_ms']:.1f} Hz: {m['missed_slots']} frames missed their slot "
-                     f"(worst {m['worst_late_ms']:.1f} ms late).")
+        lines.append(f"Real time at {1e3 / m['frame_period_ms']:.1f} Hz: latency from each frame's slot start to its "
+                     f"pose, median {m['latency_p50_ms']:.1f} ms, 95th percentile {m['latency_p95_ms']:.1f} ms, "
+                     f"worst {m['latency_max_ms']:.1f} ms; {m['missed_slots']} frames finished after their own slot "
+                     f"(worst {m['worst_late_ms']:.1f} ms late), {m['frames_backlog_over_1']} after the next one "
+                     f"(an input buffer of one frame absorbs the rest); median margin {m['margin_p50_ms']:.1f} ms.")
     for f in m.get("figures", []):
         lines.append(f"![{Path(f).stem}]({Path(f).name})")
     return "\n".join(lines) + "\n"

@@ -1,9 +1,29 @@
-"""COBS with a 0x00 delimiter (fsw/src/link/cobs.c) and a stream deframer."""
+"""COBS with a 0x00 delimiter (fsw/src/link/cobs.c) and a stream deframer.
+
+encode() runs the `cobs` package's C encoder (0.1 ms for a 48 KiB FRAME packet
+against 2.8 ms for the Python loop, which is encode_reference(), kept as the
+tests' reference). The two differ in one case: data whose last zero-free run is
+a positive multiple of 254 bytes. The C flight encoder, like encode_reference,
+then opens one more (empty) block, code 0x01; the package stops. encode() adds
+that byte so the harness puts on the wire exactly what the flight encoder would.
+"""
+from cobs import cobs as _cobs_pkg
+
 from .errors import LinkError, ERR_FRAMING, ERR_OVERFLOW
 
 
 def encode(data):
-    """COBS(data) without the delimiter."""
+    """COBS(data) without the delimiter, byte for byte as fsw/src/link/cobs.c."""
+    data = bytes(data)
+    out = _cobs_pkg.encode(data)
+    tail = len(data) - (data.rfind(b"\x00") + 1)
+    if tail > 0 and tail % 254 == 0:
+        out += b"\x01"
+    return out
+
+
+def encode_reference(data):
+    """COBS(data) by a Python loop (slow; the reference of the tests)."""
     out = bytearray()
     for chunk in bytes(data).split(b"\x00"):
         # each zero-separated chunk, split in runs of at most 254 bytes

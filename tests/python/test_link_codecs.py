@@ -50,6 +50,21 @@ def test_cobs_vectors_and_random():
         assert cobs.decode(cobs.encode(d)) == d
 
 
+def test_cobs_package_encoder_matches_reference():
+    """The fast encoder against the Python loop (which the C vectors pin), with the runs of
+    exactly k * 254 non-zero bytes at the end where the package alone would differ."""
+    rng = np.random.default_rng(11)
+    cases = [b"", b"\x00", bytes([1]) * 254, bytes([1]) * 508, b"\x00" + bytes([7]) * 254,
+             bytes([3]) * 254 + b"\x00", bytes([1]) * 253, bytes([1]) * 255]
+    for n in list(range(0, 700, 3)) + [32768, 49240]:
+        for p_zero in (0.0, 0.004, 0.3):
+            d = rng.integers(1, 256, n).astype(np.uint8)
+            d[rng.random(n) < p_zero] = 0
+            cases.append(d.tobytes())
+    for d in cases:
+        assert cobs.encode(d) == cobs.encode_reference(d), len(d)
+
+
 def test_cobs_deframer_resyncs():
     good = [b"\x01\x02\x00\x03", b"hello", bytes(300)]
     stream = b"\x00" + cobs.frame(good[0]) + b"\x05\x01\x02\x00" + cobs.frame(good[1]) + cobs.frame(good[2])
