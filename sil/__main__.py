@@ -18,6 +18,7 @@ SUBCOMMANDS = {
     "demo": "sil.demo",
     "campaign": "sil.campaign",
     "compare": "sil.compare",
+    "bound": "sil.bound",
 }
 
 
