@@ -25,6 +25,11 @@ apt_install() {
 need_pkgs=()
 [ -f /usr/include/cmocka.h ] || need_pkgs+=(libcmocka-dev)
 command -v python3 >/dev/null 2>&1 || need_pkgs+=(python3 python3-venv)
+# the cobs package is built from source: it needs the interpreter's C headers
+if command -v python3 >/dev/null 2>&1 &&
+   [ ! -f "$(python3 -c 'import sysconfig; print(sysconfig.get_paths()["include"])')/Python.h" ]; then
+    need_pkgs+=(python3-dev)
+fi
 [ ${#need_pkgs[@]} -eq 0 ] || apt_install "${need_pkgs[@]}"
 
 stamp=.venv/.requirements.stamp

@@ -25,11 +25,14 @@ back-projection); a model-based one that fitted a rock shape could in
 principle go further. docs/accuracy.md gives the figures.
 
 Method: detrend by the least-squares plane, mirror-extend to 2n x 2n (no
-wrap-around edges), multiply the spectrum by a raised-cosine taper that falls
-from 1 at 0.8 f_c to 0 at f_c (an ideal cut would ring), invert. For each
-margin, the largest elevation tolerance (0.01 m steps) whose false negatives
-stay at or below --fn-max is found by bisection (false negatives do not grow
-as the tolerance falls), and the safe ground it keeps is the bound.
+wrap-around edges), multiply the spectrum by a raised-cosine window that falls
+to 0 at f_c, invert. A sharp cut rings at rock edges (false hazards beside
+them, sub-tolerance rocks overshooting), a smooth one blurs more, so each
+footprint is tried with three windows (roll-off over the top 20 %, 50 % and
+100 % of the band). For each window and margin, the largest elevation
+tolerance (0.01 m steps) whose false negatives stay at or below --fn-max is
+found by bisection (false negatives do not grow as the tolerance falls); the
+bound is the most safe ground any of them keeps.
 """
 from __future__ import annotations
 
@@ -46,16 +49,18 @@ from . import truth
 PAPER_PAIR = {"hazards_detected_pct": 98.6, "safe_identified_pct": 99.7, "false_negative_pct": 0.01}
 
 
-def band_limit(dem: np.ndarray, cell: float, fc: float) -> np.ndarray:
-    """dem with every spatial frequency above fc (cycles/m, isotropic) removed (module doc).
+def band_limit(dem: np.ndarray, cell: float, fc: float, rolloff: float = 0.2) -> np.ndarray:
+    """dem with every spatial frequency above fc (cycles/m, isotropic) removed (module doc): the
+    spectrum times a raised cosine falling from 1 at (1 - rolloff) fc to 0 at fc (rolloff 1: a Hann
+    window over the whole band, the least ringing; small rolloff: the sharpest cut).
 
     fc = inf returns a copy. NaN cells are filled with the mean before the transform and are NaN
     again in the result."""
     z = np.asarray(dem, dtype=np.float64)
     if not math.isfinite(fc):
         return z.copy()
-    if not fc > 0:
-        raise ValueError("fc must be > 0")
+    if not fc > 0 or not 0 < rolloff <= 1:
+        raise ValueError("fc must be > 0 and rolloff in (0, 1]")
     valid = np.isfinite(z)
     rows, cols = z.shape
     ii, jj = np.mgrid[0:rows, 0:cols].astype(np.float64)
@@ -67,18 +72,31 @@ def band_limit(dem: np.ndarray, cell: float, fc: float) -> np.ndarray:
     fy = np.fft.fftfreq(2 * rows, cell)[:, None]
     fx = np.fft.rfftfreq(2 * cols, cell)[None, :]
     f = np.hypot(fx, fy)
-    t = np.clip((fc - f) / (0.2 * fc), 0.0, 1.0)
+    t = np.clip((fc - f) / (rolloff * fc), 0.0, 1.0)
     taper = 0.5 - 0.5 * np.cos(np.pi * t)
     out = np.fft.irfft2(np.fft.rfft2(ext) * taper, s=ext.shape)[:rows, :cols] + plane
     out[~valid] = np.nan
     return out
 
 
+def reference_rock_peaks(pixel_m: float, diameter=0.60, height=0.30, cell=0.035, rolloffs=(0.2, 0.5, 1.0)) -> dict:
+    """Peak kept by the band limit at 1 / pixel_m of one isolated rock on flat ground (the issue's
+    0.60 m wide, 0.30 m high reference), best over the windows, as a fraction of its height, for
+    three shapes: a paraboloid cap, a dome (superellipsoid exponent 2) and a boxy block (4)."""
+    n = int(2 ** math.ceil(math.log2(max(64.0, 12.0 * max(pixel_m, diameter) / cell))))
+    c = (np.arange(n) - n / 2 + 0.5) * cell
+    r = np.hypot(c[None, :], c[:, None]) / (0.5 * diameter)
+    shapes = {"paraboloid": np.where(r < 1, 1 - r ** 2, 0.0),
+              "dome_p2": np.sqrt(np.clip(1 - r ** 2, 0, 1)),
+              "boxy_p4": np.clip(1 - r ** 4, 0, 1) ** 0.25}
+    return {k: float(max(band_limit(height * z, cell, 1.0 / pixel_m, ro).max() for ro in rolloffs) / height)
+            for k, z in shapes.items()}
+
+
 def closest_footprint_m(sc) -> float:
     """Across-track ground footprint of one pixel of the closest frame: slant range to the target
-    (the L-frame origin) times the pixel's angular size."""
-    s = sc.sensor
-    ifov = math.radians(float(s["fov_deg"])) / float(s["cols"])
+    (the L-frame origin) times the pixel's angular size at the boresight, 1 / f."""
+    ifov = 1.0 / float(sc.sensor["f"])
     rng = float(np.min(np.linalg.norm(np.asarray(sc.truth_pos, dtype=float), axis=1)))
     return rng * ifov
 
@@ -116,7 +134,7 @@ def best_tolerance(dem, truth_safe, cell, haa, margin, fn_max, h_max=None, h_min
     return float(grid[lo]), cache[lo]
 
 
-def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, log=print) -> dict:
+def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5, 1.0), log=print) -> dict:
     """The bound of each footprint in pixels_m (module doc), as a JSON-ready dict."""
     g, haa = sc.grid, sc.haa
     tdem = sc.truth_dem.astype(np.float64)
@@ -125,31 +143,44 @@ def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, log=print) -> dict
     rows = []
     for p in pixels_m:
         fc = 1.0 / p
-        d = band_limit(tdem, g.cell, fc)
-        mask = np.isfinite(d) & np.isfinite(tdem)
-        row = {"pixel_m": p, "fc_cyc_per_m": fc, "slant_range_m": r0 * p / p0,
-               "rms_vs_truth_m": demeval.rms_error(d, tdem, mask)}
-        _, safe, _ = truth.classify(d, None, g.cell, radius=float(haa["radius"]), h_tol=float(haa["h_tol"]),
-                                    slope_deg=float(haa["slope_deg"]))
-        row["nominal"] = truth.metrics(safe, sc.truth_safe)
-        rk = demeval.rock_peaks({"bl": d}, sc.truth_dem, sc.rocks, g)
-        row["rock_recovery_median"] = rk["bl"]["median"] if rk.get("n") else float("nan")
-        row["rocks"] = int(rk.get("n", 0))
-        row["best"] = []
-        for m in margins:
-            h, met = best_tolerance(d, sc.truth_safe, g.cell, haa, m, fn_max)
-            row["best"].append({"margin_m": m, "h_tol_m": h, **met})
-        best = max((b for b in row["best"] if b["h_tol_m"] is not None),
-                   key=lambda b: b["safe_identified_pct"], default=None)
+        row = {"pixel_m": p, "fc_cyc_per_m": fc, "slant_range_m": r0 * p / p0, "windows": [],
+               "reference_rock_peaks": reference_rock_peaks(p, rolloffs=rolloffs)}
+        for ro in rolloffs:
+            d = band_limit(tdem, g.cell, fc, ro)
+            mask = np.isfinite(d) & np.isfinite(tdem)
+            win = {"rolloff": ro, "rms_vs_truth_m": demeval.rms_error(d, tdem, mask)}
+            _, safe, _ = truth.classify(d, None, g.cell, radius=float(haa["radius"]), h_tol=float(haa["h_tol"]),
+                                        slope_deg=float(haa["slope_deg"]))
+            win["nominal"] = truth.metrics(safe, sc.truth_safe)
+            rk = demeval.rock_peaks({"bl": d}, sc.truth_dem, sc.rocks, g)
+            win["rock_recovery_median"] = rk["bl"]["median"] if rk.get("n") else float("nan")
+            win["rocks"] = int(rk.get("n", 0))
+            win["best"] = []
+            for m in margins:
+                h, met = best_tolerance(d, sc.truth_safe, g.cell, haa, m, fn_max)
+                win["best"].append({"margin_m": m, "h_tol_m": h, **met})
+            row["windows"].append(win)
+        cands = [(b, w) for w in row["windows"] for b in w["best"] if b["h_tol_m"] is not None]
+        best, bw = max(cands, key=lambda c: c[0]["safe_identified_pct"], default=(None, None))
+        row["best"] = dict(best, rolloff=bw["rolloff"]) if best else None
         row["best_safe_identified_pct"] = best["safe_identified_pct"] if best else 0.0
+        row["nominal_best"] = max((dict(w["nominal"], rolloff=w["rolloff"]) for w in row["windows"]),
+                                  key=lambda n: min(n["hazards_detected_pct"] - PAPER_PAIR["hazards_detected_pct"],
+                                                    n["safe_identified_pct"] - PAPER_PAIR["safe_identified_pct"]))
         row["paper_pair_reachable"] = bool(best and best["safe_identified_pct"] >= PAPER_PAIR["safe_identified_pct"]
                                            and best["hazards_detected_pct"] >= PAPER_PAIR["hazards_detected_pct"])
+        n = row["nominal_best"]
         log(f"pixel {p:.3f} m (f_c {fc:.2f} cycles/m, slant range {row['slant_range_m']:.0f} m): "
-            f"best safe identified {row['best_safe_identified_pct']:.2f} % at FN <= {fn_max} %; "
-            f"at h_tol {haa['h_tol']}: {row['nominal']['hazards_detected_pct']:.2f} % detected, "
-            f"{row['nominal']['safe_identified_pct']:.2f} % safe, FN {row['nominal']['false_negative_pct']:.3f} %; "
-            f"rock peaks {row['rock_recovery_median']:.2f}; RMS {100 * row['rms_vs_truth_m']:.2f} cm")
+            f"best safe identified {row['best_safe_identified_pct']:.2f} % at FN <= {fn_max} %"
+            + (f" (h_tol {best['h_tol_m']:.2f}, margin {best['margin_m']:.2f}, roll-off {bw['rolloff']})" if best else "")
+            + f"; at h_tol {haa['h_tol']}: {n['hazards_detected_pct']:.2f} % detected, "
+            f"{n['safe_identified_pct']:.2f} % safe, FN {n['false_negative_pct']:.3f} %", flush=True)
         rows.append(row)
+    # a finer passband can always be blurred down to a coarser one, so what a footprint allows is at
+    # least what every coarser one in the list allows
+    for r in rows:
+        r["envelope_safe_identified_pct"] = max(q["best_safe_identified_pct"] for q in rows
+                                                if q["pixel_m"] >= r["pixel_m"])
     m = truth.metrics(sc.truth_safe, sc.truth_safe)
     return {"scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(getattr(sc, "path", ""))},
             "closest_footprint_m": p0, "closest_slant_range_m": r0, "fn_max_pct": fn_max,
@@ -161,19 +192,27 @@ def table(res: dict) -> str:
     lines = [f"Resolution bound, {res['scenario']['kind']} seed {res['scenario']['seed']} "
              f"({100 * res['truth_hazardous_fraction']:.1f} % of the scored nodes hazardous; closest frame "
              f"{res['closest_slant_range_m']:.0f} m, footprint {res['closest_footprint_m']:.3f} m):", "",
-             "| pixel (m) | slant range (m) | DEM RMS floor (cm) | rock peaks | at h_tol: detected / safe / FN (%) "
-             f"| best safe identified at FN <= {res['fn_max_pct']} % (h_tol, margin) | paper pair |",
-             "|---|---|---|---|---|---|---|"]
+             "| pixel (m) | slant range (m) | DEM RMS floor (cm) | rock peaks | 0.60 x 0.30 m rock: paraboloid / "
+             "dome / block | at h_tol, no margin: detected / safe / FN (%) | best safe identified at FN <= "
+             f"{res['fn_max_pct']} % (detected; h_tol, margin, roll-off) | with the coarser footprints | paper pair |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in res["rows"]:
-        n = r["nominal"]
-        b = max((b for b in r["best"] if b["h_tol_m"] is not None), key=lambda b: b["safe_identified_pct"],
-                default=None)
-        bs = (f"{b['safe_identified_pct']:.2f} % ({b['h_tol_m']:.2f} m, {b['margin_m']:.2f} m; "
-              f"{b['hazards_detected_pct']:.2f} % detected)") if b else "none"
-        lines.append(f"| {r['pixel_m']:.3f} | {r['slant_range_m']:.0f} | {100 * r['rms_vs_truth_m']:.2f} | "
-                     f"{r['rock_recovery_median']:.2f} | {n['hazards_detected_pct']:.2f} / "
-                     f"{n['safe_identified_pct']:.2f} / {n['false_negative_pct']:.3f} | {bs} | "
+        n, b = r["nominal_best"], r["best"]
+        rms = min(w["rms_vs_truth_m"] for w in r["windows"])
+        rock = max(w["rock_recovery_median"] for w in r["windows"])
+        ref = r.get("reference_rock_peaks")
+        refs = f"{ref['paraboloid']:.2f} / {ref['dome_p2']:.2f} / {ref['boxy_p4']:.2f}" if ref else "-"
+        bs = (f"{b['safe_identified_pct']:.2f} % ({b['hazards_detected_pct']:.2f} %; {b['h_tol_m']:.2f} m, "
+              f"{b['margin_m']:.2f} m, {b['rolloff']})") if b else "none"
+        lines.append(f"| {r['pixel_m']:.3f} | {r['slant_range_m']:.0f} | {100 * rms:.2f} | {rock:.2f} | {refs} | "
+                     f"{n['hazards_detected_pct']:.2f} / {n['safe_identified_pct']:.2f} / "
+                     f"{n['false_negative_pct']:.3f} | {bs} | {r['envelope_safe_identified_pct']:.2f} % | "
                      f"{'reachable' if r['paper_pair_reachable'] else 'not reachable'} |")
+    lines += ["", "RMS floor: the lowest RMS of the band-limited truth against the truth over the windows; rock "
+              "peaks: the highest median peak recovery of the isolated 0.45-0.75 m rocks (sil/demeval.py); "
+              "0.60 x 0.30 m rock: the peak kept of that analytic rock alone; at h_tol: the window closest to the "
+              "paper's 98.6 % detected and 99.7 % safe identified; with the coarser footprints: the best of this "
+              "row and every coarser one (a finer passband can be blurred down to a coarser one)."]
     return "\n".join(lines) + "\n"
 
 
@@ -185,6 +224,8 @@ def add_arguments(p):
                    help="footprints to bound (default: the closest frame's, then 2/3, 1/2 and 1/3 of it)")
     p.add_argument("--margins", type=float, nargs="+", default=[0.0, 0.1, 0.2])
     p.add_argument("--fn-max", type=float, default=0.01, help="false negatives allowed, percent of scored nodes")
+    p.add_argument("--rolloffs", type=float, nargs="+", default=[0.2, 0.5, 1.0],
+                   help="window roll-offs to try, fractions of the band (module doc)")
     p.add_argument("--out", default=None, help="directory for bound.json and bound.md")
 
 
@@ -195,7 +236,7 @@ def main(args) -> int:
         sc = scn.generate(args.kind, args.seed, progress=True)
     p0 = closest_footprint_m(sc)
     pixels = args.pixel_m or [p0, p0 * 2 / 3, p0 / 2, p0 / 3]
-    res = bound(sc, pixels, margins=tuple(args.margins), fn_max=args.fn_max)
+    res = bound(sc, pixels, margins=tuple(args.margins), fn_max=args.fn_max, rolloffs=tuple(args.rolloffs))
     txt = table(res)
     print()
     print(txt)

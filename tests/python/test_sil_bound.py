@@ -65,14 +65,15 @@ def test_best_tolerance_matches_a_brute_force_scan():
 def test_bound_of_one_rock_fine_pixel_is_exact_coarse_pixel_is_not():
     dem, safe, grid, haa = _rock_field(h=0.40, d=0.60)
     sc = types.SimpleNamespace(grid=grid, haa=haa, truth_dem=dem, truth_safe=safe, kind="test", seed=0,
-                               rocks=np.array([[0.0, 0.0, 0.60, 0.40]]), sensor={"fov_deg": 8.0, "cols": 128},
+                               rocks=np.array([[0.0, 0.0, 0.60, 0.40]]), sensor={"f": 64.0 / math.tan(math.radians(4.0))},
                                truth_pos=np.array([[0.0, 0.0, 400.0]]))
-    assert bound.closest_footprint_m(sc) == pytest.approx(400.0 * math.radians(8.0) / 128)
-    res = bound.bound(sc, [0.02, 1.2], margins=(0.0,), fn_max=0.0, log=lambda *a: None)
-    fine, coarse = res["rows"]
+    # 128 pixels over 8 degrees: 1.09 mrad, 0.437 m at 400 m
+    assert bound.closest_footprint_m(sc) == pytest.approx(400.0 * math.tan(math.radians(4.0)) / 64.0)
+    res = bound.bound(sc, [0.02, 1.2], margins=(0.0,), fn_max=0.0, rolloffs=(0.2,), log=lambda *a, **k: None)
+    fine, coarse = [r["windows"][0] for r in res["rows"]]
     # a 2 cm pixel passes the rock: classification at the nominal tolerance is the truth's
     assert fine["nominal"]["false_negative_pct"] == 0.0 and fine["nominal"]["safe_identified_pct"] == 100.0
-    assert fine["best_safe_identified_pct"] == 100.0 and fine["best"][0]["h_tol_m"] == pytest.approx(0.30)
+    assert res["rows"][0]["best_safe_identified_pct"] == 100.0 and fine["best"][0]["h_tol_m"] == pytest.approx(0.30)
     # a 1.2 m pixel flattens it below 0.30 m: missed at the nominal tolerance, found at a lower one
     assert coarse["nominal"]["false_negative_pct"] > 0.0
     assert coarse["best"][0]["h_tol_m"] is not None and coarse["best"][0]["h_tol_m"] < 0.30
@@ -80,3 +81,13 @@ def test_bound_of_one_rock_fine_pixel_is_exact_coarse_pixel_is_not():
     assert coarse["rms_vs_truth_m"] > fine["rms_vs_truth_m"]
     assert len([ln for ln in bound.table(res).splitlines() if ln.startswith("| 0.020 |") or
                 ln.startswith("| 1.200 |")]) == 2
+
+
+def test_reference_rock_keeps_its_peak_at_a_fine_footprint_and_loses_it_at_a_coarse_one():
+    fine = bound.reference_rock_peaks(0.05)
+    coarse = bound.reference_rock_peaks(1.2)
+    for k in ("paraboloid", "dome_p2", "boxy_p4"):
+        assert 0.9 < fine[k] < 1.25, (k, fine[k])  # a sharp cut may overshoot a block's edge
+        assert coarse[k] < 0.5 * fine[k], (k, coarse[k])
+    # blunter shapes keep more of their peak
+    assert coarse["paraboloid"] < coarse["dome_p2"] < coarse["boxy_p4"]
