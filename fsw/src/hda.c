@@ -166,7 +166,9 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
         return st;
     }
     if (res->reg_status == HDA_REG_NOT_CONVERGED) {
-        /* never smear a frame of unknown pose into the map: reported, not used */
+        /* never smear a frame of unknown pose into the map: reported, not used. (A frame over too
+         * little map to register against is HDA_REG_PRIOR_USED instead, and used, so that the map
+         * grows: register.c, too_little_map.) */
         st = HDA_OK;
     } else {
         st = hda_sr_backproject(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, frame, &pose, res);

@@ -268,6 +268,174 @@ static void test_single_frame_map_no_pixel_locking(void **state)
     }
 }
 
+/* Sum of the map's hits, and its cells with at least m hits. */
+static uint64_t hits_total(const hda_config_t *c)
+{
+    const uint16_t *h = hda_confidence(&ctx);
+    uint64_t s = 0;
+    size_t k;
+    for (k = 0; k < (size_t)c->grid.rows * c->grid.cols; k++) {
+        s += h[k];
+    }
+    return s;
+}
+
+static uint32_t cells_with(const hda_config_t *c, uint16_t m)
+{
+    const uint16_t *h = hda_confidence(&ctx);
+    uint32_t n = 0;
+    size_t k;
+    for (k = 0; k < (size_t)c->grid.rows * c->grid.cols; k++) {
+        n += (h[k] >= m) ? 1u : 0u;
+    }
+    return n;
+}
+
+/* A map too thin to register against must still grow (docs/algorithms.md, Registration, "Too
+ * little map"). With min_hits = 4 the anchor alone leaves no live cell: before the fix every later
+ * frame ended HDA_REG_NOT_CONVERGED, was kept out of the map, and the map never grew (a deadlock).
+ * Now the frames over the immature map are reported HDA_REG_PRIOR_USED and back-projected on the
+ * prediction (the prior: nothing has been registered yet), the hits grow with every frame, and
+ * once min_hits frames cover the ground the frames are registered again, from priors that are off.
+ * FAILS on the code before the fix (frame 2: HDA_REG_NOT_CONVERGED, px_used 0, hits unchanged). */
+static void test_thin_map_grows_not_deadlocked(void **state)
+{
+    hda_config_t c = cfg();
+    hda_frame_result_t r;
+    uint64_t total = 0;
+    uint32_t n;
+    (void)state;
+    c.reg.min_hits = 4;
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    for (n = 0; n < 8; n++) {
+        hda_pose_t truth = nadir(0.07 * n, -0.05 * n, 100.0 - 0.1 * n, hda_v3(0, 0, 0.0005 * n));
+        /* priors exact while the map is too thin (they build it), then off by 0.3 m and 1 mrad */
+        hda_pose_t prior = (n < 4) ? truth : hda_pose_apply_twist(&truth, hda_v3(0.001, 0, 0), hda_v3(0.3, -0.2, 0.1));
+        uint64_t t;
+        uint32_t mature = cells_with(&c, 4); /* before the frame */
+        render(&c, &truth, 1);
+        assert_int_equal(push(n + 1, &prior, &r), HDA_OK);
+        if (n < 4) {
+            /* the anchor, then too little map: under the frame (128 x 128 cells) the cells with 4 hits
+             * are none, then a few hundred (a pixel's splat reaches past its edge): under half */
+            assert_true(2 * mature < 128 * 128);
+            assert_int_equal(r.reg_status, HDA_REG_PRIOR_USED);
+            assert_int_equal(r.iterations, 0);
+            assert_int_equal(r.px_used, NC * NR);
+            assert_true(ground_err_max(&c, &r.pose, &truth) < 1e-6);
+            if (n > 0) {
+                /* the prediction's covariance: the walk since the anchor (5 m/sqrt(s), 0.02 rad/sqrt(s)) */
+                assert_near(r.cov[3 * 6 + 3], 25.0 * 0.05 * n, 1e-9);
+                assert_near(r.cov[0], 0.0004 * 0.05 * n, 1e-12);
+            } else {
+                assert_true(r.cov[0] == 0.0 && r.cov[35] == 0.0);
+            }
+        } else {
+            assert_int_equal(r.reg_status, HDA_REG_CONVERGED);
+            assert_true(r.iterations >= 2);
+            assert_true(r.px_used > 0);
+            assert_true(ground_err_max(&c, &r.pose, &truth) < 0.02);
+        }
+        /* the map grows with every frame */
+        t = hits_total(&c);
+        assert_true(t > total);
+        total = t;
+    }
+    /* four frames over the same ground: a mature map of most of the footprint (12.8 m square) */
+    assert_true(cells_with(&c, 4) > 100 * 100);
+}
+
+/* An empty anchor (the first frame saw nothing: no returns) leaves no map at all. Before the fix
+ * every later frame ended HDA_REG_NOT_CONVERGED and the map stayed empty, with the default
+ * configuration. Now the second frame is the too-little-map case (HDA_REG_PRIOR_USED, back-
+ * projected) and the third is registered against it.
+ * FAILS on the code before the fix (frame 2: HDA_REG_NOT_CONVERGED). */
+static void test_empty_anchor_map_starts(void **state)
+{
+    hda_config_t c = cfg();
+    hda_frame_result_t r;
+    hda_pose_t p1 = nadir(0.0, 0.0, 100.0, hda_v3(0, 0, 0)), p2 = nadir(0.08, 0.03, 99.8, hda_v3(0, 0, 0));
+    hda_pose_t truth = nadir(0.15, -0.05, 99.6, hda_v3(0, 0, 0.001)), prior;
+    uint32_t k;
+    (void)state;
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    for (k = 0; k < NC * NR; k++) {
+        rng[k] = 0.0f; /* no return */
+    }
+    assert_int_equal(push(1, &p1, &r), HDA_ERR_NO_DATA);
+    assert_int_equal(r.reg_status, HDA_REG_PRIOR_USED);
+    assert_int_equal(hits_total(&c), 0);
+    render(&c, &p2, 1);
+    assert_int_equal(push(2, &p2, &r), HDA_OK);
+    assert_int_equal(r.reg_status, HDA_REG_PRIOR_USED);
+    assert_int_equal(r.px_used, NC * NR);
+    assert_true(hits_total(&c) > 0);
+    render(&c, &truth, 1);
+    prior = hda_pose_apply_twist(&truth, hda_v3(0, 0, 0), hda_v3(0.3, 0.2, 0.0));
+    assert_int_equal(push(3, &prior, &r), HDA_OK);
+    assert_int_equal(r.reg_status, HDA_REG_CONVERGED);
+    assert_true(ground_err_max(&c, &r.pose, &truth) < 0.02);
+}
+
+/* The other side of the rule: on an adequate map a frame that fails registration is still
+ * HDA_REG_NOT_CONVERGED and kept out of the map, also with min_hits > 1 (a mature map). Here
+ * Gauss-Newton finds the 0.6 m error of the prior but the correction limit (5 cm) refuses it. */
+static void test_not_converged_on_adequate_map_not_backprojected(void **state)
+{
+    static uint16_t before[200 * 200];
+    hda_config_t c = cfg();
+    hda_frame_result_t r;
+    hda_pose_t truth, prior;
+    uint32_t m;
+    (void)state;
+    for (m = 1; m <= 4; m += 3) {
+        c.reg.enable = 0;
+        c.reg.min_hits = m;
+        c.reg.max_correction_m = 0.05;
+        assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+        build_map(&c, 1); /* four frames: with min_hits 4 most of the footprint is live */
+        ctx.cfg.reg.enable = 1;
+        truth = nadir(0.5, 0.3, 98.0, hda_v3(0.002, -0.0015, 0.004));
+        render(&c, &truth, 1);
+        prior = hda_pose_apply_twist(&truth, hda_v3(0, 0, 0), hda_v3(0.6, -0.4, 0.3));
+        memcpy(before, hda_confidence(&ctx), sizeof before);
+        assert_int_equal(push(10, &prior, &r), HDA_OK);
+        assert_int_equal(r.reg_status, HDA_REG_NOT_CONVERGED);
+        assert_true(r.iterations >= 2);         /* registration ran: the map was adequate */
+        assert_true(r.correction_m > 0.5);      /* it found the error, beyond max_correction_m */
+        assert_true(r.pose.t.x == prior.t.x && r.pose.t.y == prior.t.y && r.pose.t.z == prior.t.z);
+        assert_int_equal(r.px_used, 0);
+        assert_int_equal(r.cells_hit, 0);
+        assert_memory_equal(before, hda_confidence(&ctx), sizeof before); /* the map untouched */
+    }
+}
+
+/* "Too little map" is not "off the map": a navigation glitch puts the prior 30 m east, where the
+ * grid holds no map, of a map that is established. The frame sees none of the map; it is not
+ * let in as too little map (that would draw its ground 30 m off), it is HDA_REG_NOT_CONVERGED and
+ * kept out. */
+static void test_off_map_frame_still_refused(void **state)
+{
+    hda_config_t c = cfg();
+    hda_frame_result_t r;
+    hda_pose_t truth, prior;
+    uint64_t total;
+    (void)state;
+    c.reg.enable = 0;
+    c.grid.cols = 600; /* x from -10 to 50 m */
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    build_map(&c, 1);
+    ctx.cfg.reg.enable = 1;
+    total = hits_total(&c);
+    truth = nadir(0.1, 0.1, 100.0, hda_v3(0, 0, 0));
+    render(&c, &truth, 1);
+    prior = hda_pose_apply_twist(&truth, hda_v3(0, 0, 0), hda_v3(30.0, 0.0, 0.0));
+    assert_int_equal(push(10, &prior, &r), HDA_OK);
+    assert_int_equal(r.reg_status, HDA_REG_NOT_CONVERGED);
+    assert_int_equal(r.px_used, 0);
+    assert_true(hits_total(&c) == total);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -276,6 +444,10 @@ int main(void)
         cmocka_unit_test(test_large_error_not_silently_wrong),
         cmocka_unit_test(test_anchor_frames),
         cmocka_unit_test(test_single_frame_map_no_pixel_locking),
+        cmocka_unit_test(test_thin_map_grows_not_deadlocked),
+        cmocka_unit_test(test_empty_anchor_map_starts),
+        cmocka_unit_test(test_not_converged_on_adequate_map_not_backprojected),
+        cmocka_unit_test(test_off_map_frame_still_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -61,8 +61,10 @@ typedef struct hda_frame {
 /** Result of one hda_push_frame. */
 typedef struct hda_frame_result {
     uint32_t number;          /**< frame number echoed */
-    hda_pose_t pose;          /**< registered pose (the prior when not registered) */
-    double cov[36];           /**< 6x6 covariance of (rotation vector, translation) in L, rad/m */
+    hda_pose_t pose;          /**< registered pose (the prior when not registered; the prediction when
+                                   there was too little map) */
+    double cov[36];           /**< 6x6 covariance of (rotation vector, translation) in L, rad/m (0 for an
+                                   anchor; the prediction's when there was too little map) */
     uint32_t reg_status;      /**< hda_reg_status_t */
     uint32_t degenerate_dirs; /**< number of unconstrained directions kept at the prior */
     uint32_t iterations;      /**< Gauss-Newton iterations, all levels */
@@ -93,6 +95,7 @@ typedef struct hda_reg {
     uint32_t pyr_cols[HDA_REG_MAX_LEVELS];
     uint32_t pyr_frame;                       /**< frames in the map when the pyramid was built */
     uint32_t pyr_valid;                       /**< 1 when the pyramid has been built */
+    uint32_t live_cells;                      /**< live cells (>= min_hits hits) when the template was built */
     hda_vec3_t last_dw, last_dt;              /**< last frame's correction (rotation vector, translation) */
     double last_cov[36];                      /**< covariance of the last correction (rad, m; 0 at the anchor) */
     double last_time_s;                       /**< time of the last registered (or anchor) frame */

@@ -16,16 +16,20 @@ extern "C" {
 
 /** Registration status of a frame. */
 typedef enum hda_reg_status {
-    HDA_REG_PRIOR_USED = 0,    /**< not registered (anchor frame, disabled, or too little map) */
+    HDA_REG_PRIOR_USED = 0,    /**< not registered, back-projected: anchor frame, disabled, or too little map
+                                    (the map under the frame too thin to register against; then on the
+                                    prediction, the prior plus the last registered correction) */
     HDA_REG_CONVERGED = 1,     /**< converged in all six directions */
     HDA_REG_DEGENERATE = 2,    /**< converged; unconstrained directions kept at the prior */
-    HDA_REG_NOT_CONVERGED = 3  /**< failed; the prior pose is used and reported */
+    HDA_REG_NOT_CONVERGED = 3  /**< failed (on enough map, or off the map); the prior is reported, the
+                                    frame is not back-projected */
 } hda_reg_status_t;
 
 typedef struct hda_reg_cfg {
     uint32_t enable;          /**< 0 = use the prior pose for every frame */
     uint32_t anchor_frames;   /**< first frames back-projected on the prior, >= 1 */
-    uint32_t min_hits;        /**< DEM cells with fewer hits are not used as template */
+    uint32_t min_hits;        /**< DEM cells with fewer hits are not used as template (nor count as
+                                   registrable map: too little map, docs/algorithms.md) */
     uint32_t levels;          /**< pyramid levels, 1..HDA_REG_MAX_LEVELS */
     uint32_t max_iter;        /**< Gauss-Newton iterations per level, 1..HDA_REG_MAX_ITER */
     uint32_t pixel_stride;    /**< use every n-th pixel in each direction at the finest level */

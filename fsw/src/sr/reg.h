@@ -12,8 +12,9 @@ void hda_reg_clear(hda_reg_t *reg);
 
 /**
  * Register frame against the map of ctx. On return *pose is the pose to
- * back-project with (registered, or the prior), and the registration fields
- * of res are filled. Returns HDA_OK whenever *pose is usable (also when the
+ * back-project with (registered, the prior, or the prediction when there is
+ * too little map under the frame), and the registration fields of res are
+ * filled. Returns HDA_OK whenever *pose is usable (also when the
  * status is HDA_REG_NOT_CONVERGED: the prior is used), or an argument error.
  */
 int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose, hda_frame_result_t *res);

@@ -36,6 +36,15 @@
 #endif
 /** Fewest samples for a Gauss-Newton step. */
 #define HDA_REG_MIN_SAMPLES 64u
+/** Too little map (too_little_map): under the frame, fewer than 1/HDA_REG_MATURE_DIV of its samples
+ *  on the map are live; or, for a frame that sees next to none of the map, the whole live map is smaller
+ *  than 1/HDA_REG_MATURE_DIV of the ground the frame sees on the grid. */
+#ifndef HDA_REG_MATURE_DIV
+#define HDA_REG_MATURE_DIV 2u
+#endif
+#if HDA_REG_MATURE_DIV < 1 || HDA_REG_MATURE_DIV > 16
+#error "HDA_REG_MATURE_DIV must be in 1..16"
+#endif
 /** Variance assigned to an unconstrained direction (scaled units m^2). */
 #define HDA_REG_UNCONSTRAINED_VAR 1.0e6
 
@@ -70,6 +79,7 @@ void hda_reg_clear(hda_reg_t *reg)
     reg->pyr_valid = 0u;
     reg->tmpl_half = 0u;
     reg->pyr_frame = 0u;
+    reg->live_cells = 0u;
     reg->have_last = 0u;
     reg->last_dw = hda_v3(0.0, 0.0, 0.0);
     reg->last_dt = hda_v3(0.0, 0.0, 0.0);
@@ -120,6 +130,7 @@ static void build_template(hda_ctx_t *ctx, double footprint_m)
         h = ((rows < cols ? rows : cols) - 1u) / 2u;
     }
     reg->tmpl_half = h;
+    reg->live_cells = 0u;
     full = (2u * h + 1u) * (2u * h + 1u);
     /* rows: window sums of the valid cells' means */
     for (i = 0u; i < rows; i++) {
@@ -129,7 +140,12 @@ static void build_template(hda_ctx_t *ctx, double footprint_m)
         uint32_t n = 0u;
         for (j = 0u; j < cols; j++) {
             double z;
-            zrow[j] = live_cell(&ctx->sr, g, min_hits, i, j, &z) ? z : NAN;
+            if (live_cell(&ctx->sr, g, min_hits, i, j, &z)) {
+                zrow[j] = z;
+                reg->live_cells++;
+            } else {
+                zrow[j] = NAN;
+            }
         }
         for (j = 0u; j < cols + h; j++) {
             if (j < cols && !isnan(zrow[j])) { /* cell j enters the window centred at j - h */
@@ -420,6 +436,90 @@ static void set_anchor(hda_reg_t *reg, double t_s)
     reg->have_last = 1u;
 }
 
+/*
+ * Too little map to register against (docs/algorithms.md, Registration, "Too little map").
+ * The frame's finest-level samples (every pixel_stride-th pixel with a valid range, as
+ * Gauss-Newton takes them) are put on the grid at the predicted pose and counted: on the grid
+ * (n_grid), on a cell with any hit (n_map), on a live cell (>= min_hits hits, what the template
+ * is made of; n_live). There is too little map when
+ *   1. the frame is over the map (n_map >= HDA_REG_MIN_SAMPLES) but the map there is not yet
+ *      mature: n_live < HDA_REG_MIN_SAMPLES, or n_live < n_map / HDA_REG_MATURE_DIV; or
+ *   2. the frame sees next to none of the map (n_map < HDA_REG_MIN_SAMPLES) and the whole live
+ *      map (live_cells cells when the template was built) covers less ground than
+ *      n_grid / HDA_REG_MATURE_DIV samples (an empty or all but empty anchor: there is no map
+ *      yet that the frame could be off).
+ * A frame that sees next to none of an established map is off the map (its prior is off, or it
+ * looks elsewhere): that is not "too little map"; it goes to Gauss-Newton, which fails, and is
+ * kept out of the map. With min_hits = 1 every cell on the map is live (n_live = n_map): case 1
+ * cannot arise; case 2 cannot either while the live map covers at least 1/HDA_REG_MATURE_DIV of
+ * the ground of all the FPA's samples, and then nothing is counted (the default scenarios).
+ */
+static int too_little_map(const hda_ctx_t *ctx, const hda_frame_t *fr, const hda_pose_t *pose, double scale)
+{
+    const hda_sensor_t *s = &ctx->sensor;
+    const hda_grid_t *g = &ctx->cfg.grid;
+    const hda_mat3_t R = hda_q_to_m3(pose->q);
+    const uint32_t stride = ctx->cfg.reg.pixel_stride, off = stride / 2u, min_hits = ctx->cfg.reg.min_hits;
+    const double spacing = (double)stride * scale / s->cfg.f; /* ground distance between samples at nadir, m */
+    const double sample_area = spacing * spacing;
+    const double live_area = (double)ctx->reg.live_cells * g->cell * g->cell;
+    const uint32_t nu = (off < s->cfg.cols) ? (s->cfg.cols - off - 1u) / stride + 1u : 0u;
+    const uint32_t nv = (off < s->cfg.rows) ? (s->cfg.rows - off - 1u) / stride + 1u : 0u;
+    uint32_t n_grid = 0u, n_map = 0u, n_live = 0u, u, v;
+    if (min_hits <= 1u && (double)HDA_REG_MATURE_DIV * live_area >= (double)nu * (double)nv * sample_area) {
+        return 0;
+    }
+    for (v = off; v < s->cfg.rows; v += stride) {
+        for (u = off; u < s->cfg.cols; u += stride) {
+            const uint32_t k = v * s->cfg.cols + u;
+            const double r = (double)fr->range[k];
+            hda_vec3_t ap;
+            uint32_t i, j;
+            size_t c;
+            if (fr->flags != NULL && (fr->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
+                continue;
+            }
+            if (!isfinite(r) || !(r > 0.0) || r < s->cfg.range_min || r > s->cfg.range_max) {
+                continue;
+            }
+            ap = hda_v3_scale(hda_m3_apply(&R, hda_sensor_ray(s, u, v)), r);
+            if (!hda_grid_cell_of(g, pose->t.x + ap.x, pose->t.y + ap.y, &i, &j)) {
+                continue;
+            }
+            n_grid++;
+            c = (size_t)i * g->cols + j;
+            if (ctx->sr.hits[c] >= 1u && ctx->sr.w[c] > 0.0f) {
+                n_map++;
+                if (ctx->sr.hits[c] >= min_hits) {
+                    n_live++;
+                }
+            }
+        }
+    }
+    if (n_map >= HDA_REG_MIN_SAMPLES) {
+        return n_live < HDA_REG_MIN_SAMPLES || HDA_REG_MATURE_DIV * n_live < n_map;
+    }
+    return (double)HDA_REG_MATURE_DIV * live_area < (double)n_grid * sample_area;
+}
+
+/* Covariance of the prediction (rad, m): the last correction's plus the walk since it. */
+static void prediction_cov(const hda_ctx_t *ctx, double t_s, double cov[36])
+{
+    const hda_reg_cfg_t *c = &ctx->cfg.reg;
+    double dt = t_s - ctx->reg.last_time_s;
+    int a;
+    if (!(dt >= 0.0)) {
+        dt = 0.0;
+    }
+    if (dt > 1.0e4) {
+        dt = 1.0e4;
+    }
+    memcpy(cov, ctx->reg.last_cov, 36u * sizeof cov[0]);
+    for (a = 0; a < 6; a++) {
+        cov[a * 6 + a] += ((a < 3) ? c->pred_rw_rad * c->pred_rw_rad : c->pred_rw_m * c->pred_rw_m) * dt;
+    }
+}
+
 static double mean_range(const hda_frame_t *fr, const hda_sensor_t *s)
 {
     double sum = 0.0;
@@ -468,6 +568,19 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
         build_pyramid(ctx, levels, scale / ctx->sensor.cfg.f);
     }
     cur = hda_pose_apply_twist(&frame->prior, ctx->reg.last_dw, ctx->reg.last_dt);
+    if (too_little_map(ctx, frame, &cur, scale)) {
+        /* Too little map to register against: like the anchor, the frame is back-projected
+         * unregistered, on the prediction (the prior when nothing has been registered yet), so
+         * that the map grows; without it such a map never would (every later frame would fail
+         * too). The prediction itself is left as it is: this frame adds nothing to it. */
+        res->pose = cur;
+        *pose = cur;
+        res->correction_m = hda_v3_norm(hda_v3_sub(cur.t, frame->prior.t));
+        res->correction_rad = hda_q_angle_between(frame->prior.q, cur.q);
+        prediction_cov(ctx, frame->time_s, res->cov);
+        ctx->reg.pyr_valid = 0u; /* the map changes under the next frame: rebuild its template */
+        return HDA_OK;
+    }
     if (prediction_info(ctx, frame->time_s, scale, pinfo) != HDA_OK) {
         failed = 1;
     }
