@@ -97,7 +97,9 @@ def gdal_grid_dem(points: np.ndarray, grid: tr.Grid, method: str, workdir: Path)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, capture_output=True)
     dt = time.perf_counter() - t0
-    z = np.fromfile(out, dtype=np.float32).reshape(grid.rows, grid.cols)
+    # gdal_grid writes north-up rasters (row 0 at y0 + rows * cell, whatever the order of -tye);
+    # the flight grid has row 0 at y0 (south): flip
+    z = np.fromfile(out, dtype=np.float32).reshape(grid.rows, grid.cols)[::-1]
     z = np.where(np.isfinite(z) & (z > -1e30), z, np.nan)
     return z, dt
 

@@ -6,6 +6,7 @@ import shutil
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -72,6 +73,21 @@ def test_campaign_on_local_dask_cluster(tiny, tmp_path):
     rec = json.loads((tmp_path / "runs/000.json").read_text())
     assert rec["spec"] == campaign.draw_params("lunar", 9, 0, small=True)
     assert 0.0 <= rec["hazards_detected_pct"] <= 100.0
+
+
+def test_gdal_grid_dem_is_on_the_flight_grid(tmp_path):
+    """z = y on a 10 x 10 grid of 1 m cells: row i must hold y = y0 + i + 0.5 (row 0 south).
+    gdal_grid writes north-up rasters; sessions 1-2 read them unflipped, mirroring the peer's DEM
+    north-south (an RMS of 1.36 m on the default lunar scenario's 2 degree slope)."""
+    if not shutil.which("gdal_grid"):
+        pytest.skip("gdal_grid not installed (make compare installs gdal-bin)")
+    from sil import compare
+    from sil import truth as tr
+    g = tr.Grid(100.0, -20.0, 1.0, 10, 10)
+    xs, ys = np.meshgrid(g.xc(), g.yc())
+    pts = np.c_[xs.ravel(), ys.ravel(), ys.ravel() + 0.01 * xs.ravel()]
+    z, _ = compare.gdal_grid_dem(pts, g, "average:radius1=0.4:radius2=0.4:min_points=1:nodata=nan", tmp_path)
+    assert np.allclose(z, ys + 0.01 * xs, atol=1e-3)
 
 
 def test_compare_runs_the_three_comparisons():
