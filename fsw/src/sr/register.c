@@ -91,16 +91,6 @@ void hda_reg_clear(hda_reg_t *reg)
 }
 
 /* Mean of the live map at cell (i, j) when it has enough hits. */
-static int live_cell(const hda_sr_t *sr, const hda_grid_t *g, uint32_t min_hits, uint32_t i, uint32_t j, double *z)
-{
-    size_t k = (size_t)i * g->cols + j;
-    if (sr->hits[k] < min_hits || !(sr->w[k] > 0.0f)) {
-        return 0;
-    }
-    *z = (double)sr->wz[k] / (double)sr->w[k];
-    return 1;
-}
-
 /*
  * Registration template, level 0: the live mean elevation wz / w (cells with
  * at least min_hits) averaged over a (2h + 1)^2 box, h = half the pixel
@@ -118,10 +108,11 @@ static void build_template(hda_ctx_t *ctx, double footprint_m)
 {
     hda_reg_t *reg = &ctx->reg;
     const hda_grid_t *g = &ctx->cfg.grid;
+    const hda_sr_t *sr = &ctx->sr;
     const uint32_t rows = g->rows, cols = g->cols, min_hits = ctx->cfg.reg.min_hits;
     float *hs = ctx->sr.scratch[0], *hn = ctx->sr.scratch[1];
     double hw = 0.5 * HDA_REG_TEMPLATE_FOOTPRINTS * footprint_m / g->cell;
-    uint32_t h, i, j, full;
+    uint32_t h, i, j, full, live = 0u;
     if (!(hw >= 0.0) || !isfinite(hw)) {
         hw = 0.0;
     }
@@ -130,63 +121,86 @@ static void build_template(hda_ctx_t *ctx, double footprint_m)
         h = ((rows < cols ? rows : cols) - 1u) / 2u;
     }
     reg->tmpl_half = h;
-    reg->live_cells = 0u;
     full = (2u * h + 1u) * (2u * h + 1u);
-    /* rows: window sums of the valid cells' means */
+    /* rows: window sums of the live cells' means. The row's means go to col_acc and its 0/1
+     * liveness to col_n (both free until the column pass); a cell that is not live adds 0.0
+     * and 0, so the window needs no branch per cell. */
     for (i = 0u; i < rows; i++) {
         const size_t r0 = (size_t)i * cols;
-        double *zrow = reg->col_acc; /* the row's cell means (NaN: not live), before the column pass */
+        const float *pw = &sr->w[r0], *pwz = &sr->wz[r0];
+        const uint16_t *ph = &sr->hits[r0];
+        double *zrow = reg->col_acc;
+        uint32_t *vrow = reg->col_n;
         double acc = 0.0;
         uint32_t n = 0u;
         for (j = 0u; j < cols; j++) {
-            double z;
-            if (live_cell(&ctx->sr, g, min_hits, i, j, &z)) {
-                zrow[j] = z;
-                reg->live_cells++;
-            } else {
-                zrow[j] = NAN;
+            double z = 0.0;
+            uint32_t v = 0u;
+            if (ph[j] >= min_hits && pw[j] > 0.0f) {
+                z = (double)pwz[j] / (double)pw[j];
+                if (isfinite(z)) {
+                    v = 1u;
+                } else {
+                    z = 0.0;
+                }
             }
+            zrow[j] = z;
+            vrow[j] = v;
+            live += v;
         }
-        for (j = 0u; j < cols + h; j++) {
-            if (j < cols && !isnan(zrow[j])) { /* cell j enters the window centred at j - h */
+        for (j = 0u; j < h; j++) { /* cells 0 .. h-1 enter before the first centre */
+            acc += zrow[j];
+            n += vrow[j];
+        }
+        for (j = h; j < cols + h; j++) { /* window centred at j - h: cell j enters, j - 2h - 1 leaves */
+            if (j < cols) {
                 acc += zrow[j];
-                n++;
+                n += vrow[j];
             }
-            if (j >= 2u * h + 1u && !isnan(zrow[j - 2u * h - 1u])) { /* cell j - 2h - 1 leaves */
+            if (j >= 2u * h + 1u) {
                 acc -= zrow[j - 2u * h - 1u];
-                n--;
+                n -= vrow[j - 2u * h - 1u];
             }
-            if (j >= h) {
-                hs[r0 + j - h] = (float)acc;
-                hn[r0 + j - h] = (float)n;
-            }
+            hs[r0 + j - h] = (float)acc;
+            hn[r0 + j - h] = (float)n;
         }
     }
-    /* columns: running sums over the row results, one accumulator per column */
+    reg->live_cells = live;
+    /* columns: running sums over the row results, one accumulator per column; per column the
+     * row entering is added, then the row leaving subtracted, then the centre row written */
     for (j = 0u; j < cols; j++) {
         reg->col_acc[j] = 0.0;
         reg->col_n[j] = 0u;
     }
     for (i = 0u; i < rows + h; i++) {
-        if (i < rows) {
-            const size_t r0 = (size_t)i * cols;
+        const int add = (i < rows), sub = (i >= 2u * h + 1u), out = (i >= h);
+        const float *hsa = add ? &hs[(size_t)i * cols] : NULL, *hna = add ? &hn[(size_t)i * cols] : NULL;
+        const float *hss = sub ? &hs[(size_t)(i - 2u * h - 1u) * cols] : NULL;
+        const float *hns = sub ? &hn[(size_t)(i - 2u * h - 1u) * cols] : NULL;
+        float *o = out ? &reg->tmpl[(size_t)(i - h) * cols] : NULL;
+        double *ca = reg->col_acc;
+        uint32_t *cn = reg->col_n;
+        if (add && sub && out) { /* every row but the first 2h + 1 and the last h */
             for (j = 0u; j < cols; j++) {
-                reg->col_acc[j] += (double)hs[r0 + j];
-                reg->col_n[j] += (uint32_t)hn[r0 + j];
+                ca[j] += (double)hsa[j];
+                cn[j] += (uint32_t)hna[j];
+                ca[j] -= (double)hss[j];
+                cn[j] -= (uint32_t)hns[j];
+                o[j] = (4u * cn[j] >= 3u * full) ? (float)(ca[j] / (double)cn[j]) : NAN;
             }
+            continue;
         }
-        if (i >= 2u * h + 1u) {
-            const size_t r0 = (size_t)(i - 2u * h - 1u) * cols;
-            for (j = 0u; j < cols; j++) {
-                reg->col_acc[j] -= (double)hs[r0 + j];
-                reg->col_n[j] -= (uint32_t)hn[r0 + j];
+        for (j = 0u; j < cols; j++) {
+            if (add) {
+                ca[j] += (double)hsa[j];
+                cn[j] += (uint32_t)hna[j];
             }
-        }
-        if (i >= h) {
-            const size_t o0 = (size_t)(i - h) * cols;
-            for (j = 0u; j < cols; j++) {
-                reg->tmpl[o0 + j] = (4u * reg->col_n[j] >= 3u * full)
-                                          ? (float)(reg->col_acc[j] / (double)reg->col_n[j]) : NAN;
+            if (sub) {
+                ca[j] -= (double)hss[j];
+                cn[j] -= (uint32_t)hns[j];
+            }
+            if (out) {
+                o[j] = (4u * cn[j] >= 3u * full) ? (float)(ca[j] / (double)cn[j]) : NAN;
             }
         }
     }
