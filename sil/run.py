@@ -136,7 +136,9 @@ def realtime_figures(latency_s: np.ndarray, period_s: float) -> dict:
     return {"latency_p50_ms": float(np.percentile(lat, 50)), "latency_p95_ms": float(np.percentile(lat, 95)),
             "latency_max_ms": float(lat.max()), "margin_p50_ms": float(per - np.percentile(lat, 50)),
             "missed_slots": int(late.size), "worst_late_ms": float(late.max()) if late.size else 0.0,
-            "frames_backlog_over_1": int(np.count_nonzero(lat > 2.0 * per))}
+            "frames_backlog_over_1": int(np.count_nonzero(lat > 2.0 * per)),
+            "missed_slot_frames": [int(k) for k in np.flatnonzero(lat > per)],
+            "latency_ms": [round(float(v), 3) for v in lat]}
 
 
 def _sites_list(res) -> list:

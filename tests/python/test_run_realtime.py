@@ -12,7 +12,7 @@ def test_realtime_figures_from_slot_latencies():
     by 6.7 ms, 80 ms is also past the next slot (the backlog exceeded one frame)."""
     period = 1.0 / 30.0
     f = run.realtime_figures(np.array([0.010, 0.040, 0.080, 0.010]), period)
-    assert f["missed_slots"] == 2 and f["frames_backlog_over_1"] == 1
+    assert f["missed_slots"] == 2 and f["frames_backlog_over_1"] == 1 and f["missed_slot_frames"] == [1, 2]
     assert f["worst_late_ms"] == pytest.approx(80.0 - 1e3 * period)
     assert f["latency_max_ms"] == pytest.approx(80.0)
     assert f["latency_p50_ms"] == pytest.approx(25.0)
