@@ -1,7 +1,7 @@
 """Monte Carlo campaign: N scenarios with drawn parameters, each run through the flight software.
 
 python -m sil campaign --kind lunar|gantry --runs N --seed S --workers W --out DIR
-                       [--link inproc|serial|can] [--scheduler ADDRESS] [--small]
+                       [--link inproc|serial|can] [--scheduler ADDRESS] [--small] [--bound]
 
 Each run's parameters are drawn from RANGES (below, documented in
 docs/accuracy.md "Campaigns") by a generator seeded with (campaign seed, run
@@ -13,6 +13,11 @@ interrupted campaign resumes. The runs go to W local worker processes, or with
 --scheduler to a Dask distributed cluster (dask.distributed.Client(ADDRESS)).
 At the end: DIR/summary.md, DIR/summary.json and DIR/summary.png (mean, worst,
 5th and 95th percentiles of each metric beside the paper's figures).
+With --bound each run also gets its resolution bound (sil/bound.py: the safe
+ground that the noise-free truth band-limited at the run's closest footprint
+keeps at false negatives of at most 0.01 %), so a run that falls short of the
+paper shows how much of the shortfall its own terrain and sensor impose
+(about a minute a default run).
 """
 from __future__ import annotations
 
@@ -75,6 +80,8 @@ METRICS = [
     ("pose_error_rel_ground_rms_m", "pose error, ground RMS rel. anchor (m)", -1, None),
     ("pose_error_ground_rms_m", "pose error, ground RMS absolute (m)", -1, None),
     ("dem_rms_error_m", "DEM RMS error (m)", -1, None),
+    ("bound_safe_identified_pct", "bound: safe identified at FN <= 0.01 %, noise-free passband (%)", +1,
+     "safe_identified_pct"),
 ]
 KEEP = ["hazards_detected_pct", "safe_identified_pct", "false_positive_pct", "false_negative_pct",
         "top_site_truly_safe", "sites_truly_safe", "n_sites", "pose_error_rel_ground_rms_m", "pose_error_rel_ground_px_rms",
@@ -85,8 +92,10 @@ KEEP = ["hazards_detected_pct", "safe_identified_pct", "false_positive_pct", "fa
         "time_frames_s", "time_haa_s", "link"]
 
 
-def draw_params(kind: str, seed: int, index: int, small: bool = False) -> dict:
-    """The scenario seed and generator options of run `index` of a campaign (deterministic)."""
+def draw_params(kind: str, seed: int, index: int, small: bool = False, bound: bool = False) -> dict:
+    """The scenario seed and generator options of run `index` of a campaign (deterministic); bound:
+    the run also computes its resolution bound (a different record, so not taken from a campaign
+    run without it)."""
     rng = np.random.Generator(np.random.PCG64([int(seed), 0xCA4, int(index)]))
     opts = {}
     for name, (lo, hi) in RANGES[kind].items():
@@ -94,7 +103,10 @@ def draw_params(kind: str, seed: int, index: int, small: bool = False) -> dict:
     scen_seed = int(rng.integers(1, 2**31 - 1))
     if small:
         opts.update(SMALL[kind])
-    return {"index": int(index), "kind": kind, "scenario_seed": scen_seed, "opts": opts}
+    spec = {"index": int(index), "kind": kind, "scenario_seed": scen_seed, "opts": opts}
+    if bound:
+        spec["bound"] = True
+    return spec
 
 
 def run_one(spec: dict, link: str = "inproc") -> dict:
@@ -113,6 +125,15 @@ def run_one(spec: dict, link: str = "inproc") -> dict:
                 "rocks": int(len(sc.rocks)), "craters": int(len(sc.craters)),
                 "truth_hazard_frac": float(np.mean(sc.truth_safe[sc.truth_safe != 255] == 0))
                 if np.any(sc.truth_safe != 255) else float("nan")})
+    if spec.get("bound"):
+        from . import bound as bnd
+        t1 = time.perf_counter()
+        p0 = bnd.closest_footprint_m(sc)
+        b = bnd.bound(sc, [p0], margins=(0.0, 0.1), fn_max=0.01, rolloffs=(0.2, 0.5),
+                      log=lambda *a, **k: None)["rows"][0]
+        rec.update({"bound_safe_identified_pct": b["best_safe_identified_pct"], "bound_best": b["best"],
+                    "bound_nominal": b["nominal_best"], "bound_footprint_m": p0,
+                    "time_bound_s": time.perf_counter() - t1})
     return srun._jsonable(rec)
 
 
@@ -139,12 +160,12 @@ def _save(out: Path, rec: dict):
 
 
 def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", scheduler=None, small=False,
-                 progress=True, log=print, summary_only=False) -> dict:
+                 progress=True, log=print, summary_only=False, bound=False) -> dict:
     """Run (or resume) a campaign and summarise it. summary_only: run nothing, summarise the runs
     already in DIR/runs (an interrupted campaign), labelled partial."""
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    specs = [draw_params(kind, seed, i, small) for i in range(runs)]
+    specs = [draw_params(kind, seed, i, small, bound) for i in range(runs)]
     records = {}
     todo = []
     for s in specs:
@@ -279,6 +300,8 @@ def summary_md(s: dict) -> str:
              "| metric | mean | worst (run) | 5th pct | 95th pct | paper |", "|---|---|---|---|---|---|"]
     for key, label, better, pkey in METRICS:
         st = s["stats"].get(key, {})
+        if not st.get("n") and key.startswith("bound_"):
+            continue  # a campaign run without --bound
         if not st.get("n"):
             lines.append(f"| {label} | - | - | - | - | - |")
             continue
@@ -314,11 +337,14 @@ def plot_summary(recs: list, path, kind: str):
     import matplotlib.pyplot as plt
     from .run import PAPER
     ok = [r for r in recs if "error" not in r]
-    keys = [m for m in METRICS if m[0] not in ("top_site_truly_safe",)]
+    keys = [m for m in METRICS if m[0] not in ("top_site_truly_safe", "bound_safe_identified_pct")]
     fig, axes = plt.subplots(2, 4, figsize=(14, 6.5))
     for ax, (key, label, better, pkey) in zip(axes.flat, keys):
         v = np.array([np.nan if r.get(key) is None else float(r[key]) for r in ok])
-        ax.plot(np.arange(len(v)), v, "o", ms=4)
+        ax.plot(np.arange(len(v)), v, "o", ms=4, label="run")
+        if key == "safe_identified_pct" and any("bound_safe_identified_pct" in r for r in ok):
+            b = np.array([float(r.get("bound_safe_identified_pct", np.nan)) for r in ok])
+            ax.plot(np.arange(len(b)), b, "x", ms=5, color="g", label="bound (FN <= 0.01 %)")
         if pkey and pkey in PAPER:
             ax.axhline(PAPER[pkey], color="r", ls="--", lw=1, label="paper")
             ax.legend(fontsize=7)
@@ -343,6 +369,8 @@ def add_arguments(p):
                    help="Dask distributed scheduler address (e.g. tcp://host:8786) instead of local workers")
     p.add_argument("--small", action="store_true", help="small scenarios (48x48 FPA, few frames): seconds a run")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--bound", action="store_true",
+                   help="also compute each run's resolution bound (sil/bound.py; about a minute a default run)")
     p.add_argument("--summary-only", action="store_true",
                    help="run nothing: summarise the runs already in OUT/runs (an interrupted campaign)")
 
@@ -350,6 +378,6 @@ def add_arguments(p):
 def main(args) -> int:
     s = run_campaign(args.kind, args.runs, args.seed, workers=args.workers, out=args.out, link=args.link,
                      scheduler=args.scheduler, small=args.small, progress=not args.quiet,
-                     log=lambda m: print(m, file=sys.stderr), summary_only=args.summary_only)
+                     log=lambda m: print(m, file=sys.stderr), summary_only=args.summary_only, bound=args.bound)
     print(Path(args.out, "summary.md").read_text())
     return 1 if s["runs_failed"] else 0

@@ -64,6 +64,21 @@ def test_campaign_keeps_runs_resumes_and_summarises(tiny, tmp_path):
     assert "PARTIAL: 1 of 2 runs present" in (out / "summary.md").read_text()
 
 
+def test_campaign_bound_per_run(tiny, tmp_path):
+    s = campaign.run_campaign("lunar", 1, 5, workers=1, out=tmp_path, small=True, progress=False,
+                              log=lambda m: None, bound=True)
+    rec = json.loads((tmp_path / "runs/000.json").read_text())
+    assert rec["spec"]["bound"] is True and rec["spec"]["opts"] == campaign.draw_params("lunar", 5, 0, True)["opts"]
+    assert 0.0 <= rec["bound_safe_identified_pct"] <= 100.0
+    assert rec["bound_footprint_m"] > 0 and rec["bound_nominal"]["scored"] > 0
+    best = rec["bound_best"]
+    assert best is None or best["false_negative_pct"] <= 0.01
+    assert s["stats"]["bound_safe_identified_pct"]["n"] == 1
+    assert "bound: safe identified" in (tmp_path / "summary.md").read_text()
+    # a campaign without --bound does not take this run (its record differs) and shows no bound row
+    assert campaign._done(tmp_path, campaign.draw_params("lunar", 5, 0, True)) is None
+
+
 def test_campaign_on_local_dask_cluster(tiny, tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
