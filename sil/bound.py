@@ -54,8 +54,8 @@ def band_limit(dem: np.ndarray, cell: float, fc: float, rolloff: float = 0.2) ->
     spectrum times a raised cosine falling from 1 at (1 - rolloff) fc to 0 at fc (rolloff 1: a Hann
     window over the whole band, the least ringing; small rolloff: the sharpest cut).
 
-    fc = inf returns a copy. NaN cells are filled with the mean before the transform and are NaN
-    again in the result."""
+    fc = inf returns a copy. NaN cells take the fitted plane (zero residual) in the transform and are
+    NaN again in the result."""
     z = np.asarray(dem, dtype=np.float64)
     if not math.isfinite(fc):
         return z.copy()
