@@ -45,8 +45,7 @@ import numpy as np
 from . import demeval
 from . import scenario as scn
 from . import truth
-
-PAPER_PAIR = {"hazards_detected_pct": 98.6, "safe_identified_pct": 99.7, "false_negative_pct": 0.01}
+from .run import paper_figures
 
 
 def band_limit(dem: np.ndarray, cell: float, fc: float, rolloff: float = 0.2) -> np.ndarray:
@@ -137,6 +136,7 @@ def best_tolerance(dem, truth_safe, cell, haa, margin, fn_max, h_max=None, h_min
 def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5, 1.0), log=print) -> dict:
     """The bound of each footprint in pixels_m (module doc), as a JSON-ready dict."""
     g, haa = sc.grid, sc.haa
+    pair = paper_figures(sc.kind)
     tdem = sc.truth_dem.astype(np.float64)
     p0 = closest_footprint_m(sc)
     r0 = float(np.min(np.linalg.norm(np.asarray(sc.truth_pos, dtype=float), axis=1)))
@@ -165,10 +165,10 @@ def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5
         row["best"] = dict(best, rolloff=bw["rolloff"]) if best else None
         row["best_safe_identified_pct"] = best["safe_identified_pct"] if best else 0.0
         row["nominal_best"] = max((dict(w["nominal"], rolloff=w["rolloff"]) for w in row["windows"]),
-                                  key=lambda n: min(n["hazards_detected_pct"] - PAPER_PAIR["hazards_detected_pct"],
-                                                    n["safe_identified_pct"] - PAPER_PAIR["safe_identified_pct"]))
-        row["paper_pair_reachable"] = bool(best and best["safe_identified_pct"] >= PAPER_PAIR["safe_identified_pct"]
-                                           and best["hazards_detected_pct"] >= PAPER_PAIR["hazards_detected_pct"])
+                                  key=lambda n: min(n["hazards_detected_pct"] - pair["hazards_detected_pct"],
+                                                    n["safe_identified_pct"] - pair["safe_identified_pct"]))
+        row["paper_pair_reachable"] = bool(best and best["safe_identified_pct"] >= pair["safe_identified_pct"]
+                                           and best["hazards_detected_pct"] >= pair["hazards_detected_pct"])
         n = row["nominal_best"]
         log(f"pixel {p:.3f} m (f_c {fc:.2f} cycles/m, slant range {row['slant_range_m']:.0f} m): "
             f"best safe identified {row['best_safe_identified_pct']:.2f} % at FN <= {fn_max} %"
@@ -185,7 +185,7 @@ def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5
     return {"scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(getattr(sc, "path", ""))},
             "closest_footprint_m": p0, "closest_slant_range_m": r0, "fn_max_pct": fn_max,
             "truth_hazardous_fraction": m["truth_hazardous"] / m["scored"] if m["scored"] else float("nan"),
-            "paper": PAPER_PAIR, "rows": rows}
+            "paper": pair, "rows": rows}
 
 
 def table(res: dict) -> str:
@@ -211,7 +211,7 @@ def table(res: dict) -> str:
     lines += ["", "RMS floor: the lowest RMS of the band-limited truth against the truth over the windows; rock "
               "peaks: the highest median peak recovery of the isolated 0.45-0.75 m rocks (sil/demeval.py); "
               "0.60 x 0.30 m rock: the peak kept of that analytic rock alone; at h_tol: the window closest to the "
-              "paper's 98.6 % detected and 99.7 % safe identified; with the coarser footprints: the best of this "
+              "paper's detected and safe identified (98.6 % and 99.7 % lunar, 100 % gantry); with the coarser footprints: the best of this "
               "row and every coarser one (a finer passband can be blurred down to a coarser one)."]
     return "\n".join(lines) + "\n"
 

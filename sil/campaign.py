@@ -233,7 +233,7 @@ def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", sch
 
 
 def summarise(recs: list, kind: str) -> dict:
-    from .run import PAPER
+    from .run import paper_figures
     ok = [r for r in recs if "error" not in r]
     stats = {}
     for key, label, better, pkey in METRICS:
@@ -246,7 +246,7 @@ def summarise(recs: list, kind: str) -> dict:
         stats[key] = {"label": label, "n": int(good.size), "mean": float(good.mean()),
                       "worst": float(v[worst_i]), "worst_run": int(ok[worst_i]["spec"]["index"]),
                       "p5": float(np.percentile(good, 5)), "p95": float(np.percentile(good, 95)),
-                      "paper": PAPER.get(pkey) if pkey else None, "better": "higher" if better > 0 else "lower"}
+                      "paper": paper_figures(kind).get(pkey) if pkey else None, "better": "higher" if better > 0 else "lower"}
     n_top = int(sum(int(r.get("top_site_truly_safe", 0)) for r in ok))
     # pooled rates over every scored node of every run
     pooled = {}
@@ -335,7 +335,7 @@ def plot_summary(recs: list, path, kind: str):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from .run import PAPER
+    from .run import paper_figures
     ok = [r for r in recs if "error" not in r]
     keys = [m for m in METRICS if m[0] not in ("top_site_truly_safe", "bound_safe_identified_pct")]
     fig, axes = plt.subplots(2, 4, figsize=(14, 6.5))
@@ -345,8 +345,8 @@ def plot_summary(recs: list, path, kind: str):
         if key == "safe_identified_pct" and any("bound_safe_identified_pct" in r for r in ok):
             b = np.array([float(r.get("bound_safe_identified_pct", np.nan)) for r in ok])
             ax.plot(np.arange(len(b)), b, "x", ms=5, color="g", label="bound (FN <= 0.01 %)")
-        if pkey and pkey in PAPER:
-            ax.axhline(PAPER[pkey], color="r", ls="--", lw=1, label="paper")
+        if pkey and pkey in paper_figures(kind):
+            ax.axhline(paper_figures(kind)[pkey], color="r", ls="--", lw=1, label="paper")
             ax.legend(fontsize=7)
         ax.set_title(label, fontsize=9)
         ax.set_xlabel("run", fontsize=8)

@@ -26,9 +26,17 @@ from . import truth as tr
 from .link import msg
 from .link.client import default_scale
 
-# The paper's figures (design brief section 1)
+# The paper's figures (design brief section 1): the simulated lunar descent, and the gantry hazard
+# field's "100 % correct pixel classification"
 PAPER = {"hazards_detected_pct": 98.6, "safe_identified_pct": 99.7, "false_positive_pct": 0.05,
          "false_negative_pct": 0.01}
+PAPER_GANTRY = {"hazards_detected_pct": 100.0, "safe_identified_pct": 100.0, "false_positive_pct": 0.0,
+                "false_negative_pct": 0.0}
+
+
+def paper_figures(kind: str) -> dict:
+    """The paper's figures for a scenario kind."""
+    return PAPER_GANTRY if kind == "gantry" else PAPER
 
 # Flight configuration used by the runs: hda_config_default() plus these
 # (docs/algorithms.md explains each choice).
@@ -387,7 +395,7 @@ def report_md(m: dict) -> str:
     for k, label in (("hazards_detected_pct", "hazards detected (%)"), ("safe_identified_pct", "safe identified (%)"),
                      ("false_positive_pct", "false positives (% of scored)"),
                      ("false_negative_pct", "false negatives (% of scored)")):
-        lines.append(f"| {label} | {m[k]:.3f} | {PAPER[k]} |")
+        lines.append(f"| {label} | {m[k]:.3f} | {paper_figures(m['scenario']['kind'])[k]:g} |")
     lines += [f"| top site truly safe | {m['top_site_truly_safe']} | |",
               f"| sites truly safe | {sum(m['sites_truly_safe'])}/{m['n_sites']} | |",
               f"| pose error, ground RMS (m) | {m['pose_error_ground_rms_m']:.4f} | |",
@@ -412,7 +420,7 @@ def print_table(m: dict, file=None):
             ("false positives (%)", "false_positive_pct", "<="), ("false negatives (%)", "false_negative_pct", "<=")]
     print(f"{'metric':<28}{'this run':>12}{'paper':>10}", file=file)
     for label, k, _ in rows:
-        print(f"{label:<28}{m[k]:>12.3f}{PAPER[k]:>10}", file=file)
+        print(f"{label:<28}{m[k]:>12.3f}{paper_figures(m['scenario']['kind'])[k]:>10g}", file=file)
     print(f"{'top site truly safe':<28}{str(m['top_site_truly_safe']):>12}", file=file)
     print(f"{'sites truly safe':<28}{sum(m['sites_truly_safe']):>9}/{m['n_sites']:<2}", file=file)
     print(f"{'pose error ground RMS (m)':<28}{m['pose_error_ground_rms_m']:>12.4f}", file=file)
