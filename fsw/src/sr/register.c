@@ -90,7 +90,6 @@ void hda_reg_clear(hda_reg_t *reg)
     memset(reg->pyr_cols, 0, sizeof reg->pyr_cols);
 }
 
-/* Mean of the live map at cell (i, j) when it has enough hits. */
 /*
  * Registration template, level 0: the live mean elevation wz / w (cells with
  * at least min_hits) averaged over a (2h + 1)^2 box, h = half the pixel
@@ -180,16 +179,6 @@ static void build_template(hda_ctx_t *ctx, double footprint_m)
         float *o = out ? &reg->tmpl[(size_t)(i - h) * cols] : NULL;
         double *ca = reg->col_acc;
         uint32_t *cn = reg->col_n;
-        if (add && sub && out) { /* every row but the first 2h + 1 and the last h */
-            for (j = 0u; j < cols; j++) {
-                ca[j] += (double)hsa[j];
-                cn[j] += (uint32_t)hna[j];
-                ca[j] -= (double)hss[j];
-                cn[j] -= (uint32_t)hns[j];
-                o[j] = (4u * cn[j] >= 3u * full) ? (float)(ca[j] / (double)cn[j]) : NAN;
-            }
-            continue;
-        }
         for (j = 0u; j < cols; j++) {
             if (add) {
                 ca[j] += (double)hsa[j];
@@ -388,20 +377,14 @@ static int solve_step(const normal_eq_t *ne, const double pinfo[36], const doubl
 }
 
 /*
- * Information of the prediction in scaled units (rotation times the mean
- * range L), times the residual variance s^2: s^2 P_s^-1 with
- *     P = P_last + Q dt,  Q = diag(rw_rad^2 x 3, rw_m^2 x 3),
- * P_last the covariance of the last registered frame's correction (0 for
- * the anchor, which defines the map frame) and dt the time since it: the
- * navigation prior's error is a bias (common to all frames, taken out by
- * the anchor) plus a random walk, so the prediction prior + last correction
- * is as good as the last registration plus the walk since then.
+ * Covariance of the prediction: the last registration's covariance plus the
+ * navigation random walk since it, rotation rows and columns times scale
+ * (scale 1: rad, m), and diag_floor added to the diagonal.
  */
-static int prediction_info(const hda_ctx_t *ctx, double t_s, double scale, double pinfo[36])
+static void prediction_cov(const hda_ctx_t *ctx, double t_s, double scale, double diag_floor, double P[36])
 {
     const hda_reg_cfg_t *c = &ctx->cfg.reg;
-    const double s2 = c->noise_sigma_m * c->noise_sigma_m;
-    double P[36], col[6], x[6], dt = t_s - ctx->reg.last_time_s;
+    double dt = t_s - ctx->reg.last_time_s;
     int a, b;
     if (!(dt >= 0.0)) {
         dt = 0.0;
@@ -415,10 +398,27 @@ static int prediction_info(const hda_ctx_t *ctx, double t_s, double scale, doubl
             const double sb = (b < 3) ? scale : 1.0;
             P[a * 6 + b] = ctx->reg.last_cov[a * 6 + b] * sa * sb;
         }
-        /* walk since the last frame, and a floor (0.1 mm) that keeps P invertible */
         P[a * 6 + a] += ((a < 3) ? c->pred_rw_rad * c->pred_rw_rad * scale * scale : c->pred_rw_m * c->pred_rw_m) * dt
-                        + 1.0e-8;
+                        + diag_floor;
     }
+}
+
+/*
+ * Information of the prediction in scaled units (rotation times the mean
+ * range L), times the residual variance s^2: s^2 P_s^-1 with
+ *     P = P_last + Q dt,  Q = diag(rw_rad^2 x 3, rw_m^2 x 3),
+ * P_last the covariance of the last registered frame's correction (0 for
+ * the anchor, which defines the map frame) and dt the time since it: the
+ * navigation prior's error is a bias (common to all frames, taken out by
+ * the anchor) plus a random walk, so the prediction prior + last correction
+ * is as good as the last registration plus the walk since then.
+ */
+static int prediction_info(const hda_ctx_t *ctx, double t_s, double scale, double pinfo[36])
+{
+    const double s2 = ctx->cfg.reg.noise_sigma_m * ctx->cfg.reg.noise_sigma_m;
+    double P[36], col[6], x[6];
+    int a, b;
+    prediction_cov(ctx, t_s, scale, 1.0e-8, P); /* floor (0.1 mm) that keeps P invertible */
     for (b = 0; b < 6; b++) {
         for (a = 0; a < 6; a++) {
             col[a] = (a == b) ? s2 : 0.0;
@@ -516,24 +516,6 @@ static int too_little_map(const hda_ctx_t *ctx, const hda_frame_t *fr, const hda
     return (double)HDA_REG_MATURE_DIV * live_area < (double)n_grid * sample_area;
 }
 
-/* Covariance of the prediction (rad, m): the last correction's plus the walk since it. */
-static void prediction_cov(const hda_ctx_t *ctx, double t_s, double cov[36])
-{
-    const hda_reg_cfg_t *c = &ctx->cfg.reg;
-    double dt = t_s - ctx->reg.last_time_s;
-    int a;
-    if (!(dt >= 0.0)) {
-        dt = 0.0;
-    }
-    if (dt > 1.0e4) {
-        dt = 1.0e4;
-    }
-    memcpy(cov, ctx->reg.last_cov, 36u * sizeof cov[0]);
-    for (a = 0; a < 6; a++) {
-        cov[a * 6 + a] += ((a < 3) ? c->pred_rw_rad * c->pred_rw_rad : c->pred_rw_m * c->pred_rw_m) * dt;
-    }
-}
-
 static double mean_range(const hda_frame_t *fr, const hda_sensor_t *s)
 {
     double sum = 0.0;
@@ -591,7 +573,7 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
         *pose = cur;
         res->correction_m = hda_v3_norm(hda_v3_sub(cur.t, frame->prior.t));
         res->correction_rad = hda_q_angle_between(frame->prior.q, cur.q);
-        prediction_cov(ctx, frame->time_s, res->cov);
+        prediction_cov(ctx, frame->time_s, 1.0, 0.0, res->cov);
         ctx->reg.pyr_valid = 0u; /* the map changes under the next frame: rebuild its template */
         return HDA_OK;
     }
