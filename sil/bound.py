@@ -100,10 +100,11 @@ def closest_footprint_m(sc) -> float:
     return rng * ifov
 
 
-def best_tolerance(dem, truth_safe, cell, haa, margin, fn_max, h_max=None, h_min=0.05, step=0.01):
+def best_tolerance(dem, truth_safe, cell, haa, margin, fn_max, h_max=None, h_min=0.05, step=0.01, at_h_max=None):
     """Largest elevation tolerance on the grid h_min, h_min + step, ..., h_max whose false negatives
     are <= fn_max (percent of scored nodes), by bisection. Returns (h, metrics) or (None, metrics at
-    h_min) when even h_min misses more."""
+    h_min) when even h_min misses more. at_h_max: the metrics at h_max with this margin, when the
+    caller already has them."""
     h_max = float(haa["h_tol"]) if h_max is None else h_max
     grid = np.round(np.arange(h_min, h_max + 0.5 * step, step), 6)
 
@@ -112,7 +113,7 @@ def best_tolerance(dem, truth_safe, cell, haa, margin, fn_max, h_max=None, h_min
                                     slope_deg=float(haa["slope_deg"]), margin=margin)
         return truth.metrics(safe, truth_safe)
 
-    cache = {}
+    cache = {} if at_h_max is None else {len(grid) - 1: at_h_max}
 
     def ok(k):
         if k not in cache:
@@ -157,7 +158,8 @@ def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5
             win["rocks"] = int(rk.get("n", 0))
             win["best"] = []
             for m in margins:
-                h, met = best_tolerance(d, sc.truth_safe, g.cell, haa, m, fn_max)
+                h, met = best_tolerance(d, sc.truth_safe, g.cell, haa, m, fn_max,
+                                        at_h_max=win["nominal"] if m == 0.0 else None)
                 win["best"].append({"margin_m": m, "h_tol_m": h, **met})
             row["windows"].append(win)
         cands = [(b, w) for w in row["windows"] for b in w["best"] if b["h_tol_m"] is not None]
