@@ -52,6 +52,33 @@ void hda_config_default(hda_config_t *cfg)
     cfg->reg.noise_sigma_m = 0.05;
 }
 
+/*
+ * Memory by phase (docs/architecture.md): the registration's work memory (templates, samples) is
+ * needed only while frames are accumulated, the inverse filter's work arrays only from
+ * hda_finish_dem on, after which no frame is accepted (HDA_ERR_STATE). The two overlay each other
+ * in hda_sr_t.scratch. hda_reg_work_t holds members of 4-byte alignment at most.
+ */
+typedef char hda_reg_work_fits_scratch[(sizeof(hda_reg_work_t) <= sizeof(((hda_sr_t *)0)->scratch)) ? 1 : -1];
+
+static hda_reg_work_t *reg_work(hda_ctx_t *ctx)
+{
+    return (hda_reg_work_t *)(void *)ctx->sr.scratch;
+}
+
+static hda_reg_env_t reg_env(const hda_ctx_t *ctx)
+{
+    hda_reg_env_t e;
+    e.cfg = &ctx->cfg.reg;
+    e.sensor = &ctx->sensor;
+    e.map.grid = &ctx->cfg.grid;
+    e.map.w = ctx->sr.w;
+    e.map.wz = ctx->sr.wz;
+    e.map.hits = ctx->sr.hits;
+    e.frames = ctx->frames;
+    e.last_time_s = ctx->last_time_s;
+    return e;
+}
+
 static int ctx_ok(const hda_ctx_t *ctx)
 {
     return ctx != NULL && ctx->magic == HDA_CTX_MAGIC;
@@ -133,6 +160,7 @@ static int check_pose(const hda_pose_t *p)
 int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res)
 {
     hda_pose_t pose;
+    hda_reg_env_t env;
     int st;
     if (ctx == NULL || frame == NULL || res == NULL) {
         return HDA_ERR_NULL;
@@ -161,7 +189,8 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
     }
     memset(res, 0, sizeof *res);
     res->number = frame->number;
-    st = hda_reg_register(ctx, frame, &pose, res);
+    env = reg_env(ctx);
+    st = hda_reg_register(&ctx->reg, reg_work(ctx), &env, frame, &pose, res);
     if (st != HDA_OK) {
         return st;
     }
@@ -176,6 +205,8 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
             return st;
         }
     }
+    /* the registration template follows the map, a bounded slice per frame */
+    (void)hda_reg_refresh(&ctx->reg, reg_work(ctx), &env);
     /* A frame that saw nothing of the DEM is reported but still orders time. */
     ctx->frames++;
     ctx->last_number = frame->number;

@@ -81,21 +81,49 @@ typedef struct hda_frame_result {
     uint32_t cells_hit;       /**< cell hits added */
 } hda_frame_result_t;
 
-/** Registration pyramid (coarse levels of the registration template). */
-#define HDA_REG_PYR_CELLS (HDA_DEM_MAX_CELLS / 2)
+/** Level-0 capacity of the registration template, in template cells: the template's cells are
+ *  blocks of k x k DEM cells (k >= 2 at the largest grid), register.c. */
+#define HDA_REG_TMPL_CELLS ((HDA_DEM_MAX_CELLS) / 4)
+/** One template with its coarser levels (1/4 + 1/16 + ... < 1/3 of level 0). */
+#define HDA_REG_TMPL_TOTAL ((HDA_REG_TMPL_CELLS) + (HDA_REG_TMPL_CELLS) / 3 + 8)
 
+/** Geometry of one registration template (its pyramid levels included). */
+typedef struct hda_reg_tmpl_geom {
+    uint32_t block;                           /**< k: DEM cells per template cell side */
+    uint32_t half;                            /**< half-width of the box, in template cells */
+    uint32_t levels;                          /**< pyramid levels built */
+    uint32_t off[HDA_REG_MAX_LEVELS];         /**< offset of each level in the template array */
+    uint32_t rows[HDA_REG_MAX_LEVELS];
+    uint32_t cols[HDA_REG_MAX_LEVELS];
+} hda_reg_tmpl_geom_t;
+
+/**
+ * Registration work memory, used only while frames are accumulated. It overlays the inverse
+ * filter's work arrays (hda_sr_t.scratch), which are used only after the last frame: hda.c,
+ * docs/architecture.md (memory by phase). Members of 4-byte alignment at most, like the floats
+ * it overlays.
+ */
+typedef struct hda_reg_work {
+    float tmpl[2][HDA_REG_TMPL_TOTAL];        /**< front (in use) and back (being refreshed) templates */
+    float bsum[HDA_REG_TMPL_CELLS];           /**< per block of the refresh: sum of the live cells' means */
+    uint16_t bn[HDA_REG_TMPL_CELLS];          /**< per block: live cells */
+    float colsum[HDA_DEM_MAX_COLS];           /**< box pass: column sums of bsum */
+    uint32_t coln[HDA_DEM_MAX_COLS];          /**< box pass: column sums of bn */
+    uint32_t pix[HDA_REG_MAX_LEVELS][HDA_FPA_MAX_PIXELS]; /**< this frame's samples per level */
+    uint8_t valid[HDA_FPA_MAX_PIXELS];        /**< this frame: 1 where the pixel carries a usable range */
+    uint32_t npix[HDA_REG_MAX_LEVELS];
+} hda_reg_work_t;
+
+/** Registration state kept between frames (small: the template lives in hda_reg_work_t). */
 typedef struct hda_reg {
-    float tmpl[HDA_DEM_MAX_CELLS];            /**< level 0: live mean elevation, box-smoothed over a pixel footprint */
-    double col_acc[HDA_DEM_MAX_COLS];         /**< work: running column sums of the template's box */
-    uint32_t col_n[HDA_DEM_MAX_COLS];         /**< work: running column counts */
-    float pyr[HDA_REG_PYR_CELLS];             /**< levels 1..levels-1, concatenated */
-    uint32_t tmpl_half;                       /**< half-width (cells) of the template's box */
-    uint32_t pyr_off[HDA_REG_MAX_LEVELS];     /**< offset of each level in pyr */
-    uint32_t pyr_rows[HDA_REG_MAX_LEVELS];
-    uint32_t pyr_cols[HDA_REG_MAX_LEVELS];
-    uint32_t pyr_frame;                       /**< frames in the map when the pyramid was built */
-    uint32_t pyr_valid;                       /**< 1 when the pyramid has been built */
-    uint32_t live_cells;                      /**< live cells (>= min_hits hits) when the template was built */
+    hda_reg_tmpl_geom_t geom[2];              /**< geometry of tmpl[0], tmpl[1] */
+    uint32_t front;                           /**< index of the template in use */
+    uint32_t ready;                           /**< 1 when the front template holds a map */
+    uint32_t stage;                           /**< refresh of the back template: 0 blocks, 1 box, 2 pyramid */
+    uint32_t cursor;                          /**< next DEM row (stage 0) or template row (stage 1) */
+    uint32_t live_cells;                      /**< live DEM cells (>= min_hits hits) in the front template's pass */
+    uint32_t live_acc;                        /**< live DEM cells counted so far by the pass in progress */
+    double footprint_m;                       /**< pixel footprint at the last frame's mean range, m */
     hda_vec3_t last_dw, last_dt;              /**< last frame's correction (rotation vector, translation) */
     double last_cov[36];                      /**< covariance of the last correction (rad, m; 0 at the anchor) */
     double last_time_s;                       /**< time of the last registered (or anchor) frame */

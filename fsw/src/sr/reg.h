@@ -4,19 +4,44 @@
 
 #include "hda/hda.h"
 
+/** Read-only view of the accumulated map that registration works on. */
+typedef struct hda_reg_map {
+    const hda_grid_t *grid;
+    const float *w;        /**< sum of back-projection weights per DEM cell */
+    const float *wz;       /**< sum of weight * elevation */
+    const uint16_t *hits;  /**< accepted hits */
+} hda_reg_map_t;
+
+/** Everything registration reads besides its own state: configuration, sensor, map, map age. */
+typedef struct hda_reg_env {
+    const hda_reg_cfg_t *cfg;
+    const hda_sensor_t *sensor;
+    hda_reg_map_t map;
+    uint32_t frames;       /**< frames already in the map */
+    double last_time_s;    /**< time tag of the last frame in the map */
+} hda_reg_env_t;
+
 /** Validate the registration configuration: HDA_OK or HDA_ERR_REG_PARAM. */
 int hda_reg_check_cfg(const hda_reg_cfg_t *cfg);
 
-/** Forget the pyramid and the last correction. */
+/** Forget the templates, the refresh in progress and the last correction. */
 void hda_reg_clear(hda_reg_t *reg);
 
 /**
- * Register frame against the map of ctx. On return *pose is the pose to
- * back-project with (registered, the prior, or the prediction when there is
- * too little map under the frame), and the registration fields of res are
- * filled. Returns HDA_OK whenever *pose is usable (also when the
- * status is HDA_REG_NOT_CONVERGED: the prior is used), or an argument error.
+ * Register frame against the map. On return *pose is the pose to back-project with (registered,
+ * the prior, or the prediction when there is too little map under the frame), and the
+ * registration fields of res are filled. Returns HDA_OK whenever *pose is usable (also when the
+ * status is HDA_REG_NOT_CONVERGED: the prior is used). work is the registration work memory
+ * (templates and this frame's samples), which must persist between frames.
  */
-int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose, hda_frame_result_t *res);
+int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, const hda_frame_t *frame,
+                     hda_pose_t *pose, hda_frame_result_t *res);
+
+/**
+ * Refresh the registration template after a frame was back-projected: at most
+ * HDA_REG_REFRESH_UNITS DEM cells of work (the whole first pass right after the anchor frame).
+ * Returns the number of work units done (0 when registration is off).
+ */
+uint32_t hda_reg_refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env);
 
 #endif

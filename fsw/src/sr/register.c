@@ -3,36 +3,42 @@
  * Lucas-Kanade (Gauss-Newton) method in which the DEM is the template and
  * elevation plays the role of intensity. Equations: docs/algorithms.md.
  *
- * For a pixel with point p = R r d + t, the residual is e = p.z - D(p.x, p.y)
- * with D the DEM (bilinear). The pose is perturbed by a twist xi = (w, v) in
- * L: p' = exp(w)(p - t) + t + v, so de/dxi = (a x n, n) with a = p - t and
- * n = (-D_x, -D_y, 1). Huber weights, normal equations in double, rotation
- * scaled by the mean range so that all six unknowns are in metres; the step
- * is solved in the eigenbasis of the scaled normal matrix, directions whose
- * eigenvalue is below degeneracy_ratio times the largest are left unchanged
- * (kept at the prediction) and reported. Coarse to fine over a DEM pyramid.
+ * For a pixel with point p = R r d + t, the residual is e = p.z - T(p.x, p.y)
+ * with T the registration template (bilinear). The pose is perturbed by a
+ * twist xi = (w, v) in L: p' = exp(w)(p - t) + t + v, so de/dxi = (a x n, n)
+ * with a = p - t and n = (-T_x, -T_y, 1). Huber weights, normal equations in
+ * double, rotation scaled by the mean range so that all six unknowns are in
+ * metres, regularised by the prediction (prior + last correction) with its
+ * covariance. Coarse to fine over the template's pyramid.
+ *
+ * Three parts, in this order per frame:
+ *   prediction      the pose predicted from the prior and the last correction, and the
+ *                   information of that prediction (last covariance + navigation walk);
+ *   Gauss-Newton    coarse to fine, level l on every (pixel_stride 2^l)-th valid pixel;
+ *   covariance      sigma^2 (H + sigma^2 P)^-1 at the final pose, and the acceptance tests.
+ *
+ * The template is the live map (cells with at least min_hits hits) as a frame's pixel sees
+ * it: the mean of the live cells' means over a box one pixel footprint wide, evaluated on a
+ * lattice of k x k-cell blocks (k about a third of the box), so that the box is 2 half + 1
+ * blocks. It is refreshed in the background, a bounded number of DEM cells per frame,
+ * into a back buffer that replaces the front one when complete (hda_reg_refresh).
  */
 #include <math.h>
 #include <string.h>
 
 #include "sr/reg.h"
-#include "sr/sr.h"
 
-/** Rebuild the template and its pyramid after this many new frames... */
-#ifndef HDA_REG_PYR_INTERVAL
-#define HDA_REG_PYR_INTERVAL 8u
-#endif
-/** ...and after every frame while the map holds fewer frames than this. */
-#ifndef HDA_REG_YOUNG_FRAMES
-#define HDA_REG_YOUNG_FRAMES 16u
-#endif
-/** Width of the template's box filter in pixel footprints (0 = no smoothing). */
+/** Width of the template's box in pixel footprints. */
 #ifndef HDA_REG_TEMPLATE_FOOTPRINTS
 #define HDA_REG_TEMPLATE_FOOTPRINTS 1.0
 #endif
-/** Largest half-width of the template's box filter, cells. */
+/** Largest half-width of the template's box, DEM cells. */
 #ifndef HDA_REG_TEMPLATE_MAX_HALF
 #define HDA_REG_TEMPLATE_MAX_HALF 32u
+#endif
+/** Template refresh work per frame, in DEM cells visited (stage 0; other stages are weighted). */
+#ifndef HDA_REG_REFRESH_UNITS
+#define HDA_REG_REFRESH_UNITS 262144u
 #endif
 /** Fewest samples for a Gauss-Newton step. */
 #define HDA_REG_MIN_SAMPLES 64u
@@ -45,8 +51,16 @@
 #if HDA_REG_MATURE_DIV < 1 || HDA_REG_MATURE_DIV > 16
 #error "HDA_REG_MATURE_DIV must be in 1..16"
 #endif
-/** Variance assigned to an unconstrained direction (scaled units m^2). */
-#define HDA_REG_UNCONSTRAINED_VAR 1.0e6
+/** Smallest reciprocal condition number of a 6 x 6 system that is solved (else: singular). */
+#define HDA_REG_RCOND_MIN 1.0e-14
+/** Floor added to the prediction covariance's diagonal (scaled units, m^2) to keep it invertible. */
+#define HDA_REG_PRED_VAR_FLOOR 1.0e-8
+/** Longest gap over which the navigation random walk is propagated, s. */
+#define HDA_REG_MAX_GAP_S 1.0e4
+/** Coarsest template level: at least this many cells a side. */
+#define HDA_REG_MIN_LEVEL_CELLS 8u
+/** Range samples (every n-th pixel) for the frame's mean range. */
+#define HDA_REG_RANGE_SAMPLE_STEP 7u
 
 int hda_reg_check_cfg(const hda_reg_cfg_t *c)
 {
@@ -76,170 +90,234 @@ int hda_reg_check_cfg(const hda_reg_cfg_t *c)
 
 void hda_reg_clear(hda_reg_t *reg)
 {
-    reg->pyr_valid = 0u;
-    reg->tmpl_half = 0u;
-    reg->pyr_frame = 0u;
-    reg->live_cells = 0u;
-    reg->have_last = 0u;
+    memset(reg, 0, sizeof *reg);
     reg->last_dw = hda_v3(0.0, 0.0, 0.0);
     reg->last_dt = hda_v3(0.0, 0.0, 0.0);
-    memset(reg->last_cov, 0, sizeof reg->last_cov);
-    reg->last_time_s = 0.0;
-    memset(reg->pyr_off, 0, sizeof reg->pyr_off);
-    memset(reg->pyr_rows, 0, sizeof reg->pyr_rows);
-    memset(reg->pyr_cols, 0, sizeof reg->pyr_cols);
 }
 
+/* ------------------------------------------------------------------ template */
+
 /*
- * Registration template, level 0: the live mean elevation wz / w (cells with
- * at least min_hits) averaged over a (2h + 1)^2 box, h = half the pixel
- * footprint at the frame's mean range, in cells; a cell whose box has fewer
- * than 3/4 valid cells (dead pixels, the edge of the coverage) is no-data. Without it, a map built from few frames is a
- * staircase of pixel-sized plateaus (each cell holds the one pixel that
- * covered it), and Gauss-Newton locks onto the plateau edges instead of the
- * terrain ("pixel locking"). The box is what a pixel of the frame averages,
- * so the template is the map as the frame would see it. Separable running
- * sums: rows into sr.scratch[0] (sums) and sr.scratch[1] (counts), free
- * between frames (hda_sr_finish uses them only after the last frame), then
- * columns by running per-column accumulators.
+ * Geometry of the next template from the pixel footprint: box of W = 2h + 1 DEM cells,
+ * h = half a footprint (the old full-resolution template's box), blocks of k = W / 3 cells
+ * (at least the k that fits HDA_REG_TMPL_CELLS), box of 2 half + 1 blocks ~ W / k.
  */
-static void build_template(hda_ctx_t *ctx, double footprint_m)
+static void plan_template(hda_reg_tmpl_geom_t *geo, const hda_grid_t *g, uint32_t levels, double footprint_m)
 {
-    hda_reg_t *reg = &ctx->reg;
-    const hda_grid_t *g = &ctx->cfg.grid;
-    const hda_sr_t *sr = &ctx->sr;
-    const uint32_t rows = g->rows, cols = g->cols, min_hits = ctx->cfg.reg.min_hits;
-    float *hs = ctx->sr.scratch[0], *hn = ctx->sr.scratch[1];
     double hw = 0.5 * HDA_REG_TEMPLATE_FOOTPRINTS * footprint_m / g->cell;
-    uint32_t h, i, j, full, live = 0u;
+    uint32_t h, W, k, rows, cols, half, l;
     if (!(hw >= 0.0) || !isfinite(hw)) {
         hw = 0.0;
     }
     h = (hw >= (double)HDA_REG_TEMPLATE_MAX_HALF) ? HDA_REG_TEMPLATE_MAX_HALF : (uint32_t)(hw + 0.5);
-    if (2u * h + 1u > rows || 2u * h + 1u > cols) {
-        h = ((rows < cols ? rows : cols) - 1u) / 2u;
+    W = 2u * h + 1u;
+    k = (W >= 3u) ? W / 3u : 1u;
+    while ((size_t)(g->rows / k) * (size_t)(g->cols / k) > (size_t)HDA_REG_TMPL_CELLS) {
+        k++; /* bounded: (rows / k)(cols / k) <= rows cols / 4 at k = 2 */
     }
-    reg->tmpl_half = h;
-    full = (2u * h + 1u) * (2u * h + 1u);
-    /* rows: window sums of the live cells' means. The row's means go to col_acc and its 0/1
-     * liveness to col_n (both free until the column pass); a cell that is not live adds 0.0
-     * and 0, so the window needs no branch per cell. */
-    for (i = 0u; i < rows; i++) {
-        const size_t r0 = (size_t)i * cols;
-        const float *pw = &sr->w[r0], *pwz = &sr->wz[r0];
-        const uint16_t *ph = &sr->hits[r0];
-        double *zrow = reg->col_acc;
-        uint32_t *vrow = reg->col_n;
-        double acc = 0.0;
-        uint32_t n = 0u;
-        for (j = 0u; j < cols; j++) {
-            double z = 0.0;
-            uint32_t v = 0u;
-            if (ph[j] >= min_hits && pw[j] > 0.0f) {
-                z = (double)pwz[j] / (double)pw[j];
-                if (isfinite(z)) {
-                    v = 1u;
-                } else {
-                    z = 0.0;
-                }
-            }
-            zrow[j] = z;
-            vrow[j] = v;
-            live += v;
-        }
-        for (j = 0u; j < h; j++) { /* cells 0 .. h-1 enter before the first centre */
-            acc += zrow[j];
-            n += vrow[j];
-        }
-        for (j = h; j < cols + h; j++) { /* window centred at j - h: cell j enters, j - 2h - 1 leaves */
-            if (j < cols) {
-                acc += zrow[j];
-                n += vrow[j];
-            }
-            if (j >= 2u * h + 1u) {
-                acc -= zrow[j - 2u * h - 1u];
-                n -= vrow[j - 2u * h - 1u];
-            }
-            hs[r0 + j - h] = (float)acc;
-            hn[r0 + j - h] = (float)n;
-        }
+    rows = g->rows / k;
+    cols = g->cols / k;
+    half = (uint32_t)(0.5 * ((double)W / (double)k - 1.0) + 0.5);
+    if (2u * half + 1u > rows || 2u * half + 1u > cols) {
+        half = ((rows < cols ? rows : cols) - 1u) / 2u;
     }
-    reg->live_cells = live;
-    /* columns: running sums over the row results, one accumulator per column; per column the
-     * row entering is added, then the row leaving subtracted, then the centre row written */
-    for (j = 0u; j < cols; j++) {
-        reg->col_acc[j] = 0.0;
-        reg->col_n[j] = 0u;
+    while (levels > 1u && ((rows >> (levels - 1u)) < HDA_REG_MIN_LEVEL_CELLS ||
+                           (cols >> (levels - 1u)) < HDA_REG_MIN_LEVEL_CELLS)) {
+        levels--;
     }
-    for (i = 0u; i < rows + h; i++) {
-        const int add = (i < rows), sub = (i >= 2u * h + 1u), out = (i >= h);
-        const float *hsa = add ? &hs[(size_t)i * cols] : NULL, *hna = add ? &hn[(size_t)i * cols] : NULL;
-        const float *hss = sub ? &hs[(size_t)(i - 2u * h - 1u) * cols] : NULL;
-        const float *hns = sub ? &hn[(size_t)(i - 2u * h - 1u) * cols] : NULL;
-        float *o = out ? &reg->tmpl[(size_t)(i - h) * cols] : NULL;
-        double *ca = reg->col_acc;
-        uint32_t *cn = reg->col_n;
-        for (j = 0u; j < cols; j++) {
-            if (add) {
-                ca[j] += (double)hsa[j];
-                cn[j] += (uint32_t)hna[j];
-            }
-            if (sub) {
-                ca[j] -= (double)hss[j];
-                cn[j] -= (uint32_t)hns[j];
-            }
-            if (out) {
-                o[j] = (4u * cn[j] >= 3u * full) ? (float)(ca[j] / (double)cn[j]) : NAN;
-            }
-        }
+    memset(geo, 0, sizeof *geo);
+    geo->block = k;
+    geo->half = half;
+    geo->levels = levels;
+    geo->rows[0] = rows;
+    geo->cols[0] = cols;
+    for (l = 1u; l < levels; l++) {
+        geo->off[l] = geo->off[l - 1u] + geo->rows[l - 1u] * geo->cols[l - 1u];
+        geo->rows[l] = geo->rows[l - 1u] / 2u;
+        geo->cols[l] = geo->cols[l - 1u] / 2u;
     }
 }
 
-static void build_pyramid(hda_ctx_t *ctx, uint32_t levels, double footprint_m)
+static void start_cycle(hda_reg_t *reg, const hda_reg_env_t *env)
 {
-    hda_reg_t *reg = &ctx->reg;
-    const hda_grid_t *g = &ctx->cfg.grid;
-    uint32_t off = 0u, l, i, j;
-    build_template(ctx, footprint_m);
-    reg->pyr_rows[0] = g->rows;
-    reg->pyr_cols[0] = g->cols;
-    for (l = 1u; l < levels; l++) {
-        const uint32_t r = reg->pyr_rows[l - 1u] / 2u, c = reg->pyr_cols[l - 1u] / 2u;
-        const uint32_t pc = reg->pyr_cols[l - 1u];
-        const float *src = (l == 1u) ? reg->tmpl : &reg->pyr[reg->pyr_off[l - 1u]];
-        reg->pyr_off[l] = off;
-        reg->pyr_rows[l] = r;
-        reg->pyr_cols[l] = c;
+    plan_template(&reg->geom[1u - reg->front], env->map.grid, env->cfg->levels, reg->footprint_m);
+    reg->stage = 0u;
+    reg->cursor = 0u;
+    reg->live_acc = 0u;
+}
+
+/* Stage 0, one DEM row: the live cells' means added into the row's blocks. Branch-free per
+ * cell: a cell that is not live adds 0 and 0. (w > 0 and wz finite make the mean finite; a
+ * non-finite one would only make its box no-data, sample_level.) */
+static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t i)
+{
+    const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
+    const hda_grid_t *g = env->map.grid;
+    const uint32_t k = geo->block, cols = geo->cols[0];
+    const uint16_t min_hits = (uint16_t)env->cfg->min_hits;
+    const size_t r0 = (size_t)i * g->cols;
+    const float *pw = &env->map.w[r0], *pwz = &env->map.wz[r0];
+    const uint16_t *ph = &env->map.hits[r0];
+    float *bs = &work->bsum[(size_t)(i / k) * cols];
+    uint16_t *bn = &work->bn[(size_t)(i / k) * cols];
+    uint32_t J, q, j = 0u, live = 0u;
+    if (i % k == 0u) {
+        for (J = 0u; J < cols; J++) {
+            bs[J] = 0.0f;
+            bn[J] = 0u;
+        }
+    }
+    for (J = 0u; J < cols; J++) {
+        float s = 0.0f;
+        uint32_t n = 0u;
+        for (q = 0u; q < k; q++, j++) {
+            const float w = pw[j];
+            const uint32_t on = (uint32_t)(ph[j] >= min_hits) & (uint32_t)(w > 0.0f);
+            const float z = pwz[j] / (on ? w : 1.0f);
+            s += on ? z : 0.0f;
+            n += on;
+        }
+        bs[J] += s;
+        bn[J] = (uint16_t)(bn[J] + n);
+        live += n;
+    }
+    reg->live_acc += live;
+    return cols * k;
+}
+
+/* Stage 1, one template row: box of (2 half + 1)^2 blocks; no data when under 3/4 of its cells live. */
+static uint32_t box_row(const hda_reg_t *reg, hda_reg_work_t *work, uint32_t I)
+{
+    const uint32_t b = 1u - reg->front;
+    const hda_reg_tmpl_geom_t *geo = &reg->geom[b];
+    const uint32_t rows = geo->rows[0], cols = geo->cols[0], h = geo->half;
+    const uint32_t i0 = (I >= h) ? I - h : 0u, i1 = (I + h < rows) ? I + h : rows - 1u;
+    const uint32_t side = (2u * h + 1u) * geo->block;
+    const uint32_t full = side * side;
+    float *out = &work->tmpl[b][(size_t)I * cols];
+    double acc = 0.0;
+    uint32_t n = 0u, J, ii;
+    for (J = 0u; J < cols; J++) {
+        work->colsum[J] = 0.0f;
+        work->coln[J] = 0u;
+    }
+    for (ii = i0; ii <= i1; ii++) {
+        const float *bs = &work->bsum[(size_t)ii * cols];
+        const uint16_t *bn = &work->bn[(size_t)ii * cols];
+        for (J = 0u; J < cols; J++) {
+            work->colsum[J] += bs[J];
+            work->coln[J] += bn[J];
+        }
+    }
+    for (J = 0u; J < h && J < cols; J++) { /* blocks 0 .. h-1 enter before the first centre */
+        acc += (double)work->colsum[J];
+        n += work->coln[J];
+    }
+    for (J = h; J < cols + h; J++) { /* window centred at J - h: block J enters, J - 2h - 1 leaves */
+        if (J < cols) {
+            acc += (double)work->colsum[J];
+            n += work->coln[J];
+        }
+        if (J >= 2u * h + 1u) {
+            acc -= (double)work->colsum[J - 2u * h - 1u];
+            n -= work->coln[J - 2u * h - 1u];
+        }
+        out[J - h] = (4u * n >= 3u * full && n > 0u) ? (float)(acc / (double)n) : NAN;
+    }
+    return cols * (i1 - i0 + 2u);
+}
+
+/* Stage 2: the coarser levels by 2 x 2 means (a cell needs 2 of its 4 with data). */
+static uint32_t pyramid(const hda_reg_t *reg, hda_reg_work_t *work)
+{
+    const uint32_t b = 1u - reg->front;
+    const hda_reg_tmpl_geom_t *geo = &reg->geom[b];
+    float *t = work->tmpl[b];
+    uint32_t l, i, j, units = 0u;
+    for (l = 1u; l < geo->levels; l++) {
+        const uint32_t r = geo->rows[l], c = geo->cols[l], pc = geo->cols[l - 1u];
+        const float *src = &t[geo->off[l - 1u]];
+        float *dst = &t[geo->off[l]];
         for (i = 0u; i < r; i++) {
             for (j = 0u; j < c; j++) {
+                const float *p0 = &src[(size_t)(2u * i) * pc + 2u * j], *p1 = p0 + pc;
                 double s = 0.0;
-                uint32_t n = 0u, a, b;
-                for (a = 0u; a < 2u; a++) {
-                    for (b = 0u; b < 2u; b++) {
-                        const float zf = src[(size_t)(2u * i + a) * pc + 2u * j + b];
-                        if (isfinite(zf)) {
-                            s += (double)zf;
-                            n++;
-                        }
-                    }
-                }
-                reg->pyr[off + i * c + j] = (n >= 2u) ? (float)(s / (double)n) : NAN;
+                uint32_t n = 0u;
+                if (isfinite(p0[0])) { s += (double)p0[0]; n++; }
+                if (isfinite(p0[1])) { s += (double)p0[1]; n++; }
+                if (isfinite(p1[0])) { s += (double)p1[0]; n++; }
+                if (isfinite(p1[1])) { s += (double)p1[1]; n++; }
+                dst[(size_t)i * c + j] = (n >= 2u) ? (float)(s / (double)n) : NAN;
             }
         }
-        off += r * c;
+        units += 4u * r * c;
     }
-    reg->pyr_valid = 1u;
-    reg->pyr_frame = ctx->frames;
+    return units;
 }
 
-/* Bilinear sample of level l at (x, y) with gradient; 0 when any corner lacks data. */
-static int sample_level(const hda_ctx_t *ctx, uint32_t l, double x, double y, double *z, double grad[2])
+/* Refresh within budget units; bounded by one full cycle. Returns the units done. */
+static uint32_t refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t budget)
 {
-    const hda_grid_t *g = &ctx->cfg.grid;
-    const double cell = g->cell * (double)(1u << l);
-    const uint32_t rows = (l == 0u) ? g->rows : ctx->reg.pyr_rows[l];
-    const uint32_t cols = (l == 0u) ? g->cols : ctx->reg.pyr_cols[l];
-    double u = (x - g->x0) / cell - 0.5, v = (y - g->y0) / cell - 0.5;
+    const uint32_t max_steps = 2u * (uint32_t)HDA_DEM_MAX_ROWS + 4u;
+    uint32_t done = 0u, step;
+    for (step = 0u; step < max_steps && done < budget; step++) {
+        const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
+        if (reg->stage == 0u) {
+            if (reg->cursor < geo->rows[0] * geo->block) {
+                done += block_row(reg, work, env, reg->cursor);
+                reg->cursor++;
+            } else {
+                reg->stage = 1u;
+                reg->cursor = 0u;
+            }
+        } else if (reg->stage == 1u) {
+            if (reg->cursor < geo->rows[0]) {
+                done += box_row(reg, work, reg->cursor);
+                reg->cursor++;
+            } else {
+                reg->stage = 2u;
+            }
+        } else {
+            done += pyramid(reg, work);
+            reg->front = 1u - reg->front;
+            reg->ready = 1u;
+            reg->live_cells = reg->live_acc;
+            start_cycle(reg, env);
+            break;
+        }
+    }
+    return done;
+}
+
+uint32_t hda_reg_refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env)
+{
+    const hda_reg_tmpl_geom_t *geo;
+    uint32_t budget = HDA_REG_REFRESH_UNITS;
+    if (!env->cfg->enable) {
+        return 0u;
+    }
+    geo = &reg->geom[1u - reg->front];
+    if (geo->block == 0u) {
+        start_cycle(reg, env); /* first frame of the map */
+        geo = &reg->geom[1u - reg->front];
+    }
+    if (!reg->ready && reg->stage == 0u) {
+        /* the first template: the whole block pass now (after the anchor frame, which is not
+         * registered), the box and pyramid when the next frame registers */
+        budget = geo->rows[0] * geo->block * geo->cols[0] * geo->block;
+    }
+    return refresh(reg, work, env, budget);
+}
+
+/* Bilinear sample of template level l at (x, y) with gradient; 0 when any corner lacks data. */
+static int sample_level(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_grid_t *g, uint32_t l,
+                        double x, double y, double *z, double grad[2])
+{
+    const hda_reg_tmpl_geom_t *geo = &reg->geom[reg->front];
+    const double cell = g->cell * (double)geo->block * (double)(1u << l);
+    const uint32_t rows = geo->rows[l], cols = geo->cols[l];
+    const float *t = &work->tmpl[reg->front][geo->off[l]];
+    const double u = (x - g->x0) / cell - 0.5, v = (y - g->y0) / cell - 0.5;
     double fu, fv, c[4];
     uint32_t i0, j0, q;
     if (!(u >= 0.0) || !(v >= 0.0) || u >= (double)(cols - 1u) || v >= (double)(rows - 1u)) {
@@ -250,9 +328,7 @@ static int sample_level(const hda_ctx_t *ctx, uint32_t l, double x, double y, do
     fu = u - (double)j0;
     fv = v - (double)i0;
     for (q = 0u; q < 4u; q++) {
-        uint32_t ii = i0 + (q >> 1), jj = j0 + (q & 1u);
-        const float zf = (l == 0u) ? ctx->reg.tmpl[(size_t)ii * cols + jj]
-                                   : ctx->reg.pyr[ctx->reg.pyr_off[l] + ii * cols + jj];
+        const float zf = t[(size_t)(i0 + (q >> 1)) * cols + j0 + (q & 1u)];
         if (!isfinite(zf)) {
             return 0;
         }
@@ -264,6 +340,98 @@ static int sample_level(const hda_ctx_t *ctx, uint32_t l, double x, double y, do
     return 1;
 }
 
+/* ------------------------------------------------------------------ samples */
+
+static int pixel_ok(const hda_sensor_t *s, const hda_frame_t *fr, uint32_t k)
+{
+    if (fr->flags != NULL && (fr->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
+        return 0;
+    }
+    return hda_sensor_range_ok(&s->cfg, (double)fr->range[k]);
+}
+
+/* p = R ray r: the pixel's point relative to the sensor, in L. */
+static hda_vec3_t ray_point(const hda_mat3_t *R, const float ray[3], double r)
+{
+    const double x = (double)ray[0], y = (double)ray[1], z = (double)ray[2];
+    hda_vec3_t p;
+    p.x = r * (R->m[0][0] * x + R->m[0][1] * y + R->m[0][2] * z);
+    p.y = r * (R->m[1][0] * x + R->m[1][1] * y + R->m[1][2] * z);
+    p.z = r * (R->m[2][0] * x + R->m[2][1] * y + R->m[2][2] * z);
+    return p;
+}
+
+/*
+ * This frame's valid pixels (work->valid) and samples: level l every (pixel_stride 2^l)-th pixel
+ * with a valid range, on a centred lattice. (Thinning the finest level to the pixel of largest
+ * template gradient in each 2 x 2 block halved its cost but made the registration error grow:
+ * docs/algorithms.md, Registration, "Cost".)
+ */
+static void select_samples(hda_reg_work_t *work, const hda_sensor_t *s, const hda_reg_cfg_t *c,
+                          const hda_frame_t *fr, uint32_t levels)
+{
+    const uint32_t rows = s->cfg.rows, cols = s->cfg.cols;
+    uint32_t l, u, v, k;
+    for (k = 0u; k < rows * cols; k++) {
+        work->valid[k] = (uint8_t)pixel_ok(s, fr, k);
+    }
+    for (l = 0u; l < levels; l++) {
+        const uint32_t stride = c->pixel_stride * (1u << l), off = stride / 2u;
+        uint32_t n = 0u;
+        for (v = off; v < rows; v += stride) {
+            for (u = off; u < cols; u += stride) {
+                if (work->valid[v * cols + u]) {
+                    work->pix[l][n++] = v * cols + u;
+                }
+            }
+        }
+        work->npix[l] = n;
+    }
+}
+
+static double mean_range(const hda_frame_t *fr, const hda_sensor_t *s)
+{
+    double sum = 0.0;
+    uint32_t n = 0u, k, npx = s->cfg.rows * s->cfg.cols;
+    for (k = 0u; k < npx; k += HDA_REG_RANGE_SAMPLE_STEP) {
+        const double r = (double)fr->range[k];
+        if (hda_sensor_range_ok(&s->cfg, r)) {
+            sum += r;
+            n++;
+        }
+    }
+    return (n > 0u) ? sum / (double)n : 1.0;
+}
+
+/* ------------------------------------------------------------------ 6 x 6 algebra */
+
+/* Inverse of a symmetric positive definite 6 x 6 matrix, column by column, made exactly
+ * symmetric. The one SPD inverse of this module. */
+static int spd_inverse6(const double A[36], double Ainv[36])
+{
+    double col[6], x[6];
+    int a, b;
+    for (b = 0; b < 6; b++) {
+        for (a = 0; a < 6; a++) {
+            col[a] = (a == b) ? 1.0 : 0.0;
+        }
+        if (hda_solve6_spd(A, col, x, HDA_REG_RCOND_MIN, NULL) != HDA_OK) {
+            return HDA_ERR_SINGULAR;
+        }
+        for (a = 0; a < 6; a++) {
+            Ainv[a * 6 + b] = x[a];
+        }
+    }
+    for (a = 0; a < 6; a++) {
+        for (b = a + 1; b < 6; b++) {
+            const double m = 0.5 * (Ainv[a * 6 + b] + Ainv[b * 6 + a]);
+            Ainv[a * 6 + b] = m;
+            Ainv[b * 6 + a] = m;
+        }
+    }
+    return HDA_OK;
+}
+
 typedef struct normal_eq {
     double H[36];
     double b[6];
@@ -272,59 +440,54 @@ typedef struct normal_eq {
     uint32_t inliers;
 } normal_eq_t;
 
-/* Accumulate the normal equations of the frame at pose on level l. */
-static void accumulate(const hda_ctx_t *ctx, const hda_frame_t *fr, const hda_pose_t *pose, uint32_t l,
-                       double scale, double huber, normal_eq_t *ne)
+/* Accumulate the normal equations of the frame's level-l samples at pose. */
+static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
+                       const hda_frame_t *fr, const hda_pose_t *pose, uint32_t l, double scale, double huber,
+                       normal_eq_t *ne)
 {
-    const hda_sensor_t *s = &ctx->sensor;
+    const hda_sensor_t *s = env->sensor;
     const hda_mat3_t R = hda_q_to_m3(pose->q);
-    const uint32_t stride = ctx->cfg.reg.pixel_stride * (1u << l);
-    const uint32_t off = stride / 2u;
-    uint32_t u, v;
+    const uint32_t n = work->npix[l];
+    const uint32_t *pix = work->pix[l];
+    uint32_t q;
     int a, b;
     memset(ne, 0, sizeof *ne);
-    for (v = off; v < s->cfg.rows; v += stride) {
-        for (u = off; u < s->cfg.cols; u += stride) {
-            const uint32_t k = v * s->cfg.cols + u;
-            const double r = (double)fr->range[k];
-            hda_vec3_t d, ap, n, an;
-            double px, py, pz, z, grad[2], e, w, J[6];
-            if (fr->flags != NULL && (fr->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
-                continue;
-            }
-            if (!isfinite(r) || !(r > 0.0) || r < s->cfg.range_min || r > s->cfg.range_max) {
-                continue;
-            }
-            d = hda_m3_apply(&R, hda_sensor_ray(s, u, v));
-            ap = hda_v3_scale(d, r);
-            px = pose->t.x + ap.x;
-            py = pose->t.y + ap.y;
-            pz = pose->t.z + ap.z;
-            if (!sample_level(ctx, l, px, py, &z, grad)) {
-                continue;
-            }
-            e = pz - z;
-            n = hda_v3(-grad[0], -grad[1], 1.0);
-            an = hda_v3_cross(ap, n);
-            J[0] = an.x / scale;
-            J[1] = an.y / scale;
-            J[2] = an.z / scale;
-            J[3] = n.x;
-            J[4] = n.y;
-            J[5] = n.z;
-            w = (fabs(e) <= huber) ? 1.0 : huber / fabs(e);
-            if (fabs(e) <= huber) {
-                ne->inliers++;
-            }
-            for (a = 0; a < 6; a++) {
-                for (b = 0; b <= a; b++) {
-                    ne->H[a * 6 + b] += w * J[a] * J[b];
-                }
-                ne->b[a] += w * J[a] * e;
-            }
-            ne->rss += w * e * e;
-            ne->n++;
+    for (q = 0u; q < n; q++) {
+        const uint32_t k = pix[q];
+        const hda_vec3_t ap = ray_point(&R, s->ray[k], (double)fr->range[k]);
+        hda_vec3_t nrm, an;
+        double z, grad[2], e, w, J[6];
+        if (!sample_level(reg, work, env->map.grid, l, pose->t.x + ap.x, pose->t.y + ap.y, &z, grad)) {
+            continue;
         }
+        e = pose->t.z + ap.z - z;
+        nrm.x = -grad[0];
+        nrm.y = -grad[1];
+        nrm.z = 1.0;
+        an.x = ap.y * nrm.z - ap.z * nrm.y;
+        an.y = ap.z * nrm.x - ap.x * nrm.z;
+        an.z = ap.x * nrm.y - ap.y * nrm.x;
+        J[0] = an.x / scale;
+        J[1] = an.y / scale;
+        J[2] = an.z / scale;
+        J[3] = nrm.x;
+        J[4] = nrm.y;
+        J[5] = nrm.z;
+        if (fabs(e) <= huber) {
+            w = 1.0;
+            ne->inliers++;
+        } else {
+            w = huber / fabs(e);
+        }
+        for (a = 0; a < 6; a++) {
+            const double wj = w * J[a];
+            for (b = 0; b <= a; b++) {
+                ne->H[a * 6 + b] += wj * J[b];
+            }
+            ne->b[a] += wj * e;
+        }
+        ne->rss += w * e * e;
+        ne->n++;
     }
     for (a = 0; a < 6; a++) {
         for (b = a + 1; b < 6; b++) {
@@ -335,9 +498,9 @@ static void accumulate(const hda_ctx_t *ctx, const hda_frame_t *fr, const hda_po
 
 /* Number of eigen-directions of H below ratio times its largest eigenvalue
  * (directions the terrain does not constrain). */
-static int count_degenerate(const normal_eq_t *ne, double ratio, uint32_t *n_degenerate, double evals[6],
-                            double evecs[36])
+static int count_degenerate(const normal_eq_t *ne, double ratio, uint32_t *n_degenerate)
 {
+    double evals[6], evecs[36];
     int st = hda_eig6_sym(ne->H, evals, evecs);
     uint32_t nd = 0u;
     int k;
@@ -352,6 +515,133 @@ static int count_degenerate(const normal_eq_t *ne, double ratio, uint32_t *n_deg
     *n_degenerate = nd;
     return HDA_OK;
 }
+
+/* ------------------------------------------------------------------ prediction */
+
+/*
+ * Covariance of the prediction: the last registration's covariance plus the
+ * navigation random walk since it, rotation rows and columns times scale
+ * (scale 1: rad, m), and diag_floor added to the diagonal.
+ */
+static void prediction_cov(const hda_reg_t *reg, const hda_reg_cfg_t *c, double t_s, double scale,
+                           double diag_floor, double P[36])
+{
+    double dt = t_s - reg->last_time_s;
+    int a, b;
+    if (!(dt >= 0.0)) {
+        dt = 0.0;
+    }
+    if (dt > HDA_REG_MAX_GAP_S) {
+        dt = HDA_REG_MAX_GAP_S;
+    }
+    for (a = 0; a < 6; a++) {
+        const double sa = (a < 3) ? scale : 1.0;
+        for (b = 0; b < 6; b++) {
+            const double sb = (b < 3) ? scale : 1.0;
+            P[a * 6 + b] = reg->last_cov[a * 6 + b] * sa * sb;
+        }
+        P[a * 6 + a] += ((a < 3) ? c->pred_rw_rad * c->pred_rw_rad * scale * scale : c->pred_rw_m * c->pred_rw_m) * dt
+                        + diag_floor;
+    }
+}
+
+/*
+ * Information of the prediction in scaled units (rotation times the mean range L), times the
+ * residual variance s^2: s^2 P_s^-1 with P = P_last + Q dt, Q = diag(rw_rad^2 x 3, rw_m^2 x 3),
+ * P_last the covariance of the last registered frame's correction (0 for the anchor, which
+ * defines the map frame) and dt the time since it: the navigation prior's error is a bias
+ * (common to all frames, taken out by the anchor) plus a random walk, so the prediction
+ * prior + last correction is as good as the last registration plus the walk since then.
+ */
+static int prediction_info(const hda_reg_t *reg, const hda_reg_cfg_t *c, double t_s, double scale, double pinfo[36])
+{
+    const double s2 = c->noise_sigma_m * c->noise_sigma_m;
+    double P[36];
+    int a;
+    prediction_cov(reg, c, t_s, scale, HDA_REG_PRED_VAR_FLOOR, P);
+    if (spd_inverse6(P, pinfo) != HDA_OK) {
+        return HDA_ERR_SINGULAR;
+    }
+    for (a = 0; a < 36; a++) {
+        pinfo[a] *= s2;
+    }
+    return HDA_OK;
+}
+
+/* The anchor frame defines the map frame: zero correction, zero covariance. */
+static void set_anchor(hda_reg_t *reg, double t_s)
+{
+    reg->last_dw = hda_v3(0.0, 0.0, 0.0);
+    reg->last_dt = hda_v3(0.0, 0.0, 0.0);
+    memset(reg->last_cov, 0, sizeof reg->last_cov);
+    reg->last_time_s = t_s;
+    reg->have_last = 1u;
+}
+
+/*
+ * Too little map to register against (docs/algorithms.md, Registration, "Too little map").
+ * The frame's level-1 lattice samples (every 2 pixel_stride-th pixel with a valid range) are
+ * put on the grid at the predicted pose and counted: on the grid (n_grid), on a cell with any
+ * hit (n_map), on a live cell (>= min_hits hits, what the template is made of; n_live). There is
+ * too little map when
+ *   1. the frame is over the map (n_map >= HDA_REG_MIN_SAMPLES) but the map there is not yet
+ *      mature: n_live < HDA_REG_MIN_SAMPLES, or n_live < n_map / HDA_REG_MATURE_DIV; or
+ *   2. the frame sees next to none of the map (n_map < HDA_REG_MIN_SAMPLES) and the whole live
+ *      map (live_cells cells in the template's pass) covers less ground than
+ *      n_grid / HDA_REG_MATURE_DIV samples (an empty or all but empty anchor: there is no map
+ *      yet that the frame could be off).
+ * A frame that sees next to none of an established map is off the map (its prior is off, or it
+ * looks elsewhere): that is not "too little map"; it goes to Gauss-Newton, which fails, and is
+ * kept out of the map. With min_hits = 1 every cell on the map is live (n_live = n_map): case 1
+ * cannot arise; case 2 cannot either while the live map covers at least 1/HDA_REG_MATURE_DIV of
+ * the ground of all the FPA's samples, and then nothing is counted (the default scenarios).
+ */
+static int too_little_map(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
+                          const hda_frame_t *fr, const hda_pose_t *pose, double scale)
+{
+    const hda_sensor_t *s = env->sensor;
+    const hda_grid_t *g = env->map.grid;
+    const hda_mat3_t R = hda_q_to_m3(pose->q);
+    const uint32_t stride = 2u * env->cfg->pixel_stride, off = stride / 2u, min_hits = env->cfg->min_hits;
+    const double spacing = (double)stride * scale / s->cfg.f; /* ground distance between samples at nadir, m */
+    const double sample_area = spacing * spacing;
+    const double live_area = (double)reg->live_cells * g->cell * g->cell;
+    const uint32_t nu = (off < s->cfg.cols) ? (s->cfg.cols - off - 1u) / stride + 1u : 0u;
+    const uint32_t nv = (off < s->cfg.rows) ? (s->cfg.rows - off - 1u) / stride + 1u : 0u;
+    uint32_t n_grid = 0u, n_map = 0u, n_live = 0u, u, v;
+    if (min_hits <= 1u && (double)HDA_REG_MATURE_DIV * live_area >= (double)nu * (double)nv * sample_area) {
+        return 0;
+    }
+    for (v = off; v < s->cfg.rows; v += stride) {
+        for (u = off; u < s->cfg.cols; u += stride) {
+            const uint32_t k = v * s->cfg.cols + u;
+            hda_vec3_t ap;
+            uint32_t i, j;
+            size_t c;
+            if (!work->valid[k]) {
+                continue;
+            }
+            ap = ray_point(&R, s->ray[k], (double)fr->range[k]);
+            if (!hda_grid_cell_of(g, pose->t.x + ap.x, pose->t.y + ap.y, &i, &j)) {
+                continue;
+            }
+            n_grid++;
+            c = (size_t)i * g->cols + j;
+            if (env->map.hits[c] >= 1u && env->map.w[c] > 0.0f) {
+                n_map++;
+                if (env->map.hits[c] >= min_hits) {
+                    n_live++;
+                }
+            }
+        }
+    }
+    if (n_map >= HDA_REG_MIN_SAMPLES) {
+        return n_live < HDA_REG_MIN_SAMPLES || HDA_REG_MATURE_DIV * n_live < n_map;
+    }
+    return (double)HDA_REG_MATURE_DIV * live_area < (double)n_grid * sample_area;
+}
+
+/* ------------------------------------------------------------------ Gauss-Newton */
 
 /*
  * Regularised Gauss-Newton step (scaled unknowns, rotation times the mean
@@ -373,172 +663,131 @@ static int solve_step(const normal_eq_t *ne, const double pinfo[36], const doubl
         }
         rhs[a] = -(ne->b[a] + pd);
     }
-    return hda_solve6_spd(A, rhs, delta, 1.0e-14, NULL);
+    return hda_solve6_spd(A, rhs, delta, HDA_REG_RCOND_MIN, NULL);
 }
 
-/*
- * Covariance of the prediction: the last registration's covariance plus the
- * navigation random walk since it, rotation rows and columns times scale
- * (scale 1: rad, m), and diag_floor added to the diagonal.
- */
-static void prediction_cov(const hda_ctx_t *ctx, double t_s, double scale, double diag_floor, double P[36])
+/* Coarse to fine from cur. Returns 1 when the finest level converged, 0 when it did not, -1 on
+ * failure (too few samples at the finest level, singular system). */
+static int gauss_newton(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
+                        const hda_frame_t *frame, const double pinfo[36], double scale, hda_pose_t *cur,
+                        uint32_t *iterations)
 {
-    const hda_reg_cfg_t *c = &ctx->cfg.reg;
-    double dt = t_s - ctx->reg.last_time_s;
-    int a, b;
-    if (!(dt >= 0.0)) {
-        dt = 0.0;
+    const hda_reg_cfg_t *c = env->cfg;
+    const uint32_t levels = reg->geom[reg->front].levels;
+    normal_eq_t ne;
+    double dev[6], delta[6];
+    uint32_t l, it, total = 0u;
+    int converged = 0, a;
+    memset(dev, 0, sizeof dev);
+    for (l = levels; l-- > 0u;) {
+        const double huber = c->huber_k_m * (double)(1u << l);
+        converged = 0;
+        for (it = 0u; it < c->max_iter; it++) {
+            hda_vec3_t dw, dv;
+            accumulate(reg, work, env, frame, cur, l, scale, huber, &ne);
+            total++;
+            if (ne.n < HDA_REG_MIN_SAMPLES) {
+                if (l == 0u) {
+                    *iterations = total;
+                    return -1;
+                }
+                break;
+            }
+            if (solve_step(&ne, pinfo, dev, delta) != HDA_OK) {
+                *iterations = total;
+                return -1;
+            }
+            for (a = 0; a < 6; a++) {
+                dev[a] += delta[a];
+            }
+            dw = hda_v3(delta[0] / scale, delta[1] / scale, delta[2] / scale);
+            dv = hda_v3(delta[3], delta[4], delta[5]);
+            *cur = hda_pose_apply_twist(cur, dw, dv);
+            if (hda_v3_norm(dw) < c->tol_rot_rad && hda_v3_norm(dv) < c->tol_trans_m) {
+                converged = 1;
+                break;
+            }
+        }
     }
-    if (dt > 1.0e4) {
-        dt = 1.0e4;
+    *iterations = total;
+    return converged;
+}
+
+/* ------------------------------------------------------------------ covariance */
+
+/*
+ * Statistics at the final pose (finest level) and the covariance
+ * sigma^2 (H + sigma^2 P_s)^-1 in scaled units, P_s the prediction information per unit
+ * residual variance, then unscaled (rotation rows and columns / scale). HDA_OK or an error when
+ * the final pose has too few samples or a singular system.
+ */
+static int covariance(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
+                      const hda_frame_t *frame, const hda_pose_t *cur, const double pinfo[36], double scale,
+                      hda_frame_result_t *res)
+{
+    const hda_reg_cfg_t *c = env->cfg;
+    const double s2n = c->noise_sigma_m * c->noise_sigma_m;
+    normal_eq_t ne;
+    double A[36], Ainv[36], dof, sigma2;
+    uint32_t nd = 0u;
+    int a, b;
+    accumulate(reg, work, env, frame, cur, 0u, scale, c->huber_k_m, &ne);
+    if (ne.n < HDA_REG_MIN_SAMPLES || count_degenerate(&ne, c->degeneracy_ratio, &nd) != HDA_OK) {
+        return HDA_ERR_SINGULAR;
+    }
+    dof = (double)ne.n > 6.0 ? (double)ne.n - 6.0 : 1.0;
+    sigma2 = ne.rss / dof;
+    if (!(sigma2 > s2n)) {
+        sigma2 = s2n; /* never claim better than the sensor noise */
+    }
+    for (a = 0; a < 36; a++) {
+        A[a] = ne.H[a] + pinfo[a] * sigma2 / s2n;
+    }
+    if (spd_inverse6(A, Ainv) != HDA_OK) {
+        return HDA_ERR_SINGULAR;
     }
     for (a = 0; a < 6; a++) {
-        const double sa = (a < 3) ? scale : 1.0;
         for (b = 0; b < 6; b++) {
-            const double sb = (b < 3) ? scale : 1.0;
-            P[a * 6 + b] = ctx->reg.last_cov[a * 6 + b] * sa * sb;
-        }
-        P[a * 6 + a] += ((a < 3) ? c->pred_rw_rad * c->pred_rw_rad * scale * scale : c->pred_rw_m * c->pred_rw_m) * dt
-                        + diag_floor;
-    }
-}
-
-/*
- * Information of the prediction in scaled units (rotation times the mean
- * range L), times the residual variance s^2: s^2 P_s^-1 with
- *     P = P_last + Q dt,  Q = diag(rw_rad^2 x 3, rw_m^2 x 3),
- * P_last the covariance of the last registered frame's correction (0 for
- * the anchor, which defines the map frame) and dt the time since it: the
- * navigation prior's error is a bias (common to all frames, taken out by
- * the anchor) plus a random walk, so the prediction prior + last correction
- * is as good as the last registration plus the walk since then.
- */
-static int prediction_info(const hda_ctx_t *ctx, double t_s, double scale, double pinfo[36])
-{
-    const double s2 = ctx->cfg.reg.noise_sigma_m * ctx->cfg.reg.noise_sigma_m;
-    double P[36], col[6], x[6];
-    int a, b;
-    prediction_cov(ctx, t_s, scale, 1.0e-8, P); /* floor (0.1 mm) that keeps P invertible */
-    for (b = 0; b < 6; b++) {
-        for (a = 0; a < 6; a++) {
-            col[a] = (a == b) ? s2 : 0.0;
-        }
-        if (hda_solve6_spd(P, col, x, 1.0e-14, NULL) != HDA_OK) {
-            return HDA_ERR_SINGULAR;
-        }
-        for (a = 0; a < 6; a++) {
-            pinfo[a * 6 + b] = x[a];
+            double v = sigma2 * Ainv[a * 6 + b];
+            if (a < 3) {
+                v /= scale;
+            }
+            if (b < 3) {
+                v /= scale;
+            }
+            res->cov[a * 6 + b] = v;
         }
     }
-    for (a = 0; a < 6; a++) { /* exact symmetry for the Cholesky solve */
-        for (b = a + 1; b < 6; b++) {
-            const double m = 0.5 * (pinfo[a * 6 + b] + pinfo[b * 6 + a]);
-            pinfo[a * 6 + b] = m;
-            pinfo[b * 6 + a] = m;
-        }
-    }
+    res->residual_rms_m = sqrt(ne.rss / (double)ne.n);
+    res->inlier_frac = (double)ne.inliers / (double)ne.n;
+    res->degenerate_dirs = nd;
     return HDA_OK;
 }
 
-/* The anchor frame defines the map frame: zero correction, zero covariance. */
-static void set_anchor(hda_reg_t *reg, double t_s)
+/* ------------------------------------------------------------------ the frame */
+
+static void report_not_converged(const hda_frame_t *frame, hda_pose_t *pose, hda_frame_result_t *res)
 {
-    reg->last_dw = hda_v3(0.0, 0.0, 0.0);
-    reg->last_dt = hda_v3(0.0, 0.0, 0.0);
-    memset(reg->last_cov, 0, sizeof reg->last_cov);
-    reg->last_time_s = t_s;
-    reg->have_last = 1u;
+    res->reg_status = HDA_REG_NOT_CONVERGED;
+    res->pose = frame->prior;
+    *pose = frame->prior;
 }
 
-/*
- * Too little map to register against (docs/algorithms.md, Registration, "Too little map").
- * The frame's finest-level samples (every pixel_stride-th pixel with a valid range, as
- * Gauss-Newton takes them) are put on the grid at the predicted pose and counted: on the grid
- * (n_grid), on a cell with any hit (n_map), on a live cell (>= min_hits hits, what the template
- * is made of; n_live). There is too little map when
- *   1. the frame is over the map (n_map >= HDA_REG_MIN_SAMPLES) but the map there is not yet
- *      mature: n_live < HDA_REG_MIN_SAMPLES, or n_live < n_map / HDA_REG_MATURE_DIV; or
- *   2. the frame sees next to none of the map (n_map < HDA_REG_MIN_SAMPLES) and the whole live
- *      map (live_cells cells when the template was built) covers less ground than
- *      n_grid / HDA_REG_MATURE_DIV samples (an empty or all but empty anchor: there is no map
- *      yet that the frame could be off).
- * A frame that sees next to none of an established map is off the map (its prior is off, or it
- * looks elsewhere): that is not "too little map"; it goes to Gauss-Newton, which fails, and is
- * kept out of the map. With min_hits = 1 every cell on the map is live (n_live = n_map): case 1
- * cannot arise; case 2 cannot either while the live map covers at least 1/HDA_REG_MATURE_DIV of
- * the ground of all the FPA's samples, and then nothing is counted (the default scenarios).
- */
-static int too_little_map(const hda_ctx_t *ctx, const hda_frame_t *fr, const hda_pose_t *pose, double scale)
+int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, const hda_frame_t *frame,
+                     hda_pose_t *pose, hda_frame_result_t *res)
 {
-    const hda_sensor_t *s = &ctx->sensor;
-    const hda_grid_t *g = &ctx->cfg.grid;
-    const hda_mat3_t R = hda_q_to_m3(pose->q);
-    const uint32_t stride = ctx->cfg.reg.pixel_stride, off = stride / 2u, min_hits = ctx->cfg.reg.min_hits;
-    const double spacing = (double)stride * scale / s->cfg.f; /* ground distance between samples at nadir, m */
-    const double sample_area = spacing * spacing;
-    const double live_area = (double)ctx->reg.live_cells * g->cell * g->cell;
-    const uint32_t nu = (off < s->cfg.cols) ? (s->cfg.cols - off - 1u) / stride + 1u : 0u;
-    const uint32_t nv = (off < s->cfg.rows) ? (s->cfg.rows - off - 1u) / stride + 1u : 0u;
-    uint32_t n_grid = 0u, n_map = 0u, n_live = 0u, u, v;
-    if (min_hits <= 1u && (double)HDA_REG_MATURE_DIV * live_area >= (double)nu * (double)nv * sample_area) {
-        return 0;
-    }
-    for (v = off; v < s->cfg.rows; v += stride) {
-        for (u = off; u < s->cfg.cols; u += stride) {
-            const uint32_t k = v * s->cfg.cols + u;
-            const double r = (double)fr->range[k];
-            hda_vec3_t ap;
-            uint32_t i, j;
-            size_t c;
-            if (fr->flags != NULL && (fr->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
-                continue;
-            }
-            if (!isfinite(r) || !(r > 0.0) || r < s->cfg.range_min || r > s->cfg.range_max) {
-                continue;
-            }
-            ap = hda_v3_scale(hda_m3_apply(&R, hda_sensor_ray(s, u, v)), r);
-            if (!hda_grid_cell_of(g, pose->t.x + ap.x, pose->t.y + ap.y, &i, &j)) {
-                continue;
-            }
-            n_grid++;
-            c = (size_t)i * g->cols + j;
-            if (ctx->sr.hits[c] >= 1u && ctx->sr.w[c] > 0.0f) {
-                n_map++;
-                if (ctx->sr.hits[c] >= min_hits) {
-                    n_live++;
-                }
-            }
-        }
-    }
-    if (n_map >= HDA_REG_MIN_SAMPLES) {
-        return n_live < HDA_REG_MIN_SAMPLES || HDA_REG_MATURE_DIV * n_live < n_map;
-    }
-    return (double)HDA_REG_MATURE_DIV * live_area < (double)n_grid * sample_area;
-}
-
-static double mean_range(const hda_frame_t *fr, const hda_sensor_t *s)
-{
-    double sum = 0.0;
-    uint32_t n = 0u, k, npx = s->cfg.rows * s->cfg.cols;
-    for (k = 0u; k < npx; k += 7u) {
-        double r = (double)fr->range[k];
-        if (isfinite(r) && r >= s->cfg.range_min && r <= s->cfg.range_max && r > 0.0) {
-            sum += r;
-            n++;
-        }
-    }
-    return (n > 0u) ? sum / (double)n : 1.0;
-}
-
-int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose, hda_frame_result_t *res)
-{
-    const hda_reg_cfg_t *c = &ctx->cfg.reg;
+    const hda_reg_cfg_t *c;
     hda_pose_t cur;
-    normal_eq_t ne;
-    double evals[6], evecs[36], delta[6], scale, pinfo[36], dev[6];
-    uint32_t levels = c->levels, l, it, nd = 0u, total_it = 0u;
-    int converged = 0, failed = 0, a, b;
+    double scale, pinfo[36];
+    uint32_t iterations = 0u;
+    int gn;
 
+    if (reg == NULL || work == NULL || env == NULL || env->cfg == NULL || env->sensor == NULL ||
+        env->map.grid == NULL || env->map.w == NULL || env->map.wz == NULL || env->map.hits == NULL ||
+        frame == NULL || frame->range == NULL || pose == NULL || res == NULL) {
+        return HDA_ERR_NULL;
+    }
+    c = env->cfg;
     *pose = frame->prior;
     res->pose = frame->prior;
     res->reg_status = HDA_REG_PRIOR_USED;
@@ -546,139 +795,69 @@ int hda_reg_register(hda_ctx_t *ctx, const hda_frame_t *frame, hda_pose_t *pose,
     if (!c->enable) {
         return HDA_OK;
     }
-    if (ctx->frames < c->anchor_frames) {
-        set_anchor(&ctx->reg, frame->time_s);
+    scale = mean_range(frame, env->sensor);
+    reg->footprint_m = scale / env->sensor->cfg.f;
+    if (env->frames < c->anchor_frames) {
+        set_anchor(reg, frame->time_s);
         return HDA_OK;
     }
-    if (!ctx->reg.have_last) {
+    if (!reg->have_last) {
         /* registration switched on over a map built on priors: the last frame is the anchor */
-        set_anchor(&ctx->reg, ctx->last_time_s);
+        set_anchor(reg, env->last_time_s);
     }
-    /* the coarsest level must keep at least 8 x 8 cells */
-    while (levels > 1u && ((ctx->cfg.grid.rows >> (levels - 1u)) < 8u || (ctx->cfg.grid.cols >> (levels - 1u)) < 8u)) {
-        levels--;
+    if (!reg->ready) {
+        /* the first template of the map: complete it now (bounded by one refresh cycle) */
+        (void)hda_reg_refresh(reg, work, env);
+        if (!reg->ready) {
+            (void)refresh(reg, work, env, UINT32_MAX);
+        }
     }
-    scale = mean_range(frame, &ctx->sensor);
-    if (!ctx->reg.pyr_valid || ctx->frames < HDA_REG_YOUNG_FRAMES ||
-        ctx->frames - ctx->reg.pyr_frame >= HDA_REG_PYR_INTERVAL) {
-        build_pyramid(ctx, levels, scale / ctx->sensor.cfg.f);
-    }
-    cur = hda_pose_apply_twist(&frame->prior, ctx->reg.last_dw, ctx->reg.last_dt);
-    if (too_little_map(ctx, frame, &cur, scale)) {
+
+    /* prediction */
+    cur = hda_pose_apply_twist(&frame->prior, reg->last_dw, reg->last_dt);
+    select_samples(work, env->sensor, c, frame, reg->geom[reg->front].levels);
+    if (!reg->ready || too_little_map(reg, work, env, frame, &cur, scale)) {
         /* Too little map to register against: like the anchor, the frame is back-projected
          * unregistered, on the prediction (the prior when nothing has been registered yet), so
          * that the map grows; without it such a map never would (every later frame would fail
-         * too). The prediction itself is left as it is: this frame adds nothing to it. */
+         * too). The prediction itself is left as it is: this frame adds nothing to it. The
+         * template refresh in progress takes this frame in from the rows it has not read yet. */
         res->pose = cur;
         *pose = cur;
         res->correction_m = hda_v3_norm(hda_v3_sub(cur.t, frame->prior.t));
         res->correction_rad = hda_q_angle_between(frame->prior.q, cur.q);
-        prediction_cov(ctx, frame->time_s, 1.0, 0.0, res->cov);
-        ctx->reg.pyr_valid = 0u; /* the map changes under the next frame: rebuild its template */
+        prediction_cov(reg, c, frame->time_s, 1.0, 0.0, res->cov);
         return HDA_OK;
     }
-    if (prediction_info(ctx, frame->time_s, scale, pinfo) != HDA_OK) {
-        failed = 1;
-    }
-    memset(dev, 0, sizeof dev);
-    memset(&ne, 0, sizeof ne);
-    for (l = levels; !failed && l-- > 0u;) {
-        const double huber = c->huber_k_m * (double)(1u << l);
-        converged = 0;
-        for (it = 0u; it < c->max_iter; it++) {
-            hda_vec3_t dw, dv;
-            accumulate(ctx, frame, &cur, l, scale, huber, &ne);
-            total_it++;
-            if (ne.n < HDA_REG_MIN_SAMPLES) {
-                failed = (l == 0u);
-                break;
-            }
-            if (solve_step(&ne, pinfo, dev, delta) != HDA_OK) {
-                failed = 1;
-                break;
-            }
-            for (a = 0; a < 6; a++) {
-                dev[a] += delta[a];
-            }
-            dw = hda_v3(delta[0] / scale, delta[1] / scale, delta[2] / scale);
-            dv = hda_v3(delta[3], delta[4], delta[5]);
-            cur = hda_pose_apply_twist(&cur, dw, dv);
-            if (hda_v3_norm(dw) < c->tol_rot_rad && hda_v3_norm(dv) < c->tol_trans_m) {
-                converged = 1;
-                break;
-            }
-        }
-        if (failed) {
-            break;
-        }
-    }
-    res->iterations = total_it;
-    if (!failed) {
-        /* statistics at the final pose, finest level */
-        accumulate(ctx, frame, &cur, 0u, scale, c->huber_k_m, &ne);
-        if (ne.n < HDA_REG_MIN_SAMPLES || count_degenerate(&ne, c->degeneracy_ratio, &nd, evals, evecs) != HDA_OK) {
-            failed = 1;
-        }
-    }
-    if (!failed) {
-        double dof = (double)ne.n > 6.0 ? (double)ne.n - 6.0 : 1.0;
-        double sigma2 = ne.rss / dof;
-        double A[36], col[6], x[6];
-        hda_vec3_t corr_t = hda_v3_sub(cur.t, frame->prior.t);
-        res->residual_rms_m = sqrt(ne.rss / (double)ne.n);
-        res->inlier_frac = (double)ne.inliers / (double)ne.n;
-        res->correction_m = hda_v3_norm(corr_t);
-        res->correction_rad = hda_q_angle_between(frame->prior.q, cur.q);
-        res->degenerate_dirs = nd;
-        /* covariance (scaled units) = sigma^2 (H + sigma^2 P_s)^-1, P_s the prediction
-         * information per unit residual variance; then unscale the rotation rows/cols */
-        if (!(sigma2 > c->noise_sigma_m * c->noise_sigma_m)) {
-            sigma2 = c->noise_sigma_m * c->noise_sigma_m; /* never claim better than the sensor noise */
-        }
-        for (a = 0; a < 36; a++) {
-            A[a] = ne.H[a];
-        }
-        for (a = 0; a < 36; a++) {
-            A[a] += pinfo[a] * sigma2 / (c->noise_sigma_m * c->noise_sigma_m);
-        }
-        for (b = 0; b < 6 && !failed; b++) {
-            for (a = 0; a < 6; a++) {
-                col[a] = (a == b) ? 1.0 : 0.0;
-            }
-            if (hda_solve6_spd(A, col, x, 1.0e-14, NULL) != HDA_OK) {
-                failed = 1;
-                break;
-            }
-            for (a = 0; a < 6; a++) {
-                double v = sigma2 * x[a];
-                if (a < 3) {
-                    v /= scale;
-                }
-                if (b < 3) {
-                    v /= scale;
-                }
-                res->cov[a * 6 + b] = v;
-            }
-        }
-        if (res->correction_m > c->max_correction_m || res->correction_rad > c->max_correction_rad ||
-            res->inlier_frac < c->min_inlier_frac || !converged) {
-            failed = 1;
-        }
-    }
-    if (failed) {
-        res->reg_status = HDA_REG_NOT_CONVERGED;
-        res->pose = frame->prior;
-        *pose = frame->prior;
+    if (prediction_info(reg, c, frame->time_s, scale, pinfo) != HDA_OK) {
+        report_not_converged(frame, pose, res);
         return HDA_OK;
     }
-    res->reg_status = (nd > 0u) ? HDA_REG_DEGENERATE : HDA_REG_CONVERGED;
+
+    /* Gauss-Newton */
+    gn = gauss_newton(reg, work, env, frame, pinfo, scale, &cur, &iterations);
+    res->iterations = iterations;
+
+    /* covariance and acceptance */
+    if (gn < 0 || covariance(reg, work, env, frame, &cur, pinfo, scale, res) != HDA_OK) {
+        report_not_converged(frame, pose, res);
+        return HDA_OK;
+    }
+    res->correction_m = hda_v3_norm(hda_v3_sub(cur.t, frame->prior.t));
+    res->correction_rad = hda_q_angle_between(frame->prior.q, cur.q);
+    if (res->correction_m > c->max_correction_m || res->correction_rad > c->max_correction_rad ||
+        res->inlier_frac < c->min_inlier_frac || gn == 0) {
+        report_not_converged(frame, pose, res);
+        return HDA_OK;
+    }
+    res->reg_status = (res->degenerate_dirs > 0u) ? HDA_REG_DEGENERATE : HDA_REG_CONVERGED;
     res->pose = cur;
     *pose = cur;
     /* remember the correction to predict the next frame */
-    ctx->reg.last_dt = hda_v3_sub(cur.t, frame->prior.t);
-    ctx->reg.last_dw = hda_q_to_rotvec(hda_q_mul(cur.q, hda_q_conj(frame->prior.q)));
-    memcpy(ctx->reg.last_cov, res->cov, sizeof ctx->reg.last_cov);
-    ctx->reg.last_time_s = frame->time_s;
-    ctx->reg.have_last = 1u;
+    reg->last_dt = hda_v3_sub(cur.t, frame->prior.t);
+    reg->last_dw = hda_q_to_rotvec(hda_q_mul(cur.q, hda_q_conj(frame->prior.q)));
+    memcpy(reg->last_cov, res->cov, sizeof reg->last_cov);
+    reg->last_time_s = frame->time_s;
+    reg->have_last = 1u;
     return HDA_OK;
 }
