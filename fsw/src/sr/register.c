@@ -263,18 +263,14 @@ static uint32_t refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_
     for (step = 0u; step < max_steps && done < budget; step++) {
         const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
         if (reg->stage == 0u) {
-            if (reg->cursor < geo->rows[0] * geo->block) {
-                done += block_row(reg, work, env, reg->cursor);
-                reg->cursor++;
-            } else {
+            done += block_row(reg, work, env, reg->cursor);
+            if (++reg->cursor >= geo->rows[0] * geo->block) {
                 reg->stage = 1u;
                 reg->cursor = 0u;
             }
         } else if (reg->stage == 1u) {
-            if (reg->cursor < geo->rows[0]) {
-                done += box_row(reg, work, reg->cursor);
-                reg->cursor++;
-            } else {
+            done += box_row(reg, work, reg->cursor);
+            if (++reg->cursor >= geo->rows[0]) {
                 reg->stage = 2u;
             }
         } else {
@@ -301,7 +297,7 @@ uint32_t hda_reg_refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env
         start_cycle(reg, env); /* first frame of the map */
         geo = &reg->geom[1u - reg->front];
     }
-    if (!reg->ready && reg->stage == 0u) {
+    if (!reg->ready && reg->stage == 0u && reg->cursor == 0u) {
         /* the first template: the whole block pass now (after the anchor frame, which is not
          * registered), the box and pyramid when the next frame registers */
         budget = geo->rows[0] * geo->block * geo->cols[0] * geo->block;
