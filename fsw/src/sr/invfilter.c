@@ -147,53 +147,157 @@ static void psf_separate(hda_sr_t *sr)
 }
 
 /*
- * out = (sum_k s_k u_k v_k^T) * in over the grid, cells outside contributing
- * 0: per term a vertical pass with u_k into tmp, then a horizontal pass with
- * v_k accumulated into out.
+ * Convolution: out = (sum_k s_k u_k v_k^T) * in over the grid, cells outside
+ * contributing 0. Row by row: per term a vertical pass with u_k into a row
+ * buffer padded with h zeros on each side, then a horizontal pass with
+ * s_k v_k accumulated into the output row. Each output is summed tap by tap
+ * in increasing offset, the vertical pass over the rows inside the grid, the
+ * horizontal one over every tap (a padding zero adds +-0), the terms in turn:
+ * per cell the operation order of the former scalar loops, so the same
+ * floats up to the sign of an exactly zero sum.
+ *
+ * The inner loops work on blocks of HDA_CONV_BLOCK adjacent cells held in as
+ * many independent accumulators: a loop body that gcc -O2 vectorises as one
+ * basic block (SLP: 8 SSE2 / NEON vectors of 4 floats, each lane doing the
+ * scalar loop's operations in its order; -ffp-contract=off keeps the
+ * multiply and the add apart). Other compilers or targets run it as scalar
+ * code with the same results.
  */
-static void convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *tmp, float *out)
+#define HDA_CONV_BLOCK 32
+#define HDA_REP32(M) \
+    M(0) M(1) M(2) M(3) M(4) M(5) M(6) M(7) M(8) M(9) M(10) M(11) M(12) M(13) M(14) M(15) \
+    M(16) M(17) M(18) M(19) M(20) M(21) M(22) M(23) M(24) M(25) M(26) M(27) M(28) M(29) M(30) M(31)
+
+#if (HDA_DEM_MAX_COLS + 2 * HDA_PSF_MAX_HALF) > HDA_DEM_MAX_CELLS
+#error "the convolution's row buffer (a scratch array) needs HDA_DEM_MAX_COLS + 2 HDA_PSF_MAX_HALF cells"
+#endif
+
+/* out[t] = (init ? init[t] : 0) + w[0] p[t] + w[1] p[stride + t] + ... + w[nt - 1] p[(nt - 1) stride + t],
+ * t < HDA_CONV_BLOCK, added left to right. init may be out. */
+static void taps_block(float *out, const float *init, const float *p, size_t stride, const float *w, int nt)
+{
+#define HDA_CONV_DECL(t) float a##t;
+#define HDA_CONV_INIT(t) a##t = init[t];
+#define HDA_CONV_ZERO(t) a##t = 0.0f;
+#define HDA_CONV_TAP(t) a##t += wd * q[t];
+#define HDA_CONV_STORE(t) out[t] = a##t;
+    int d;
+    HDA_REP32(HDA_CONV_DECL)
+    if (init != NULL) {
+        HDA_REP32(HDA_CONV_INIT)
+    } else {
+        HDA_REP32(HDA_CONV_ZERO)
+    }
+    for (d = 0; d < nt; d++) {
+        const float wd = w[d];
+        const float *q = p + (size_t)d * stride;
+        HDA_REP32(HDA_CONV_TAP)
+    }
+    HDA_REP32(HDA_CONV_STORE)
+#undef HDA_CONV_DECL
+#undef HDA_CONV_INIT
+#undef HDA_CONV_ZERO
+#undef HDA_CONV_TAP
+#undef HDA_CONV_STORE
+}
+
+/* taps_block over count cells: blocks, then the remainder cell by cell (same order). */
+static void taps_run(float *out, const float *init, const float *p, size_t stride, const float *w, int nt, int count)
+{
+    int j = 0, d;
+    for (; j + HDA_CONV_BLOCK <= count; j += HDA_CONV_BLOCK) {
+        taps_block(&out[j], (init != NULL) ? &init[j] : NULL, &p[j], stride, w, nt);
+    }
+    for (; j < count; j++) {
+        float a = (init != NULL) ? init[j] : 0.0f;
+        for (d = 0; d < nt; d++) {
+            a += w[d] * p[(size_t)d * stride + (size_t)j];
+        }
+        out[j] = a;
+    }
+}
+
+/* Offsets [lo, hi] within -h..h outside of which the factor f (indexed -h..h) is exactly 0. */
+static void factor_support(const float *f, int h, int *lo, int *hi)
+{
+    int a = -h, b = h;
+    while (a < b && f[a] == 0.0f) {
+        a++;
+    }
+    while (b > a && f[b] == 0.0f) {
+        b--;
+    }
+    *lo = a;
+    *hi = b;
+}
+
+void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *row)
 {
     const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols;
-    const size_t n = (size_t)g->rows * g->cols;
+    float wv[HDA_PSF_MAX_RANK][HDA_PSF_MAX_SIDE];
+    int ulo[HDA_PSF_MAX_RANK], uhi[HDA_PSF_MAX_RANK], vlo[HDA_PSF_MAX_RANK], vhi[HDA_PSF_MAX_RANK];
     uint32_t k;
-    int i, j, d;
-    size_t c;
-    for (c = 0; c < n; c++) {
-        out[c] = 0.0f;
-    }
+    int i, d;
     for (k = 0; k < sr->psf_rank; k++) {
-        const float *u = &sr->psf_u[k][h], *v = &sr->psf_v[k][h]; /* index -h..h */
-        const double s = (double)sr->psf_s[k];
-        for (i = 0; i < rows; i++) {
-            const int d0 = (i - h < 0) ? -i : -h;
-            const int d1 = (i + h > rows - 1) ? rows - 1 - i : h;
-            float *trow = &tmp[(size_t)i * (size_t)cols];
-            for (j = 0; j < cols; j++) {
-                trow[j] = 0.0f;
-            }
-            for (d = d0; d <= d1; d++) {
-                const float wu = u[d];
-                const float *irow = &in[(size_t)(i + d) * (size_t)cols];
-                for (j = 0; j < cols; j++) {
-                    trow[j] += wu * irow[j];
-                }
+        const float *v = &sr->psf_v[k][h];
+        for (d = -h; d <= h; d++) {
+            wv[k][d + h] = (float)((double)sr->psf_s[k] * (double)v[d]);
+        }
+        factor_support(&sr->psf_u[k][h], h, &ulo[k], &uhi[k]);
+        factor_support(&wv[k][h], h, &vlo[k], &vhi[k]);
+    }
+    for (d = 0; d < h; d++) {
+        row[d] = 0.0f;
+        row[h + cols + d] = 0.0f;
+    }
+    for (i = 0; i < rows; i++) {
+        float *orow = &out[(size_t)i * (size_t)cols];
+        if (sr->psf_rank == 0u) {
+            for (d = 0; d < cols; d++) {
+                orow[d] = 0.0f;
             }
         }
-        /* horizontal pass by tap, not by cell: contiguous float loops the
-         * compiler vectorises (the filter works on centimetre increments) */
-        for (i = 0; i < rows; i++) {
-            const float *trow = &tmp[(size_t)i * (size_t)cols];
-            float *orow = &out[(size_t)i * (size_t)cols];
-            for (d = -h; d <= h; d++) {
-                const float wv = (float)(s * (double)v[d]);
-                const int j0 = (d < 0) ? -d : 0;
-                const int j1 = (d > 0) ? cols - d : cols;
-                const float *src = &trow[d];
-                for (j = j0; j < j1; j++) {
-                    orow[j] += wv * src[j];
+        for (k = 0; k < sr->psf_rank; k++) {
+            const float *u = &sr->psf_u[k][h]; /* index -h..h */
+            const int d0 = (i + ulo[k] < 0) ? -i : ulo[k];
+            const int d1 = (i + uhi[k] > rows - 1) ? rows - 1 - i : uhi[k];
+            if (d1 < d0) {
+                for (d = 0; d < cols; d++) {
+                    row[h + d] = 0.0f;
                 }
+            } else {
+                taps_run(&row[h], NULL, &in[(size_t)(i + d0) * (size_t)cols], (size_t)cols, &u[d0], d1 - d0 + 1, cols);
+            }
+            taps_run(orow, (k > 0u) ? orow : NULL, &row[h + vlo[k]], 1u, &wv[k][h + vlo[k]], vhi[k] - vlo[k] + 1,
+                     cols);
+        }
+    }
+}
+
+/* e[k] += beta (r0[k] - he[k] inv[k]) (inv NULL: beta (r0[k] - he[k])), in blocks gcc -O2
+ * vectorises (the same operations per cell). */
+static void vc_update(float *restrict e, const float *restrict r0, const float *restrict he,
+                      const float *restrict inv, float beta, size_t n)
+{
+    size_t k = 0u, t;
+    if (inv == NULL) {
+        for (; k + 8u <= n; k += 8u) {
+            for (t = 0u; t < 8u; t++) {
+                e[k + t] += beta * (r0[k + t] - he[k + t]);
             }
         }
+        for (; k < n; k++) {
+            e[k] += beta * (r0[k] - he[k]);
+        }
+        return;
+    }
+    for (; k + 8u <= n; k += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            e[k + t] += beta * (r0[k + t] - he[k + t] * inv[k + t]);
+        }
+    }
+    for (; k < n; k++) {
+        e[k] += beta * (r0[k] - he[k] * inv[k]);
     }
 }
 
@@ -206,8 +310,10 @@ static int filter_cell(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, size_t k)
  * Increment form, for accuracy in float: with e_n = z_n - d,
  *     e_{n+1} = e_n + beta (r_0 - H e_n),  r_0 = d - H d,  e_0 = 0,
  * so the iterations work on centimetre-sized values, not on elevations.
+ * e_1 = beta r_0 needs no convolution (H e_0 = 0). Outside the mask r_0 and
+ * 1 / (H m) are 0, so e stays 0 there without a test.
  * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = r_0,
- * scratch[3] = the separable convolution's intermediate.
+ * scratch[3] = the convolution's row buffer.
  */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
 {
@@ -216,7 +322,7 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
     float *inv_den = sr->scratch[1];
     float *he = sr->scratch[2];
     float *r0 = sr->dem;
-    float *tmp = sr->scratch[3];
+    float *row = sr->scratch[3];
     const float beta = (float)cfg->filter_gain;
     size_t k;
     uint32_t it;
@@ -224,22 +330,20 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
     for (k = 0; k < n; k++) {
         e[k] = filter_cell(sr, cfg, k) ? 1.0f : 0.0f;
     }
-    convolve(sr, g, e, tmp, inv_den); /* H m */
+    hda_sr_convolve(sr, g, e, inv_den, row); /* H m */
     for (k = 0; k < n; k++) {
         e[k] = filter_cell(sr, cfg, k) ? sr->dem_raw[k] : 0.0f;
     }
-    convolve(sr, g, e, tmp, he); /* H (m d) */
+    hda_sr_convolve(sr, g, e, he, row); /* H (m d) */
     for (k = 0; k < n; k++) {
         int ok = filter_cell(sr, cfg, k) && inv_den[k] > 0.0f;
         inv_den[k] = ok ? 1.0f / inv_den[k] : 0.0f;
         r0[k] = ok ? sr->dem_raw[k] - he[k] * inv_den[k] : 0.0f;
-        e[k] = 0.0f;
+        e[k] = (cfg->filter_iters > 0u) ? beta * r0[k] : 0.0f;
     }
-    for (it = 0u; it < cfg->filter_iters; it++) {
-        convolve(sr, g, e, tmp, he); /* e is 0 outside the mask */
-        for (k = 0; k < n; k++) {
-            e[k] = (inv_den[k] > 0.0f) ? e[k] + beta * (r0[k] - he[k] * inv_den[k]) : 0.0f;
-        }
+    for (it = 1u; it < cfg->filter_iters; it++) {
+        hda_sr_convolve(sr, g, e, he, row);
+        vc_update(e, r0, he, inv_den, beta, n);
     }
     for (k = 0; k < n; k++) {
         sr->dem[k] = (inv_den[k] > 0.0f) ? sr->dem_raw[k] + e[k] : sr->dem_raw[k];
@@ -271,7 +375,7 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
     const int c = (int)side / 2;
     const size_t n = (size_t)side * side;
     const float beta = (float)cfg->filter_gain;
-    float *d = sr->scratch[0], *z = sr->scratch[1], *hz = sr->scratch[2], *tmp = sr->scratch[3];
+    float *d = sr->scratch[0], *z = sr->scratch[1], *hz = sr->scratch[2], *row = sr->scratch[3];
     hda_grid_t pg;
     uint32_t it;
     size_t k;
@@ -291,15 +395,13 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
         }
     }
     hz[(size_t)c * side + (size_t)c] = 1.0f; /* a cap narrower than a cell is that cell */
-    convolve(sr, &pg, hz, tmp, d); /* d = H t */
+    hda_sr_convolve(sr, &pg, hz, d, row); /* d = H t */
     for (k = 0; k < n; k++) {
         z[k] = d[k];
     }
     for (it = 0u; it < iters; it++) {
-        convolve(sr, &pg, z, tmp, hz);
-        for (k = 0; k < n; k++) {
-            z[k] += beta * (d[k] - hz[k]);
-        }
+        hda_sr_convolve(sr, &pg, z, hz, row);
+        vc_update(z, d, hz, NULL, beta, n);
     }
     gain = (double)z[(size_t)c * side + (size_t)c];
     return (gain > 1.0) ? 1.0 : ((gain < 1.0e-3) ? 1.0e-3 : gain);

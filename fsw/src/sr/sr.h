@@ -28,6 +28,12 @@ float hda_sr_cell_mean(const hda_sr_t *sr, uint32_t k);
 /** DEM from the accumulators, PSF normalisation and inverse filter. */
 int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
 
+/**
+ * out = PSF * in over the cells of g (separable form psf_s, psf_u, psf_v of sr; cells outside g
+ * count 0). row: HDA_DEM_MAX_COLS + 2 psf_half floats of work space; in, out and row distinct.
+ */
+void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *row);
+
 /** Van Cittert inverse filter of dem_raw into dem with the estimated PSF. */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
 
