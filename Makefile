@@ -155,11 +155,44 @@ cross-arm:
 	@arm-none-eabi-size -t build/arm-none-eabi/libhda.a | tail -1
 
 # ---------------------------------------------------------------- benches
-bench: benches
-	@for b in $(BENCH_BINS); do $$b || exit 1; done
+# The replay benches (bench/bench_replay.c) push RECORDED frames of the default scenarios through the
+# library: the full 30 Hz lunar stream (seed 1, --stride 1, 546 frames) and the default gantry run
+# (seed 1). Scenarios and recordings are made here when missing and cached in out/bench/ (a
+# recording is made again when the library changes: its config bytes come from hda_config_default;
+# delete out/bench/*.npz after a simulator change). BENCH_FRAMES=N replays only the first N frames.
+BENCH_DIR := out/bench
+BENCH_LUNAR := $(BENCH_DIR)/lunar-seed1-s1
+BENCH_GANTRY := $(BENCH_DIR)/gantry-seed1
+BENCH_REPLAY := $(B)/bench/bench_replay
+BENCH_OTHER := $(filter-out $(BENCH_REPLAY),$(BENCH_BINS))
+BENCH_FRAMES ?=
+BENCH_RECS := $(BENCH_LUNAR).hdarec $(BENCH_GANTRY).hdarec
 
-bench-instr: benches
-	@scripts/bench-instr.sh $(BENCH_BINS)
+$(BENCH_LUNAR).npz:
+	@mkdir -p $(dir $@)
+	$(PY) -m sil scenario --kind lunar --seed 1 --stride 1 --quiet --out $@
+$(BENCH_GANTRY).npz:
+	@mkdir -p $(dir $@)
+	$(PY) -m sil scenario --kind gantry --seed 1 --quiet --out $@
+$(BENCH_DIR)/%.hdarec: $(BENCH_DIR)/%.npz $(LIBSO) sil/record.py sil/run.py
+	HDA_LIB=$(abspath $(LIBSO)) $(PY) -m sil record --scenario $< --out $@
+
+# rebuilt once valgrind's header is installed (bench_replay --instr needs its client requests)
+$(BENCH_REPLAY): $(wildcard /usr/include/valgrind/callgrind.h)
+
+bench:
+	@scripts/setup.sh
+	@$(MAKE) --no-print-directory benches $(BENCH_RECS)
+	@for b in $(BENCH_OTHER); do $$b || exit 1; done
+	@$(BENCH_REPLAY) $(if $(BENCH_FRAMES),--frames $(BENCH_FRAMES)) --csv $(BENCH_LUNAR).ms.csv $(BENCH_LUNAR).hdarec
+	@$(BENCH_REPLAY) $(if $(BENCH_FRAMES),--frames $(BENCH_FRAMES)) --suffix _gantry --csv $(BENCH_GANTRY).ms.csv \
+	    $(BENCH_GANTRY).hdarec | grep '^bench push_frame_ms_max_gantry '
+
+bench-instr:
+	@scripts/setup.sh --bench
+	@$(MAKE) --no-print-directory benches $(BENCH_RECS)
+	@scripts/bench-instr.sh --replay $(BENCH_REPLAY) --lunar $(BENCH_LUNAR).hdarec --gantry $(BENCH_GANTRY).hdarec \
+	    --out $(BENCH_DIR) $(if $(BENCH_FRAMES),--frames $(BENCH_FRAMES)) $(filter %/bench_haa,$(BENCH_OTHER))
 
 # ---------------------------------------------------------------- demo
 demo: setup all

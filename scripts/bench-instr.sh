@@ -1,17 +1,71 @@
 #!/usr/bin/env bash
-# Instruction counts of the benchmarks under callgrind (deterministic, unlike
-# the timings of a shared machine). Each bench runs in its short mode (any
-# argument) and for each function of interest found in its profile prints
-#   bench <name>_instr <inclusive instructions per call> instr
-#   usage: bench-instr.sh BENCH_BIN...
-# Functions: run_step1 / run_step4 (bench_haa: one hda_haa_run at step 1 / 4),
-# hda_haa_run, hda_push_frame, hda_finish_dem.
+# Instruction counts under callgrind (deterministic, unlike the timings of a shared machine).
+#
+#   bench-instr.sh --replay BIN --lunar LUNAR.hdarec --gantry GANTRY.hdarec [--out DIR] [--frames N]
+#                  [BENCH_BIN...]
+#
+# 1. The replay of recorded frames (bench/bench_replay.c --instr, recordings of `python -m sil
+#    record`): callgrind collects only inside each library call and dumps each call on its own;
+#    bench/cg_calls.py reads the dumps and prints
+#      bench push_frame_instr_mean|p99|max <n> instr   (LUNAR: the 30 Hz lunar stream)
+#      bench push_frame_instr_max_gantry <n> instr     (GANTRY)
+#      bench finish_dem_instr <n> instr, bench run_haa_instr <n> instr   (LUNAR)
+#      bench ctx_bytes <n> B
+#    and writes DIR/<recording>.instr.csv (per frame: instructions of push_frame and of its stage
+#    functions) and DIR/<recording>.stages.txt (the costliest functions under each call).
+#    --frames N (make: BENCH_FRAMES=N): replay only the first N frames of each recording.
+# 2. Each other BENCH_BIN (bench_haa) in its short mode (any argument): for each function of
+#    interest in its profile, the inclusive instructions per call, `bench <name>_instr <n> instr`
+#    (run_step1 / run_step4: one hda_haa_run at step 1 / 4 on the synthetic DEM; hda_haa_run).
 set -euo pipefail
-command -v valgrind >/dev/null || { echo "bench-instr: valgrind not installed" >&2; exit 1; }
-FUNCS="run_step1:haa_run_step1 run_step4:haa_run_step4 hda_haa_run:haa_run hda_push_frame:push_frame hda_finish_dem:finish_dem"
+command -v valgrind >/dev/null || { echo "bench-instr: valgrind not installed (scripts/setup.sh --bench)" >&2; exit 1; }
+here=$(cd "$(dirname "$0")/.." && pwd)
+replay= lunar= gantry= outdir=out/bench frames=
+bins=()
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --replay) replay=$2; shift 2 ;;
+        --lunar) lunar=$2; shift 2 ;;
+        --gantry) gantry=$2; shift 2 ;;
+        --out) outdir=$2; shift 2 ;;
+        --frames) frames=$2; shift 2 ;;
+        *) bins+=("$1"); shift ;;
+    esac
+done
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for b in "$@"; do
+mkdir -p "$outdir"
+py=python3
+
+# one replay under callgrind: $1 recording, $2 suffix, $3 names to keep (comma-separated, empty = all)
+replay_instr() {
+    local rec=$1 suffix=$2 only=$3 name d t0 t1
+    name=$(basename "$rec" .hdarec)
+    d="$tmp/$name"
+    mkdir -p "$d"
+    t0=$(date +%s)
+    valgrind --tool=callgrind --collect-atstart=no --compress-strings=no --compress-pos=no \
+        --callgrind-out-file="$d/cg.out" "$replay" --instr ${frames:+--frames "$frames"} "$rec" \
+        >"$d/stdout" 2>"$d/log" ||
+        { cat "$d/log" >&2; echo "bench-instr: replay of $rec failed" >&2; exit 1; }
+    t1=$(date +%s)
+    echo "bench-instr: $name: callgrind replay $((t1 - t0)) s" >&2
+    grep -h '^bench_replay:' "$d/log" >&2 || true
+    "$py" "$here/bench/cg_calls.py" --suffix "$suffix" --only "$only" --csv "$outdir/$name.instr.csv" \
+        --stages "$outdir/$name.stages.txt" --src "$here" "$d"/cg.out.* ||
+        { echo "bench-instr: parsing the dumps of $rec failed" >&2; exit 1; }
+    cp "$d/stdout" "$tmp/$name.ctx"
+}
+
+if [ -n "$replay" ]; then
+    [ -n "$lunar" ] && [ -n "$gantry" ] || { echo "bench-instr: --replay needs --lunar and --gantry" >&2; exit 1; }
+    replay_instr "$lunar" "" "push_frame_instr_mean,push_frame_instr_p99,push_frame_instr_max,finish_dem_instr,run_haa_instr"
+    replay_instr "$gantry" "_gantry" "push_frame_instr_max"
+    grep -h '^bench ctx_bytes ' "$tmp/$(basename "$lunar" .hdarec).ctx"
+fi
+
+FUNCS="run_step1:haa_run_step1 run_step4:haa_run_step4 hda_haa_run:haa_run"
+for b in "${bins[@]}"; do
     name=$(basename "$b")
     out="$tmp/$name.cg"
     valgrind --tool=callgrind --callgrind-out-file="$out" "$b" short >"$tmp/$name.log" 2>&1 ||

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Host set-up for `make test` / `make demo`: idempotent, quick when done.
 #  - CMocka (Debian libcmocka-dev) when its header is missing;
-#  - the Python virtual environment .venv from the pinned sil/requirements.txt.
+#  - the Python virtual environment .venv from the pinned sil/requirements.txt;
+#  - with --bench: also valgrind (callgrind and <valgrind/callgrind.h>, for make bench-instr).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -29,6 +30,9 @@ command -v python3 >/dev/null 2>&1 || need_pkgs+=(python3 python3-venv)
 if command -v python3 >/dev/null 2>&1 &&
    [ ! -f "$(python3 -c 'import sysconfig; print(sysconfig.get_paths()["include"])')/Python.h" ]; then
     need_pkgs+=(python3-dev)
+fi
+if [ "${1:-}" = "--bench" ]; then
+    { command -v valgrind >/dev/null 2>&1 && [ -f /usr/include/valgrind/callgrind.h ]; } || need_pkgs+=(valgrind)
 fi
 [ ${#need_pkgs[@]} -eq 0 ] || apt_install "${need_pkgs[@]}"
 

@@ -19,6 +19,7 @@ SUBCOMMANDS = {
     "campaign": "sil.campaign",
     "compare": "sil.compare",
     "bound": "sil.bound",
+    "record": "sil.record",
 }
 
 

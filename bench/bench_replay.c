@@ -1,0 +1,307 @@
+/*
+ * Replay of a recorded scenario through the flight library: hda_init with the
+ * recorded configuration, hda_push_frame of every recorded frame, hda_finish_dem,
+ * hda_run_haa with the recorded flight HAA parameters (vehicle pose: the pose of
+ * the last push_frame result, as sil/run.py passes it). The recording
+ * (`python -m sil record`, format in sil/record.py and docs/performance.md) holds
+ * exactly what `python -m sil run --link inproc` gives the library.
+ *
+ *   bench_replay [--instr] [--frames N] [--suffix S] [--csv FILE] FILE.hdarec
+ *
+ * Default: process CPU time of each call (CLOCK_PROCESS_CPUTIME_ID), printed as
+ *   bench push_frame_ms_mean|p99|max<S> <ms> ms, bench finish_dem_ms<S>,
+ *   bench run_haa_ms<S> (best of 3 runs on the finished DEM), bench ctx_bytes<S>;
+ * p99 is the nearest-rank 99th percentile (the ceil(0.99 n)-th smallest).
+ * --instr: for callgrind (`--collect-atstart=no`): collection is switched on
+ * around each library call only, and each call's counts are dumped on their own
+ * ("push_frame <k>", "finish_dem", "run_haa"); scripts/bench-instr.sh reads the
+ * dumps. --csv: per-frame CPU times and registered poses
+ * (frame,number,push_frame_ms,status,tx,ty,tz,qw,qx,qy,qz; %.17g). Any bad or
+ * truncated file: a message on stderr and exit status 2.
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+/* callgrind client requests (Debian valgrind ships the header); without it --instr is refused */
+#if defined(__has_include)
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#define HAVE_CALLGRIND 1
+#endif
+#endif
+#ifndef HAVE_CALLGRIND
+#define HAVE_CALLGRIND 0
+#define CALLGRIND_ZERO_STATS
+#define CALLGRIND_TOGGLE_COLLECT
+#define CALLGRIND_DUMP_STATS_AT(s) ((void)(s))
+#endif
+
+#include "hda/hda.h"
+
+#define REC_VERSION 1u
+#define HDR_BYTES 48u
+#define FRAME_HDR_BYTES 68u
+
+static const unsigned char rec_magic[8] = {'H', 'D', 'A', 'R', 'E', 'C', 0, 1};
+static const unsigned char end_magic[8] = {'H', 'D', 'A', 'E', 'N', 'D', 0, 1};
+
+static hda_ctx_t ctx;
+
+static const char *path;
+
+static void die(const char *what)
+{
+    fprintf(stderr, "bench_replay: %s: %s\n", path ? path : "?", what);
+    exit(2);
+}
+
+static uint32_t le32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static double f64(const unsigned char *p)
+{
+    double d;
+    memcpy(&d, p, sizeof d); /* host is little-endian (checked in main) */
+    return d;
+}
+
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+static void xread(FILE *f, void *buf, size_t n, const char *what)
+{
+    if (fread(buf, 1, n, f) != n) {
+        char msg[160];
+        snprintf(msg, sizeof msg, "truncated file (reading %s)", what);
+        die(msg);
+    }
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int main(int argc, char **argv)
+{
+    int instr = 0, i, st;
+    long max_frames = -1;
+    const char *suffix = "", *csv_path = NULL;
+    unsigned char hdr[HDR_BYTES], fh[FRAME_HDR_BYTES], tail[8];
+    uint32_t n_rec, n, cols, rows, npx, k, cfg_sz, haa_sz;
+    hda_config_t cfg;
+    hda_haa_params_t hp;
+    hda_haa_result_t hres;
+    hda_frame_t fr;
+    hda_frame_result_t res;
+    float *rng;
+    uint8_t *flags;
+    double *ms, *sorted, sum = 0.0, t0, t_finish = 0.0, t_haa = 1e30;
+    uint32_t n_nodata = 0, kmax = 0;
+    FILE *f, *csv = NULL;
+    const uint16_t one = 1u;
+
+    for (i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--instr") == 0) {
+            instr = 1;
+        } else if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) {
+            max_frames = strtol(argv[++i], NULL, 10);
+        } else if (strcmp(argv[i], "--suffix") == 0 && i + 1 < argc) {
+            suffix = argv[++i];
+        } else if (strcmp(argv[i], "--csv") == 0 && i + 1 < argc) {
+            csv_path = argv[++i];
+        } else if (argv[i][0] == '-' || path != NULL) {
+            fprintf(stderr, "usage: bench_replay [--instr] [--frames N] [--suffix S] [--csv FILE] FILE.hdarec\n");
+            return 2;
+        } else {
+            path = argv[i];
+        }
+    }
+    if (instr && !HAVE_CALLGRIND) {
+        fprintf(stderr, "bench_replay: built without <valgrind/callgrind.h>: --instr unavailable\n");
+        return 2;
+    }
+    if (path == NULL) {
+        fprintf(stderr, "usage: bench_replay [--instr] [--frames N] [--suffix S] [--csv FILE] FILE.hdarec\n");
+        return 2;
+    }
+    if (*(const unsigned char *)&one != 1u) {
+        die("the recording's struct blobs are little-endian host bytes: replay on a little-endian host");
+    }
+    f = fopen(path, "rb");
+    if (f == NULL) {
+        die("cannot open");
+    }
+    xread(f, hdr, sizeof hdr, "header");
+    if (memcmp(hdr, rec_magic, 8) != 0) {
+        die("bad magic (not an hda recording: python -m sil record)");
+    }
+    if (le32(hdr + 8) != REC_VERSION) {
+        die("unsupported recording version");
+    }
+    cfg_sz = le32(hdr + 12);
+    haa_sz = le32(hdr + 16);
+    n_rec = le32(hdr + 20);
+    cols = le32(hdr + 24);
+    rows = le32(hdr + 28);
+    if (cfg_sz != sizeof cfg || haa_sz != sizeof hp) {
+        die("config or HAA parameter size differs from this library's (recorded by another version: record again)");
+    }
+    if (n_rec == 0u || cols == 0u || rows == 0u || cols > 4096u || rows > 4096u) {
+        die("bad frame count or size in the header");
+    }
+    xread(f, &cfg, sizeof cfg, "config");
+    xread(f, &hp, sizeof hp, "HAA parameters");
+    n = (max_frames > 0 && (unsigned long)max_frames < n_rec) ? (uint32_t)max_frames : n_rec;
+    npx = cols * rows;
+    rng = malloc(sizeof *rng * npx);
+    flags = malloc(npx);
+    ms = calloc(n, sizeof *ms);
+    sorted = calloc(n, sizeof *sorted);
+    if (rng == NULL || flags == NULL || ms == NULL || sorted == NULL) {
+        die("out of memory");
+    }
+    st = hda_init(&ctx, &cfg);
+    if (st != HDA_OK) {
+        fprintf(stderr, "bench_replay: hda_init: %s\n", hda_status_str(st));
+        return 1;
+    }
+    if (csv_path != NULL && !instr) {
+        csv = fopen(csv_path, "w");
+        if (csv == NULL) {
+            die("cannot write the CSV file");
+        }
+        fprintf(csv, "frame,number,push_frame_ms,status,tx,ty,tz,qw,qx,qy,qz\n");
+    }
+    memset(&res, 0, sizeof res);
+    for (k = 0; k < n; k++) {
+        char label[48];
+        xread(f, fh, sizeof fh, "frame header");
+        xread(f, rng, sizeof *rng * npx, "frame ranges");
+        xread(f, flags, npx, "frame flags");
+        memset(&fr, 0, sizeof fr);
+        fr.number = le32(fh);
+        fr.time_s = f64(fh + 4);
+        fr.prior.t.x = f64(fh + 12);
+        fr.prior.t.y = f64(fh + 20);
+        fr.prior.t.z = f64(fh + 28);
+        fr.prior.q.w = f64(fh + 36);
+        fr.prior.q.x = f64(fh + 44);
+        fr.prior.q.y = f64(fh + 52);
+        fr.prior.q.z = f64(fh + 60);
+        fr.cols = cols;
+        fr.rows = rows;
+        fr.range = rng;
+        fr.flags = flags;
+        if (instr) {
+            CALLGRIND_ZERO_STATS;
+            CALLGRIND_TOGGLE_COLLECT;
+            st = hda_push_frame(&ctx, &fr, &res);
+            CALLGRIND_TOGGLE_COLLECT;
+            snprintf(label, sizeof label, "push_frame %u", (unsigned)k);
+            CALLGRIND_DUMP_STATS_AT(label);
+        } else {
+            t0 = cpu_ms();
+            st = hda_push_frame(&ctx, &fr, &res);
+            ms[k] = cpu_ms() - t0;
+        }
+        if (st == HDA_ERR_NO_DATA) {
+            n_nodata++; /* accepted as sil/fswlib.py does: the frame adds nothing */
+        } else if (st != HDA_OK) {
+            fprintf(stderr, "bench_replay: push_frame %u (number %u): %s\n", (unsigned)k, (unsigned)fr.number,
+                    hda_status_str(st));
+            return 1;
+        }
+        if (csv != NULL) {
+            fprintf(csv, "%u,%u,%.4f,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", (unsigned)k,
+                    (unsigned)fr.number, ms[k], st, res.pose.t.x, res.pose.t.y, res.pose.t.z, res.pose.q.w,
+                    res.pose.q.x, res.pose.q.y, res.pose.q.z);
+        }
+        if (ms[k] > ms[kmax]) {
+            kmax = k;
+        }
+        sum += ms[k];
+    }
+    if (n == n_rec) {
+        xread(f, tail, sizeof tail, "end magic");
+        if (memcmp(tail, end_magic, 8) != 0 || fgetc(f) != EOF) {
+            die("bad end of file (corrupt recording)");
+        }
+    }
+    fclose(f);
+    if (csv != NULL) {
+        fclose(csv);
+    }
+
+    if (instr) {
+        CALLGRIND_ZERO_STATS;
+        CALLGRIND_TOGGLE_COLLECT;
+        st = hda_finish_dem(&ctx);
+        CALLGRIND_TOGGLE_COLLECT;
+        CALLGRIND_DUMP_STATS_AT("finish_dem");
+    } else {
+        t0 = cpu_ms();
+        st = hda_finish_dem(&ctx);
+        t_finish = cpu_ms() - t0;
+    }
+    if (st != HDA_OK) {
+        fprintf(stderr, "bench_replay: finish_dem: %s\n", hda_status_str(st));
+        return 1;
+    }
+    /* the HAA parameters' vehicle pose: the last registered pose (sil/run.py) */
+    hp.vehicle_pos = res.pose.t;
+    hp.vehicle_att = res.pose.q;
+    for (i = 0; i < (instr ? 1 : 3); i++) {
+        if (instr) {
+            CALLGRIND_ZERO_STATS;
+            CALLGRIND_TOGGLE_COLLECT;
+            st = hda_run_haa(&ctx, &hp, &hres);
+            CALLGRIND_TOGGLE_COLLECT;
+            CALLGRIND_DUMP_STATS_AT("run_haa");
+        } else {
+            t0 = cpu_ms();
+            st = hda_run_haa(&ctx, &hp, &hres);
+            t0 = cpu_ms() - t0;
+            if (t0 < t_haa) {
+                t_haa = t0;
+            }
+        }
+        if (st != HDA_OK) {
+            fprintf(stderr, "bench_replay: run_haa: %s\n", hda_status_str(st));
+            return 1;
+        }
+    }
+    fprintf(stderr, "bench_replay: %s: %u of %u frames (%u without data), last pose %.6f %.6f %.6f, %u sites, "
+            "best (%.3f, %.3f)\n", path, (unsigned)n, (unsigned)n_rec, (unsigned)n_nodata, res.pose.t.x,
+            res.pose.t.y, res.pose.t.z, (unsigned)hres.n_sites, hres.n_sites ? hres.sites[0].x : 0.0,
+            hres.n_sites ? hres.sites[0].y : 0.0);
+    if (!instr) {
+        size_t p99;
+        memcpy(sorted, ms, sizeof *ms * n);
+        qsort(sorted, n, sizeof *sorted, cmp_double);
+        p99 = (size_t)((99u * n + 99u) / 100u); /* ceil(0.99 n), 1-based */
+        printf("bench push_frame_ms_mean%s %.3f ms\n", suffix, sum / (double)n);
+        printf("bench push_frame_ms_p99%s %.3f ms\n", suffix, sorted[p99 - 1u]);
+        printf("bench push_frame_ms_max%s %.3f ms\n", suffix, ms[kmax]);
+        fprintf(stderr, "bench_replay: slowest push_frame: frame %u\n", (unsigned)kmax);
+        printf("bench finish_dem_ms%s %.1f ms\n", suffix, t_finish);
+        printf("bench run_haa_ms%s %.1f ms\n", suffix, t_haa);
+    }
+    printf("bench ctx_bytes%s %lu B\n", suffix, (unsigned long)sizeof ctx);
+    free(rng);
+    free(flags);
+    free(ms);
+    free(sorted);
+    return 0;
+}
