@@ -6,11 +6,15 @@
  * (`python -m sil record`, format in sil/record.py and docs/performance.md) holds
  * exactly what `python -m sil run --link inproc` gives the library.
  *
- *   bench_replay [--instr] [--frames N] [--suffix S] [--csv FILE] FILE.hdarec
+ *   bench_replay [--instr] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec
  *
- * Default: process CPU time of each call (CLOCK_PROCESS_CPUTIME_ID), printed as
- *   bench push_frame_ms_mean|p99|max<S> <ms> ms, bench finish_dem_ms<S>,
- *   bench run_haa_ms<S> (best of 3 runs on the finished DEM), bench ctx_bytes<S>;
+ * Default: process CPU time of each call (CLOCK_PROCESS_CPUTIME_ID). The whole map is
+ * replayed P times (default 2; hda_reset between passes, which must end on the same
+ * pose), and each frame's time is its best over the passes: the first pass alone pays
+ * the first touch of the context's pages. Printed as
+ *   bench push_frame_ms_mean|p99|max<S> <ms> ms (over the frames' best times),
+ *   bench finish_dem_ms<S> (best of the passes), bench run_haa_ms<S> (best of 3 runs on
+ *   the last finished DEM), bench ctx_bytes<S>;
  * p99 is the nearest-rank 99th percentile (the ceil(0.99 n)-th smallest).
  * --instr: for callgrind (`--collect-atstart=no`): collection is switched on
  * around each library call only, and each call's counts are dumped on their own
@@ -95,7 +99,9 @@ static int cmp_double(const void *a, const void *b)
 
 int main(int argc, char **argv)
 {
-    int instr = 0, i, st;
+    int instr = 0, i, st, pass, passes = 2;
+    long data_off;
+    hda_pose_t prev_pose;
     long max_frames = -1;
     const char *suffix = "", *csv_path = NULL;
     unsigned char hdr[HDR_BYTES], fh[FRAME_HDR_BYTES], tail[8];
@@ -117,23 +123,32 @@ int main(int argc, char **argv)
             instr = 1;
         } else if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) {
             max_frames = strtol(argv[++i], NULL, 10);
+        } else if (strcmp(argv[i], "--passes") == 0 && i + 1 < argc) {
+            passes = atoi(argv[++i]);
+            if (passes < 1 || passes > 100) {
+                fprintf(stderr, "bench_replay: --passes 1..100\n");
+                return 2;
+            }
         } else if (strcmp(argv[i], "--suffix") == 0 && i + 1 < argc) {
             suffix = argv[++i];
         } else if (strcmp(argv[i], "--csv") == 0 && i + 1 < argc) {
             csv_path = argv[++i];
         } else if (argv[i][0] == '-' || path != NULL) {
-            fprintf(stderr, "usage: bench_replay [--instr] [--frames N] [--suffix S] [--csv FILE] FILE.hdarec\n");
+            fprintf(stderr, "usage: bench_replay [--instr] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec\n");
             return 2;
         } else {
             path = argv[i];
         }
+    }
+    if (instr) {
+        passes = 1;
     }
     if (instr && !HAVE_CALLGRIND) {
         fprintf(stderr, "bench_replay: built without <valgrind/callgrind.h>: --instr unavailable\n");
         return 2;
     }
     if (path == NULL) {
-        fprintf(stderr, "usage: bench_replay [--instr] [--frames N] [--suffix S] [--csv FILE] FILE.hdarec\n");
+        fprintf(stderr, "usage: bench_replay [--instr] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec\n");
         return 2;
     }
     if (*(const unsigned char *)&one != 1u) {
@@ -184,80 +199,106 @@ int main(int argc, char **argv)
         }
         fprintf(csv, "frame,number,push_frame_ms,status,tx,ty,tz,qw,qx,qy,qz\n");
     }
-    memset(&res, 0, sizeof res);
-    for (k = 0; k < n; k++) {
-        char label[48];
-        xread(f, fh, sizeof fh, "frame header");
-        xread(f, rng, sizeof *rng * npx, "frame ranges");
-        xread(f, flags, npx, "frame flags");
-        memset(&fr, 0, sizeof fr);
-        fr.number = le32(fh);
-        fr.time_s = f64(fh + 4);
-        fr.prior.t.x = f64(fh + 12);
-        fr.prior.t.y = f64(fh + 20);
-        fr.prior.t.z = f64(fh + 28);
-        fr.prior.q.w = f64(fh + 36);
-        fr.prior.q.x = f64(fh + 44);
-        fr.prior.q.y = f64(fh + 52);
-        fr.prior.q.z = f64(fh + 60);
-        fr.cols = cols;
-        fr.rows = rows;
-        fr.range = rng;
-        fr.flags = flags;
+    data_off = ftell(f);
+    for (pass = 0; pass < passes; pass++) {
+        if (pass > 0) { /* the same map again from an empty context: steady-state (warm) timings */
+            prev_pose = res.pose;
+            if (data_off < 0 || fseek(f, data_off, SEEK_SET) != 0) {
+                die("cannot seek back to the first frame");
+            }
+            st = hda_reset(&ctx);
+            if (st != HDA_OK) {
+                fprintf(stderr, "bench_replay: hda_reset: %s\n", hda_status_str(st));
+                return 1;
+            }
+        }
+        memset(&res, 0, sizeof res);
+        n_nodata = 0;
+        for (k = 0; k < n; k++) {
+            char label[48];
+            xread(f, fh, sizeof fh, "frame header");
+            xread(f, rng, sizeof *rng * npx, "frame ranges");
+            xread(f, flags, npx, "frame flags");
+            memset(&fr, 0, sizeof fr);
+            fr.number = le32(fh);
+            fr.time_s = f64(fh + 4);
+            fr.prior.t.x = f64(fh + 12);
+            fr.prior.t.y = f64(fh + 20);
+            fr.prior.t.z = f64(fh + 28);
+            fr.prior.q.w = f64(fh + 36);
+            fr.prior.q.x = f64(fh + 44);
+            fr.prior.q.y = f64(fh + 52);
+            fr.prior.q.z = f64(fh + 60);
+            fr.cols = cols;
+            fr.rows = rows;
+            fr.range = rng;
+            fr.flags = flags;
+            if (instr) {
+                CALLGRIND_ZERO_STATS;
+                CALLGRIND_TOGGLE_COLLECT;
+                st = hda_push_frame(&ctx, &fr, &res);
+                CALLGRIND_TOGGLE_COLLECT;
+                snprintf(label, sizeof label, "push_frame %u", (unsigned)k);
+                CALLGRIND_DUMP_STATS_AT(label);
+            } else {
+                t0 = cpu_ms();
+                st = hda_push_frame(&ctx, &fr, &res);
+                t0 = cpu_ms() - t0;
+                if (pass == 0 || t0 < ms[k]) {
+                    ms[k] = t0;
+                }
+            }
+            if (st == HDA_ERR_NO_DATA) {
+                n_nodata++; /* accepted as sil/fswlib.py does: the frame adds nothing */
+            } else if (st != HDA_OK) {
+                fprintf(stderr, "bench_replay: push_frame %u (number %u): %s\n", (unsigned)k, (unsigned)fr.number,
+                        hda_status_str(st));
+                return 1;
+            }
+            if (csv != NULL && pass == passes - 1) {
+                fprintf(csv, "%u,%u,%.4f,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", (unsigned)k,
+                        (unsigned)fr.number, ms[k], st, res.pose.t.x, res.pose.t.y, res.pose.t.z, res.pose.q.w,
+                        res.pose.q.x, res.pose.q.y, res.pose.q.z);
+            }
+        }
+        if (n == n_rec) {
+            xread(f, tail, sizeof tail, "end magic");
+            if (memcmp(tail, end_magic, 8) != 0 || fgetc(f) != EOF) {
+                die("bad end of file (corrupt recording)");
+            }
+        }
+        if (pass > 0 && memcmp(&prev_pose, &res.pose, sizeof prev_pose) != 0) {
+            fprintf(stderr, "bench_replay: pass %d ended on another pose than pass 1 (not deterministic)\n", pass + 1);
+            return 1;
+        }
         if (instr) {
             CALLGRIND_ZERO_STATS;
             CALLGRIND_TOGGLE_COLLECT;
-            st = hda_push_frame(&ctx, &fr, &res);
+            st = hda_finish_dem(&ctx);
             CALLGRIND_TOGGLE_COLLECT;
-            snprintf(label, sizeof label, "push_frame %u", (unsigned)k);
-            CALLGRIND_DUMP_STATS_AT(label);
+            CALLGRIND_DUMP_STATS_AT("finish_dem");
         } else {
             t0 = cpu_ms();
-            st = hda_push_frame(&ctx, &fr, &res);
-            ms[k] = cpu_ms() - t0;
+            st = hda_finish_dem(&ctx);
+            t0 = cpu_ms() - t0;
+            if (pass == 0 || t0 < t_finish) {
+                t_finish = t0;
+            }
         }
-        if (st == HDA_ERR_NO_DATA) {
-            n_nodata++; /* accepted as sil/fswlib.py does: the frame adds nothing */
-        } else if (st != HDA_OK) {
-            fprintf(stderr, "bench_replay: push_frame %u (number %u): %s\n", (unsigned)k, (unsigned)fr.number,
-                    hda_status_str(st));
+        if (st != HDA_OK) {
+            fprintf(stderr, "bench_replay: finish_dem: %s\n", hda_status_str(st));
             return 1;
-        }
-        if (csv != NULL) {
-            fprintf(csv, "%u,%u,%.4f,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", (unsigned)k,
-                    (unsigned)fr.number, ms[k], st, res.pose.t.x, res.pose.t.y, res.pose.t.z, res.pose.q.w,
-                    res.pose.q.x, res.pose.q.y, res.pose.q.z);
-        }
-        if (ms[k] > ms[kmax]) {
-            kmax = k;
-        }
-        sum += ms[k];
-    }
-    if (n == n_rec) {
-        xread(f, tail, sizeof tail, "end magic");
-        if (memcmp(tail, end_magic, 8) != 0 || fgetc(f) != EOF) {
-            die("bad end of file (corrupt recording)");
         }
     }
     fclose(f);
     if (csv != NULL) {
         fclose(csv);
     }
-
-    if (instr) {
-        CALLGRIND_ZERO_STATS;
-        CALLGRIND_TOGGLE_COLLECT;
-        st = hda_finish_dem(&ctx);
-        CALLGRIND_TOGGLE_COLLECT;
-        CALLGRIND_DUMP_STATS_AT("finish_dem");
-    } else {
-        t0 = cpu_ms();
-        st = hda_finish_dem(&ctx);
-        t_finish = cpu_ms() - t0;
-    }
-    if (st != HDA_OK) {
-        fprintf(stderr, "bench_replay: finish_dem: %s\n", hda_status_str(st));
-        return 1;
+    for (k = 0; k < n; k++) {
+        if (ms[k] > ms[kmax]) {
+            kmax = k;
+        }
+        sum += ms[k];
     }
     /* the HAA parameters' vehicle pose: the last registered pose (sil/run.py) */
     hp.vehicle_pos = res.pose.t;
