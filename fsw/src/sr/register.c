@@ -156,8 +156,8 @@ static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_en
     const uint32_t k = geo->block, cols = geo->cols[0];
     const uint16_t min_hits = (uint16_t)env->cfg->min_hits;
     const size_t r0 = (size_t)i * g->cols;
-    const float *pw = &env->map.w[r0], *pwz = &env->map.wz[r0];
-    const uint16_t *ph = &env->map.hits[r0];
+    const float *pw = env->map.w + r0, *pwz = env->map.wz + r0;
+    const uint16_t *ph = env->map.hits + r0;
     float *bs = &work->bsum[(size_t)(i / k) * cols];
     uint16_t *bn = &work->bn[(size_t)(i / k) * cols];
     uint32_t J, q, j = 0u, live = 0u;
@@ -171,9 +171,9 @@ static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_en
         float s = 0.0f;
         uint32_t n = 0u;
         for (q = 0u; q < k; q++, j++) {
-            const float w = pw[j];
-            const uint32_t on = (uint32_t)(ph[j] >= min_hits) & (uint32_t)(w > 0.0f);
-            const float z = pwz[j] / (on ? w : 1.0f);
+            const float wc = pw[j];
+            const uint32_t on = (uint32_t)(ph[j] >= min_hits) & (uint32_t)(wc > 0.0f);
+            const float z = pwz[j] / (on ? wc : 1.0f);
             s += on ? z : 0.0f;
             n += on;
         }
