@@ -663,10 +663,12 @@ static int solve_step(const normal_eq_t *ne, const double pinfo[36], const doubl
 }
 
 /* Coarse to fine from cur. Returns 1 when the finest level converged, 0 when it did not, -1 on
- * failure (too few samples at the finest level, singular system). */
+ * failure (too few samples at the finest level, singular system). *ne receives the finest
+ * level's last normal equations: at the pose before the last step, which, on convergence, moved
+ * it by less than the tolerances (tol_rot_rad, tol_trans_m). */
 static int gauss_newton(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
                         const hda_frame_t *frame, const double pinfo[36], double scale, hda_pose_t *cur,
-                        uint32_t *iterations)
+                        uint32_t *iterations, normal_eq_t *ne_out)
 {
     const hda_reg_cfg_t *c = env->cfg;
     const uint32_t levels = reg->geom[reg->front].levels;
@@ -706,28 +708,28 @@ static int gauss_newton(const hda_reg_t *reg, const hda_reg_work_t *work, const 
         }
     }
     *iterations = total;
+    *ne_out = ne;
     return converged;
 }
 
 /* ------------------------------------------------------------------ covariance */
 
 /*
- * Statistics at the final pose (finest level) and the covariance
+ * Statistics of the finest level's last normal equations ne (gauss_newton: within the
+ * tolerances of the final pose; a pass of their own at the final pose cost a fifth of the
+ * registration and changed the covariance in the fourth digit) and the covariance
  * sigma^2 (H + sigma^2 P_s)^-1 in scaled units, P_s the prediction information per unit
- * residual variance, then unscaled (rotation rows and columns / scale). HDA_OK or an error when
- * the final pose has too few samples or a singular system.
+ * residual variance, then unscaled (rotation rows and columns / scale). HDA_OK or an error on too
+ * few samples or a singular system.
  */
-static int covariance(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
-                      const hda_frame_t *frame, const hda_pose_t *cur, const double pinfo[36], double scale,
+static int covariance(const hda_reg_cfg_t *c, const normal_eq_t *ne_in, const double pinfo[36], double scale,
                       hda_frame_result_t *res)
 {
-    const hda_reg_cfg_t *c = env->cfg;
     const double s2n = c->noise_sigma_m * c->noise_sigma_m;
-    normal_eq_t ne;
+    const normal_eq_t ne = *ne_in;
     double A[36], Ainv[36], dof, sigma2;
     uint32_t nd = 0u;
     int a, b;
-    accumulate(reg, work, env, frame, cur, 0u, scale, c->huber_k_m, &ne);
     if (ne.n < HDA_REG_MIN_SAMPLES || count_degenerate(&ne, c->degeneracy_ratio, &nd) != HDA_OK) {
         return HDA_ERR_SINGULAR;
     }
@@ -774,6 +776,7 @@ int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *
 {
     const hda_reg_cfg_t *c;
     hda_pose_t cur;
+    normal_eq_t ne;
     double scale, pinfo[36];
     uint32_t iterations = 0u;
     int gn;
@@ -831,11 +834,12 @@ int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *
     }
 
     /* Gauss-Newton */
-    gn = gauss_newton(reg, work, env, frame, pinfo, scale, &cur, &iterations);
+    memset(&ne, 0, sizeof ne);
+    gn = gauss_newton(reg, work, env, frame, pinfo, scale, &cur, &iterations, &ne);
     res->iterations = iterations;
 
     /* covariance and acceptance */
-    if (gn < 0 || covariance(reg, work, env, frame, &cur, pinfo, scale, res) != HDA_OK) {
+    if (gn < 0 || covariance(c, &ne, pinfo, scale, res) != HDA_OK) {
         report_not_converged(frame, pose, res);
         return HDA_OK;
     }
