@@ -146,43 +146,88 @@ static void start_cycle(hda_reg_t *reg, const hda_reg_env_t *env)
     reg->live_acc = 0u;
 }
 
-/* Stage 0, one DEM row: the live cells' means added into the row's blocks. Branch-free per
- * cell: a cell that is not live adds 0 and 0. (w > 0 and wz finite make the mean finite; a
- * non-finite one would only make its box no-data, sample_level.) */
+/* Cells per chunk of the block pass's loops: a fixed trip count that gcc -O2 vectorises. */
+#define HDA_REG_CHUNK 16u
+
+/* The live mean of each DEM cell of a row (0 where the cell is not live: fewer than min_hits hits or
+ * no weight) and its liveness as 1 / 0; branch-free, so that it vectorises. (w > 0 and wz finite make
+ * the mean finite; a non-finite one would only make its box no-data, sample_level.) */
+static void live_means(const float *pw, const float *pwz, const uint16_t *ph, float min_hits, uint32_t n,
+                       float *mean, float *live)
+{
+    uint32_t j0 = 0u, q;
+    for (; j0 + HDA_REG_CHUNK <= n; j0 += HDA_REG_CHUNK) {
+        const float *a = pw + j0, *b = pwz + j0;
+        const uint16_t *h = ph + j0;
+        float *m = mean + j0, *o = live + j0;
+        for (q = 0u; q < HDA_REG_CHUNK; q++) {
+            const float w = a[q];
+            const float on = (float)(((float)h[q] >= min_hits) & (w > 0.0f));
+            m[q] = on * (b[q] / (w + (1.0f - on)));
+            o[q] = on;
+        }
+    }
+    for (; j0 < n; j0++) {
+        const float w = pw[j0];
+        const float on = (float)(((float)ph[j0] >= min_hits) & (w > 0.0f));
+        mean[j0] = on * (pwz[j0] / (w + (1.0f - on)));
+        live[j0] = on;
+    }
+}
+
+/* acc += add over n floats, in vectorisable chunks. */
+static void add_rows(float *acc, const float *add, uint32_t n)
+{
+    uint32_t j0 = 0u, q;
+    for (; j0 + HDA_REG_CHUNK <= n; j0 += HDA_REG_CHUNK) {
+        float *d = acc + j0;
+        const float *a = add + j0;
+        for (q = 0u; q < HDA_REG_CHUNK; q++) {
+            d[q] += a[q];
+        }
+    }
+    for (; j0 < n; j0++) {
+        acc[j0] += add[j0];
+    }
+}
+
+/* Stage 0, one DEM row: its live means summed per column over the block row's k DEM rows; at the
+ * block row's last DEM row, the k columns of each block summed into the block. */
 static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t i)
 {
     const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
     const hda_grid_t *g = env->map.grid;
-    const uint32_t k = geo->block, cols = geo->cols[0];
-    const uint16_t min_hits = (uint16_t)env->cfg->min_hits;
+    const uint32_t k = geo->block, cols = geo->cols[0], n = cols * k;
     const size_t r0 = (size_t)i * g->cols;
-    const float *pw = env->map.w + r0, *pwz = env->map.wz + r0;
-    const uint16_t *ph = env->map.hits + r0;
-    float *bs = &work->bsum[(size_t)(i / k) * cols];
-    uint16_t *bn = &work->bn[(size_t)(i / k) * cols];
-    uint32_t J, q, j = 0u, live = 0u;
+    uint32_t J, q;
     if (i % k == 0u) {
+        for (J = 0u; J < n; J++) {
+            work->racc[J] = 0.0f;
+            work->rn[J] = 0.0f;
+        }
+    }
+    live_means(env->map.w + r0, env->map.wz + r0, env->map.hits + r0, (float)env->cfg->min_hits, n, work->rmean,
+               work->rlive);
+    add_rows(work->racc, work->rmean, n);
+    add_rows(work->rn, work->rlive, n);
+    if (i % k == k - 1u) {
+        float *bs = work->bsum + (size_t)(i / k) * cols;
+        uint16_t *bn = work->bn + (size_t)(i / k) * cols;
+        uint32_t live = 0u;
         for (J = 0u; J < cols; J++) {
-            bs[J] = 0.0f;
-            bn[J] = 0u;
+            const float *ra = work->racc + (size_t)J * k, *rc = work->rn + (size_t)J * k;
+            float s = 0.0f, c = 0.0f;
+            for (q = 0u; q < k; q++) {
+                s += ra[q];
+                c += rc[q];
+            }
+            bs[J] = s;
+            bn[J] = (uint16_t)c;
+            live += (uint32_t)c;
         }
+        reg->live_acc += live;
     }
-    for (J = 0u; J < cols; J++) {
-        float s = 0.0f;
-        uint32_t n = 0u;
-        for (q = 0u; q < k; q++, j++) {
-            const float wc = pw[j];
-            const uint32_t on = (uint32_t)(ph[j] >= min_hits) & (uint32_t)(wc > 0.0f);
-            const float z = pwz[j] / (on ? wc : 1.0f);
-            s += on ? z : 0.0f;
-            n += on;
-        }
-        bs[J] += s;
-        bn[J] = (uint16_t)(bn[J] + n);
-        live += n;
-    }
-    reg->live_acc += live;
-    return cols * k;
+    return n;
 }
 
 /* Stage 1, one template row: box of (2 half + 1)^2 blocks; no data when under 3/4 of its cells live. */
