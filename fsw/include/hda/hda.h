@@ -108,10 +108,8 @@ typedef struct hda_reg_work {
     float bsum[HDA_REG_TMPL_CELLS];           /**< per block of the refresh: sum of the live cells' means */
     uint16_t bn[HDA_REG_TMPL_CELLS];          /**< per block: live cells */
     float colsum[HDA_DEM_MAX_COLS];           /**< box pass: column sums of bsum */
-    float rmean[HDA_DEM_MAX_COLS];            /**< block pass: a DEM row's live means (0 where not live) */
-    float rlive[HDA_DEM_MAX_COLS];            /**< block pass: 1 where live, else 0 */
-    float racc[HDA_DEM_MAX_COLS];             /**< block pass: sums of rmean over the block row's DEM rows */
-    float rn[HDA_DEM_MAX_COLS];               /**< block pass: sums of rlive over them */
+    float racc[HDA_DEM_MAX_COLS];             /**< block pass: per DEM column, sum of the live means of the block row's rows */
+    float rn[HDA_DEM_MAX_COLS];               /**< block pass: per DEM column, live cells in them */
     uint32_t coln[HDA_DEM_MAX_COLS];          /**< box pass: column sums of bn */
     uint32_t pix[HDA_REG_MAX_LEVELS][HDA_FPA_MAX_PIXELS]; /**< this frame's samples per level */
     uint8_t valid[HDA_FPA_MAX_PIXELS];        /**< this frame: 1 where the pixel carries a usable range */

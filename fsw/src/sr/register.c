@@ -149,45 +149,30 @@ static void start_cycle(hda_reg_t *reg, const hda_reg_env_t *env)
 /* Cells per chunk of the block pass's loops: a fixed trip count that gcc -O2 vectorises. */
 #define HDA_REG_CHUNK 16u
 
-/* The live mean of each DEM cell of a row (0 where the cell is not live: fewer than min_hits hits or
- * no weight) and its liveness as 1 / 0; branch-free, so that it vectorises. (w > 0 and wz finite make
- * the mean finite; a non-finite one would only make its box no-data, sample_level.) */
-static void live_means(const float *pw, const float *pwz, const uint16_t *ph, float min_hits, uint32_t n,
-                       float *mean, float *live)
+/* Adds a DEM row's live cells to the column sums: acc += the cell's live mean, cnt += 1, for each live
+ * cell (min_hits hits or more and some weight); a cell that is not live adds 0 and 0. Branch-free,
+ * in chunks of a fixed count, so that gcc -O2 vectorises it. (w > 0 and wz finite make the mean
+ * finite; a non-finite one would only make its box no-data, sample_level.) */
+static void add_live_row(const float *restrict pw, const float *restrict pwz, const uint16_t *restrict ph,
+                         float min_hits, uint32_t n, float *restrict acc, float *restrict cnt)
 {
     uint32_t j0 = 0u, q;
     for (; j0 + HDA_REG_CHUNK <= n; j0 += HDA_REG_CHUNK) {
-        const float *a = pw + j0, *b = pwz + j0;
-        const uint16_t *h = ph + j0;
-        float *m = mean + j0, *o = live + j0;
+        const float *restrict a = pw + j0, *restrict b = pwz + j0;
+        const uint16_t *restrict h = ph + j0;
+        float *restrict m = acc + j0, *restrict o = cnt + j0;
         for (q = 0u; q < HDA_REG_CHUNK; q++) {
             const float w = a[q];
             const float on = (float)(((float)h[q] >= min_hits) & (w > 0.0f));
-            m[q] = on * (b[q] / (w + (1.0f - on)));
-            o[q] = on;
+            m[q] += on * (b[q] / (w + (1.0f - on)));
+            o[q] += on;
         }
     }
     for (; j0 < n; j0++) {
         const float w = pw[j0];
         const float on = (float)(((float)ph[j0] >= min_hits) & (w > 0.0f));
-        mean[j0] = on * (pwz[j0] / (w + (1.0f - on)));
-        live[j0] = on;
-    }
-}
-
-/* acc += add over n floats, in vectorisable chunks. */
-static void add_rows(float *acc, const float *add, uint32_t n)
-{
-    uint32_t j0 = 0u, q;
-    for (; j0 + HDA_REG_CHUNK <= n; j0 += HDA_REG_CHUNK) {
-        float *d = acc + j0;
-        const float *a = add + j0;
-        for (q = 0u; q < HDA_REG_CHUNK; q++) {
-            d[q] += a[q];
-        }
-    }
-    for (; j0 < n; j0++) {
-        acc[j0] += add[j0];
+        acc[j0] += on * (pwz[j0] / (w + (1.0f - on)));
+        cnt[j0] += on;
     }
 }
 
@@ -206,10 +191,8 @@ static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_en
             work->rn[J] = 0.0f;
         }
     }
-    live_means(env->map.w + r0, env->map.wz + r0, env->map.hits + r0, (float)env->cfg->min_hits, n, work->rmean,
-               work->rlive);
-    add_rows(work->racc, work->rmean, n);
-    add_rows(work->rn, work->rlive, n);
+    add_live_row(env->map.w + r0, env->map.wz + r0, env->map.hits + r0, (float)env->cfg->min_hits, n, work->racc,
+                 work->rn);
     if (i % k == k - 1u) {
         float *bs = work->bsum + (size_t)(i / k) * cols;
         uint16_t *bn = work->bn + (size_t)(i / k) * cols;
