@@ -38,7 +38,7 @@
 #endif
 /** Template refresh work per frame, in DEM cells visited (stage 0; other stages are weighted). */
 #ifndef HDA_REG_REFRESH_UNITS
-#define HDA_REG_REFRESH_UNITS 262144u
+#define HDA_REG_REFRESH_UNITS 131072u
 #endif
 /** Fewest samples for a Gauss-Newton step. */
 #define HDA_REG_MIN_SAMPLES 64u
