@@ -115,7 +115,7 @@ $(B)/tests/%: tests/unit/%.c $(LIBA)
 
 $(B)/bench/%: bench/%.c $(LIBA)
 	@mkdir -p $(dir $@)
-	$(CC) $(TEST_WARN) $(BASEFLAGS) -O2 -g $(INC) -Ibench $< -o $@ $(LIBA) -lm
+	$(CC) $(TEST_WARN) $(BASEFLAGS) -O2 -g $(INC) -Ibench $< -o $@ $(LIBA) -lm $(BENCH_LDFLAGS)
 
 -include $(shell find $(B) -name '*.d' 2>/dev/null)
 
@@ -177,8 +177,11 @@ $(BENCH_GANTRY).npz:
 $(BENCH_DIR)/%.hdarec: $(BENCH_DIR)/%.npz $(LIBSO) sil/record.py sil/run.py
 	HDA_LIB=$(abspath $(LIBSO)) $(PY) -m sil record --scenario $< --out $@
 
-# rebuilt once valgrind's header is installed (bench_replay --instr needs its client requests)
+# rebuilt once valgrind's header is installed (bench_replay --instr needs its client requests);
+# bound at load time (-z now): no lazy symbol binding inside the first calls, which would make the
+# counts depend on the environment by a few dozen instructions
 $(BENCH_REPLAY): $(wildcard /usr/include/valgrind/callgrind.h)
+$(BENCH_REPLAY): BENCH_LDFLAGS := -Wl,-z,now
 
 bench:
 	@scripts/setup.sh
