@@ -179,7 +179,6 @@ def replay(rec: Recording, lib_path=None, max_frames=None) -> dict:
     parameters = the last push_frame result's pose)."""
     from . import fswlib
     from . import haa_binding as hb
-    lib = fswlib.load_library(lib_path)
     cfg = fswlib.Config.from_buffer_copy(rec.config)
     fsw = fswlib.Fsw(cfg, lib_path)
     n = rec.n_frames if max_frames is None else min(int(max_frames), rec.n_frames)
@@ -195,7 +194,6 @@ def replay(rec: Recording, lib_path=None, max_frames=None) -> dict:
     p.vehicle_pos = hb.Vec3(*poses[-1, :3])
     p.vehicle_att = hb.Quat(*poses[-1, 3:])
     res = fsw.run_haa(p)
-    del lib
     return {"poses": poses, "status": status, "dem": fsw.dem(), "dem_raw": fsw.dem_raw(),
             "confidence": fsw.confidence(), "haa": res}
 
