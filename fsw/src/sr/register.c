@@ -333,37 +333,6 @@ uint32_t hda_reg_refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env
     return refresh(reg, work, env, budget);
 }
 
-/* Bilinear sample of template level l at (x, y) with gradient; 0 when any corner lacks data. */
-static int sample_level(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_grid_t *g, uint32_t l,
-                        double x, double y, double *z, double grad[2])
-{
-    const hda_reg_tmpl_geom_t *geo = &reg->geom[reg->front];
-    const double cell = g->cell * (double)geo->block * (double)(1u << l);
-    const uint32_t rows = geo->rows[l], cols = geo->cols[l];
-    const float *t = &work->tmpl[reg->front][geo->off[l]];
-    const double u = (x - g->x0) / cell - 0.5, v = (y - g->y0) / cell - 0.5;
-    double fu, fv, c[4];
-    uint32_t i0, j0, q;
-    if (!(u >= 0.0) || !(v >= 0.0) || u >= (double)(cols - 1u) || v >= (double)(rows - 1u)) {
-        return 0;
-    }
-    j0 = (uint32_t)u;
-    i0 = (uint32_t)v;
-    fu = u - (double)j0;
-    fv = v - (double)i0;
-    for (q = 0u; q < 4u; q++) {
-        const float zf = t[(size_t)(i0 + (q >> 1)) * cols + j0 + (q & 1u)];
-        if (!isfinite(zf)) {
-            return 0;
-        }
-        c[q] = (double)zf;
-    }
-    *z = (1.0 - fv) * ((1.0 - fu) * c[0] + fu * c[1]) + fv * ((1.0 - fu) * c[2] + fu * c[3]);
-    grad[0] = ((1.0 - fv) * (c[1] - c[0]) + fv * (c[3] - c[2])) / cell;
-    grad[1] = ((1.0 - fu) * (c[2] - c[0]) + fu * (c[3] - c[1])) / cell;
-    return 1;
-}
-
 /* ------------------------------------------------------------------ samples */
 
 static int pixel_ok(const hda_sensor_t *s, const hda_frame_t *fr, uint32_t k)
@@ -464,60 +433,113 @@ typedef struct normal_eq {
     uint32_t inliers;
 } normal_eq_t;
 
-/* Accumulate the normal equations of the frame's level-l samples at pose. */
+/* Accumulate the normal equations of the frame's level-l samples at pose. The innermost loop of
+ * registration: the level's geometry is hoisted out of it, divisions are multiplications by
+ * reciprocals, and the 21 + 6 sums are local (packed lower triangle) until the end. */
 static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
                        const hda_frame_t *fr, const hda_pose_t *pose, uint32_t l, double scale, double huber,
                        normal_eq_t *ne)
 {
     const hda_sensor_t *s = env->sensor;
+    const hda_grid_t *g = env->map.grid;
+    const hda_reg_tmpl_geom_t *geo = &reg->geom[reg->front];
+    const double cell = g->cell * (double)geo->block * (double)(1u << l), inv_cell = 1.0 / cell;
+    const double inv_scale = 1.0 / scale;
+    const double umax = (double)(geo->cols[l] - 1u), vmax = (double)(geo->rows[l] - 1u);
+    const uint32_t cols = geo->cols[l];
+    const float *t = &work->tmpl[reg->front][geo->off[l]];
     const hda_mat3_t R = hda_q_to_m3(pose->q);
     const uint32_t n = work->npix[l];
     const uint32_t *pix = work->pix[l];
-    uint32_t q;
+    const double ux0 = (pose->t.x - g->x0) * inv_cell - 0.5, vy0 = (pose->t.y - g->y0) * inv_cell - 0.5;
+    double h[21], bb[6], rss = 0.0;
+    uint32_t q, used = 0u, inliers = 0u;
     int a, b;
-    memset(ne, 0, sizeof *ne);
+    for (a = 0; a < 21; a++) {
+        h[a] = 0.0;
+    }
+    for (a = 0; a < 6; a++) {
+        bb[a] = 0.0;
+    }
     for (q = 0u; q < n; q++) {
         const uint32_t k = pix[q];
         const hda_vec3_t ap = ray_point(&R, s->ray[k], (double)fr->range[k]);
-        hda_vec3_t nrm, an;
-        double z, grad[2], e, w, J[6];
-        if (!sample_level(reg, work, env->map.grid, l, pose->t.x + ap.x, pose->t.y + ap.y, &z, grad)) {
+        const double u = ux0 + ap.x * inv_cell, v = vy0 + ap.y * inv_cell;
+        double fu, fv, c0, c1, c2, c3, gx, gy, e, w, J[6], wJ[6];
+        const float *p0;
+        uint32_t i0, j0;
+        if (!(u >= 0.0) || !(v >= 0.0) || u >= umax || v >= vmax) {
             continue;
         }
-        e = pose->t.z + ap.z - z;
-        nrm.x = -grad[0];
-        nrm.y = -grad[1];
-        nrm.z = 1.0;
-        an.x = ap.y * nrm.z - ap.z * nrm.y;
-        an.y = ap.z * nrm.x - ap.x * nrm.z;
-        an.z = ap.x * nrm.y - ap.y * nrm.x;
-        J[0] = an.x / scale;
-        J[1] = an.y / scale;
-        J[2] = an.z / scale;
-        J[3] = nrm.x;
-        J[4] = nrm.y;
-        J[5] = nrm.z;
+        j0 = (uint32_t)u;
+        i0 = (uint32_t)v;
+        p0 = &t[(size_t)i0 * cols + j0];
+        if (!isfinite(p0[0]) || !isfinite(p0[1]) || !isfinite(p0[cols]) || !isfinite(p0[cols + 1u])) {
+            continue; /* never across no-data */
+        }
+        c0 = (double)p0[0];
+        c1 = (double)p0[1];
+        c2 = (double)p0[cols];
+        c3 = (double)p0[cols + 1u];
+        fu = u - (double)j0;
+        fv = v - (double)i0;
+        e = pose->t.z + ap.z - ((1.0 - fv) * ((1.0 - fu) * c0 + fu * c1) + fv * ((1.0 - fu) * c2 + fu * c3));
+        gx = ((1.0 - fv) * (c1 - c0) + fv * (c3 - c2)) * inv_cell;
+        gy = ((1.0 - fu) * (c2 - c0) + fu * (c3 - c1)) * inv_cell;
+        /* J = (a x n / scale, n), n = (-gx, -gy, 1) */
+        J[0] = (ap.y + ap.z * gy) * inv_scale;
+        J[1] = (-ap.z * gx - ap.x) * inv_scale;
+        J[2] = (-ap.x * gy + ap.y * gx) * inv_scale;
+        J[3] = -gx;
+        J[4] = -gy;
+        J[5] = 1.0;
         if (fabs(e) <= huber) {
             w = 1.0;
-            ne->inliers++;
+            inliers++;
         } else {
             w = huber / fabs(e);
         }
         for (a = 0; a < 6; a++) {
-            const double wj = w * J[a];
-            for (b = 0; b <= a; b++) {
-                ne->H[a * 6 + b] += wj * J[b];
-            }
-            ne->b[a] += wj * e;
+            wJ[a] = w * J[a];
+            bb[a] += wJ[a] * e;
         }
-        ne->rss += w * e * e;
-        ne->n++;
+        h[0] += wJ[0] * J[0];
+        h[1] += wJ[1] * J[0];
+        h[2] += wJ[1] * J[1];
+        h[3] += wJ[2] * J[0];
+        h[4] += wJ[2] * J[1];
+        h[5] += wJ[2] * J[2];
+        h[6] += wJ[3] * J[0];
+        h[7] += wJ[3] * J[1];
+        h[8] += wJ[3] * J[2];
+        h[9] += wJ[3] * J[3];
+        h[10] += wJ[4] * J[0];
+        h[11] += wJ[4] * J[1];
+        h[12] += wJ[4] * J[2];
+        h[13] += wJ[4] * J[3];
+        h[14] += wJ[4] * J[4];
+        h[15] += wJ[5] * J[0];
+        h[16] += wJ[5] * J[1];
+        h[17] += wJ[5] * J[2];
+        h[18] += wJ[5] * J[3];
+        h[19] += wJ[5] * J[4];
+        h[20] += wJ[5] * J[5];
+        rss += w * e * e;
+        used++;
     }
+    memset(ne, 0, sizeof *ne);
+    q = 0u;
     for (a = 0; a < 6; a++) {
-        for (b = a + 1; b < 6; b++) {
-            ne->H[a * 6 + b] = ne->H[b * 6 + a];
+        for (b = 0; b <= a; b++) {
+            ne->H[a * 6 + b] = h[q];
+            ne->H[b * 6 + a] = h[q];
+            q++;
         }
+        ne->b[a] = bb[a];
     }
+    ne->rss = rss;
+    ne->n = used;
+    ne->inliers = inliers;
 }
 
 /* Number of eigen-directions of H below ratio times its largest eigenvalue
@@ -606,20 +628,28 @@ static void set_anchor(hda_reg_t *reg, double t_s)
  * Too little map to register against (docs/algorithms.md, Registration, "Too little map").
  * The frame's level-1 lattice samples (every 2 pixel_stride-th pixel with a valid range) are
  * put on the grid at the predicted pose and counted: on the grid (n_grid), on a cell with any
- * hit (n_map), on a live cell (>= min_hits hits, what the template is made of; n_live). There is
- * too little map when
+ * hit (n_map), on a live cell (>= min_hits hits, what the template is made of) that the template in
+ * use covers (n_live; n_live_map without that condition). There is too little map when
  *   1. the frame is over the map (n_map >= HDA_REG_MIN_SAMPLES) but the map there is not yet
  *      mature: n_live < HDA_REG_MIN_SAMPLES, or n_live < n_map / HDA_REG_MATURE_DIV; or
  *   2. the frame sees next to none of the map (n_map < HDA_REG_MIN_SAMPLES) and the whole live
  *      map (live_cells cells in the template's pass) covers less ground than
  *      n_grid / HDA_REG_MATURE_DIV samples (an empty or all but empty anchor: there is no map
  *      yet that the frame could be off).
+ * When case 1 holds only because the template in use is older than the map (it would not hold with
+ * n_live_map), the verdict is HDA_REG_MAP_STALE_TEMPLATE: the caller refreshes the template at once
+ * and asks again.
  * A frame that sees next to none of an established map is off the map (its prior is off, or it
  * looks elsewhere): that is not "too little map"; it goes to Gauss-Newton, which fails, and is
  * kept out of the map. With min_hits = 1 every cell on the map is live (n_live = n_map): case 1
  * cannot arise; case 2 cannot either while the live map covers at least 1/HDA_REG_MATURE_DIV of
  * the ground of all the FPA's samples, and then nothing is counted (the default scenarios).
  */
+/* Verdicts of too_little_map. */
+#define HDA_REG_MAP_ENOUGH 0
+#define HDA_REG_MAP_TOO_LITTLE 1
+#define HDA_REG_MAP_STALE_TEMPLATE 2 /* the map is mature under the frame, the template in use not yet */
+
 static int too_little_map(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
                           const hda_frame_t *fr, const hda_pose_t *pose, double scale)
 {
@@ -632,9 +662,11 @@ static int too_little_map(const hda_reg_t *reg, const hda_reg_work_t *work, cons
     const double live_area = (double)reg->live_cells * g->cell * g->cell;
     const uint32_t nu = (off < s->cfg.cols) ? (s->cfg.cols - off - 1u) / stride + 1u : 0u;
     const uint32_t nv = (off < s->cfg.rows) ? (s->cfg.rows - off - 1u) / stride + 1u : 0u;
-    uint32_t n_grid = 0u, n_map = 0u, n_live = 0u, u, v;
+    const hda_reg_tmpl_geom_t *geo = &reg->geom[reg->front];
+    const float *t = work->tmpl[reg->front];
+    uint32_t n_grid = 0u, n_map = 0u, n_live = 0u, n_live_map = 0u, u, v;
     if (min_hits <= 1u && (double)HDA_REG_MATURE_DIV * live_area >= (double)nu * (double)nv * sample_area) {
-        return 0;
+        return HDA_REG_MAP_ENOUGH;
     }
     for (v = off; v < s->cfg.rows; v += stride) {
         for (u = off; u < s->cfg.cols; u += stride) {
@@ -652,17 +684,28 @@ static int too_little_map(const hda_reg_t *reg, const hda_reg_work_t *work, cons
             n_grid++;
             c = (size_t)i * g->cols + j;
             if (env->map.hits[c] >= 1u && env->map.w[c] > 0.0f) {
+                const uint32_t I = i / geo->block, J = j / geo->block;
                 n_map++;
+                /* live: in the map, and in the template in use (which may be some frames older) */
                 if (env->map.hits[c] >= min_hits) {
-                    n_live++;
+                    n_live_map++;
+                    if (I < geo->rows[0] && J < geo->cols[0] && isfinite(t[(size_t)I * geo->cols[0] + J])) {
+                        n_live++;
+                    }
                 }
             }
         }
     }
     if (n_map >= HDA_REG_MIN_SAMPLES) {
-        return n_live < HDA_REG_MIN_SAMPLES || HDA_REG_MATURE_DIV * n_live < n_map;
+        if (n_live >= HDA_REG_MIN_SAMPLES && HDA_REG_MATURE_DIV * n_live >= n_map) {
+            return HDA_REG_MAP_ENOUGH;
+        }
+        return (n_live_map >= HDA_REG_MIN_SAMPLES && HDA_REG_MATURE_DIV * n_live_map >= n_map)
+                   ? HDA_REG_MAP_STALE_TEMPLATE
+                   : HDA_REG_MAP_TOO_LITTLE;
     }
-    return (double)HDA_REG_MATURE_DIV * live_area < (double)n_grid * sample_area;
+    return ((double)HDA_REG_MATURE_DIV * live_area < (double)n_grid * sample_area) ? HDA_REG_MAP_TOO_LITTLE
+                                                                                   : HDA_REG_MAP_ENOUGH;
 }
 
 /* ------------------------------------------------------------------ Gauss-Newton */
@@ -807,7 +850,7 @@ int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *
     normal_eq_t ne;
     double scale, pinfo[36];
     uint32_t iterations = 0u;
-    int gn;
+    int gn, verdict;
 
     if (reg == NULL || work == NULL || env == NULL || env->cfg == NULL || env->sensor == NULL ||
         env->map.grid == NULL || env->map.w == NULL || env->map.wz == NULL || env->map.hits == NULL ||
@@ -843,7 +886,16 @@ int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *
     /* prediction */
     cur = hda_pose_apply_twist(&frame->prior, reg->last_dw, reg->last_dt);
     select_samples(work, env->sensor, c, frame, reg->geom[reg->front].levels);
-    if (!reg->ready || too_little_map(reg, work, env, frame, &cur, scale)) {
+    verdict = reg->ready ? too_little_map(reg, work, env, frame, &cur, scale) : HDA_REG_MAP_TOO_LITTLE;
+    if (verdict == HDA_REG_MAP_STALE_TEMPLATE) {
+        /* the map under the frame has become mature, the template in use predates that (a map that
+         * starts thin, min_hits > 1): a full refresh now, bounded by one refresh cycle */
+        start_cycle(reg, env);
+        (void)refresh(reg, work, env, UINT32_MAX);
+        select_samples(work, env->sensor, c, frame, reg->geom[reg->front].levels);
+        verdict = too_little_map(reg, work, env, frame, &cur, scale);
+    }
+    if (verdict != HDA_REG_MAP_ENOUGH) {
         /* Too little map to register against: like the anchor, the frame is back-projected
          * unregistered, on the prediction (the prior when nothing has been registered yet), so
          * that the map grows; without it such a map never would (every later frame would fail
