@@ -344,7 +344,7 @@ static int pixel_ok(const hda_sensor_t *s, const hda_frame_t *fr, uint32_t k)
 }
 
 /* p = R ray r: the pixel's point relative to the sensor, in L. */
-static hda_vec3_t ray_point(const hda_mat3_t *R, const float ray[3], double r)
+static inline hda_vec3_t ray_point(const hda_mat3_t *R, const float ray[3], double r)
 {
     const double x = (double)ray[0], y = (double)ray[1], z = (double)ray[2];
     hda_vec3_t p;
