@@ -43,6 +43,11 @@ extern "C" {
 #error "HDA_PSF_MAX_RANK must be in [1, 8]"
 #endif
 
+/** PSF transfer tail (psf_tail) up to which the convolution runs on the 2 x 2 coarse lattice. */
+#ifndef HDA_PSF_COARSE_TAIL
+#define HDA_PSF_COARSE_TAIL 0.01
+#endif
+
 /* Pixel flags of a frame (the sensor's own knowledge of a pixel). */
 #define HDA_PIX_DEAD 0x01u      /**< non-responsive pixel */
 #define HDA_PIX_NO_RETURN 0x02u /**< no return this frame */
@@ -80,6 +85,8 @@ typedef struct hda_sr {
     float psf_s[HDA_PSF_MAX_RANK];
     uint32_t psf_rank;                  /**< number of separable terms used */
     double psf_rank_residual;           /**< relative Frobenius residual of the separable form */
+    double psf_tail;                    /**< PSF transfer beyond a quarter cycle per cell, relative to 0 */
+    uint32_t psf_coarse;                /**< 1: convolutions evaluated on the 2 x 2 lattice, interpolated */
     double psf_acc[HDA_PSF_MAX_SIDE * HDA_PSF_MAX_SIDE]; /**< accumulated PSF (unnormalised) */
     float psf[HDA_PSF_MAX_SIDE * HDA_PSF_MAX_SIDE];      /**< estimated PSF, sums to 1 */
     uint32_t psf_half;                  /**< half-width of psf in cells */

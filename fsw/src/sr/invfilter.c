@@ -146,6 +146,62 @@ static void psf_separate(hda_sr_t *sr)
     sr->psf_rank_residual = (total > 0.0) ? sqrt(resid / total) : 0.0;
 }
 
+/* Frequency samples per cycle of the PSF tail test (a power of 2). */
+#define HDA_PSF_TAIL_NF 64
+
+/*
+ * Largest magnitude of the separable PSF's transfer function where |fx| or |fy|
+ * is at least a quarter cycle per cell, relative to its value at 0, bounded
+ * from the 1-D factors' spectra: max over the two axes of
+ * sum_k s_k max_high |U_k| max |V_k| (and the converse), sampled every
+ * 1 / HDA_PSF_TAIL_NF cycle per cell.
+ */
+static double psf_tail(const hda_sr_t *sr)
+{
+    const int h = (int)sr->psf_half;
+    double cs[HDA_PSF_TAIL_NF], sn[HDA_PSF_TAIL_NF];
+    double tail_u = 0.0, tail_v = 0.0, dc = 0.0;
+    uint32_t k;
+    int m, d, f;
+    for (m = 0; m < HDA_PSF_TAIL_NF; m++) {
+        double a = 2.0 * 3.14159265358979323846 * (double)m / (double)HDA_PSF_TAIL_NF;
+        cs[m] = cos(a);
+        sn[m] = sin(a);
+    }
+    for (k = 0; k < sr->psf_rank; k++) {
+        double hi[2] = {0.0, 0.0}, mx[2] = {0.0, 0.0}, zero[2] = {0.0, 0.0};
+        int t;
+        for (t = 0; t < 2; t++) {
+            const float *fac = (t == 0) ? sr->psf_u[k] : sr->psf_v[k];
+            for (f = 0; f <= HDA_PSF_TAIL_NF / 2; f++) {
+                double re = 0.0, im = 0.0, mag;
+                for (d = -h; d <= h; d++) {
+                    int idx = ((f * d) % HDA_PSF_TAIL_NF + HDA_PSF_TAIL_NF) % HDA_PSF_TAIL_NF;
+                    re += (double)fac[d + h] * cs[idx];
+                    im -= (double)fac[d + h] * sn[idx];
+                }
+                mag = sqrt(re * re + im * im);
+                if (f == 0) {
+                    zero[t] = re;
+                }
+                if (mag > mx[t]) {
+                    mx[t] = mag;
+                }
+                if (4 * f >= HDA_PSF_TAIL_NF && mag > hi[t]) {
+                    hi[t] = mag;
+                }
+            }
+        }
+        dc += (double)sr->psf_s[k] * zero[0] * zero[1];
+        tail_u += (double)sr->psf_s[k] * hi[0] * mx[1];
+        tail_v += (double)sr->psf_s[k] * mx[0] * hi[1];
+    }
+    if (!(fabs(dc) > 0.0)) {
+        return 1.0;
+    }
+    return ((tail_u > tail_v) ? tail_u : tail_v) / fabs(dc);
+}
+
 /*
  * Convolution: out = (sum_k s_k u_k v_k^T) * in over the grid, cells outside
  * contributing 0. Row by row: per term a vertical pass with u_k into a row
@@ -231,7 +287,8 @@ static void factor_support(const float *f, int h, int *lo, int *hi)
     *hi = b;
 }
 
-void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *row)
+/* Every cell exactly. row: HDA_DEM_MAX_COLS + 2 h floats, not in nor out. */
+static void convolve_exact(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *row)
 {
     const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols;
     float wv[HDA_PSF_MAX_RANK][HDA_PSF_MAX_SIDE];
@@ -271,6 +328,162 @@ void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, f
             taps_run(orow, (k > 0u) ? orow : NULL, &row[h + vlo[k]], 1u, &wv[k][h + vlo[k]], vhi[k] - vlo[k] + 1,
                      cols);
         }
+    }
+}
+
+/*
+ * Coarse evaluation: the convolution exactly at the cells of even row and
+ * column (and at the lattice points just outside the grid that the
+ * interpolator reaches; zero input there), then the other three cells in four
+ * by 6-tap Lagrange midpoint interpolation, first along columns, then along
+ * rows. It costs 3/8 of the exact taps. Used when the PSF's transfer function
+ * is below HDA_PSF_COARSE_TAIL beyond a quarter cycle per cell (the lattice's
+ * Nyquist frequency): then H x, whatever x, hardly holds a frequency the
+ * lattice cannot carry (docs/algorithms.md).
+ */
+#define HDA_CONV_IA 3 /* interpolator half-length: 2 HDA_CONV_IA taps */
+static const float conv_interp[2 * HDA_CONV_IA] = {3.0f / 256.0f,   -25.0f / 256.0f, 150.0f / 256.0f,
+                                                   150.0f / 256.0f, -25.0f / 256.0f, 3.0f / 256.0f};
+
+/* Coarse lattice: rows 2q, q = 1 - HDA_CONV_IA .. qlo + qn - 1; columns 2p likewise. */
+typedef struct coarse_dims {
+    int qn, pn; /* lattice rows and columns (qlo = plo = 1 - HDA_CONV_IA) */
+    int pad;    /* zeros on each side of the row buffer (even) */
+    int len;    /* row buffer length, cols + 2 pad */
+} coarse_dims_t;
+
+/* 1 when the coarse evaluation of a rows x cols grid fits its work space (one scratch array,
+ * and the column-interpolated rows in the output array). */
+static int coarse_dims(int rows, int cols, int h, coarse_dims_t *cd)
+{
+    size_t need;
+    cd->qn = (rows - 2) / 2 + 2 * HDA_CONV_IA;
+    cd->pn = (cols - 2) / 2 + 2 * HDA_CONV_IA;
+    cd->pad = h + 2 * HDA_CONV_IA + ((h % 2 != 0) ? 1 : 0);
+    cd->len = cols + 2 * cd->pad;
+    need = (size_t)cd->qn * (size_t)cd->pn + (size_t)cd->len + 2u * (size_t)(cd->len / 2 + 1) +
+           (size_t)cd->pn + (size_t)cols;
+    return rows >= 8 && cols >= 8 && cd->pn <= cols && need <= (size_t)HDA_DEM_MAX_CELLS;
+}
+
+/* work: HDA_DEM_MAX_CELLS floats (coarse_dims true), not in nor out. */
+static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
+{
+    const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols, qlo = 1 - HDA_CONV_IA;
+    float we[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1], wo[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1];
+    int ulo[HDA_PSF_MAX_RANK], uhi[HDA_PSF_MAX_RANK], elo[HDA_PSF_MAX_RANK], ne[HDA_PSF_MAX_RANK];
+    int olo[HDA_PSF_MAX_RANK], no[HDA_PSF_MAX_RANK];
+    coarse_dims_t cd;
+    float *cgrid, *row, *ev, *od, *tmp;
+    uint32_t k;
+    int qi, i, j, d;
+    (void)coarse_dims(rows, cols, h, &cd);
+    cgrid = work;
+    row = cgrid + (size_t)cd.qn * (size_t)cd.pn;
+    ev = row + cd.len;
+    od = ev + (cd.len / 2 + 1);
+    tmp = od + (cd.len / 2 + 1);
+    for (k = 0; k < sr->psf_rank; k++) {
+        float wv[HDA_PSF_MAX_SIDE];
+        int vlo, vhi;
+        for (d = -h; d <= h; d++) {
+            wv[d + h] = (float)((double)sr->psf_s[k] * (double)sr->psf_v[k][d + h]);
+        }
+        factor_support(&sr->psf_u[k][h], h, &ulo[k], &uhi[k]);
+        factor_support(&wv[h], h, &vlo, &vhi);
+        /* even and odd offsets of the horizontal factor, each in increasing order */
+        elo[k] = (vlo % 2 == 0) ? vlo : vlo + 1;
+        olo[k] = (vlo % 2 == 0) ? vlo + 1 : vlo;
+        ne[k] = (vhi >= elo[k]) ? (vhi - elo[k]) / 2 + 1 : 0;
+        no[k] = (vhi >= olo[k]) ? (vhi - olo[k]) / 2 + 1 : 0;
+        for (d = 0; d < ne[k]; d++) {
+            we[k][d] = wv[h + elo[k] + 2 * d];
+        }
+        for (d = 0; d < no[k]; d++) {
+            wo[k][d] = wv[h + olo[k] + 2 * d];
+        }
+    }
+    for (d = 0; d < cd.len; d++) {
+        row[d] = 0.0f;
+    }
+    /* 1. lattice values: vertical pass at row 2q, then the horizontal pass at the even columns
+     * from the row's even and odd halves (row index 2p + pad + d, pad even) */
+    for (qi = 0; qi < cd.qn; qi++) {
+        const int r = 2 * (qlo + qi);
+        float *crow = &cgrid[(size_t)qi * (size_t)cd.pn];
+        int first = 1;
+        for (k = 0; k < sr->psf_rank; k++) {
+            const int d0 = (r + ulo[k] < 0) ? -r : ulo[k];
+            const int d1 = (r + uhi[k] > rows - 1) ? rows - 1 - r : uhi[k];
+            if (d1 < d0) {
+                continue; /* no row of the grid within this term's reach */
+            }
+            taps_run(&row[cd.pad], NULL, &in[(size_t)(r + d0) * (size_t)cols], (size_t)cols,
+                     &sr->psf_u[k][h + d0], d1 - d0 + 1, cols);
+            for (j = 0; 2 * j + 1 < cd.len; j++) {
+                ev[j] = row[2 * j];
+                od[j] = row[2 * j + 1];
+            }
+            if (ne[k] > 0) {
+                taps_run(crow, first ? NULL : crow, &ev[qlo + (cd.pad + elo[k]) / 2], 1u, we[k], ne[k], cd.pn);
+                first = 0;
+            }
+            if (no[k] > 0) {
+                taps_run(crow, first ? NULL : crow, &od[qlo + (cd.pad + olo[k] - 1) / 2], 1u, wo[k], no[k], cd.pn);
+                first = 0;
+            }
+        }
+        if (first) {
+            for (j = 0; j < cd.pn; j++) {
+                crow[j] = 0.0f;
+            }
+        }
+    }
+    /* 2. along columns: every grid row at the lattice columns, into out as rows of pn */
+    for (i = 0; i < rows; i++) {
+        float *grow = &out[(size_t)i * (size_t)cd.pn];
+        if (i % 2 == 0) {
+            const float *crow = &cgrid[(size_t)(i / 2 - qlo) * (size_t)cd.pn];
+            for (j = 0; j < cd.pn; j++) {
+                grow[j] = crow[j];
+            }
+        } else {
+            taps_run(grow, NULL, &cgrid[(size_t)((i - 1) / 2) * (size_t)cd.pn], (size_t)cd.pn, conv_interp,
+                     2 * HDA_CONV_IA, cd.pn);
+        }
+    }
+    /* 3. along rows, last row first (row i of pn floats lies before output row i of cols) */
+    for (i = rows - 1; i >= 0; i--) {
+        float *orow = &out[(size_t)i * (size_t)cols];
+        const float *grow = &out[(size_t)i * (size_t)cd.pn];
+        float *odd = &tmp[cd.pn];
+        for (j = 0; j < cd.pn; j++) {
+            tmp[j] = grow[j];
+        }
+        taps_run(odd, NULL, tmp, 1u, conv_interp, 2 * HDA_CONV_IA, cols / 2);
+        for (j = 0; 2 * j + 1 < cols; j++) {
+            orow[2 * j] = tmp[j - qlo];
+            orow[2 * j + 1] = odd[j];
+        }
+        if (cols % 2 != 0) {
+            orow[cols - 1] = tmp[(cols - 1) / 2 - qlo];
+        }
+    }
+}
+
+/* The coarse evaluation applies when the PSF is smooth enough (sr->psf_coarse) and fits. */
+static int use_coarse(const hda_sr_t *sr, const hda_grid_t *g)
+{
+    coarse_dims_t cd;
+    return sr->psf_coarse != 0u && coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd);
+}
+
+void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
+{
+    if (use_coarse(sr, g)) {
+        convolve_coarse(sr, g, in, out, work);
+    } else {
+        convolve_exact(sr, g, in, out, work);
     }
 }
 
@@ -428,6 +641,14 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
     }
     psf_finalise(sr);
     psf_separate(sr);
+    sr->psf_tail = (sr->psf_half > 0u && sr->psf_rank > 0u) ? psf_tail(sr) : 1.0;
+    {
+        /* one mode for the DEM and the rock gain's patch */
+        const int side = (int)gain_patch_side(2u * sr->psf_half + 41u);
+        coarse_dims_t cd;
+        sr->psf_coarse = (sr->psf_tail <= HDA_PSF_COARSE_TAIL && coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd) &&
+                          coarse_dims(side, side, (int)sr->psf_half, &cd)) ? 1u : 0u;
+    }
     /* A DEM that already keeps most of a reference rock needs no inverse filter: the filter
      * would only amplify noise and ring beside sharp edges. */
     sr->rock_gain = rock_gain(sr, g, cfg, 0u);

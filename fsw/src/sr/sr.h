@@ -30,9 +30,10 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
 
 /**
  * out = PSF * in over the cells of g (separable form psf_s, psf_u, psf_v of sr; cells outside g
- * count 0). row: HDA_DEM_MAX_COLS + 2 psf_half floats of work space; in, out and row distinct.
+ * count 0), on the 2 x 2 coarse lattice and interpolated when sr->psf_coarse and the grid allows.
+ * work: HDA_DEM_MAX_CELLS floats (a scratch array); in, out and work distinct.
  */
-void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *row);
+void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work);
 
 /** Van Cittert inverse filter of dem_raw into dem with the estimated PSF. */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
