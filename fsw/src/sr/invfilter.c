@@ -17,6 +17,7 @@
  * magnitude <= 1 for beta <= 1: no unbounded noise gain, no ringing growth.
  */
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "sr/sr.h"
@@ -230,13 +231,13 @@ static double psf_tail(const hda_sr_t *sr)
 
 /* out[t] = (init ? init[t] : 0) + w[0] p[t] + w[1] p[stride + t] + ... + w[nt - 1] p[(nt - 1) stride + t],
  * t < HDA_CONV_BLOCK, added left to right. init may be out. */
-static void taps_block(float *out, const float *init, const float *p, size_t stride, const float *w, int nt)
-{
 #define HDA_CONV_DECL(t) float a##t;
 #define HDA_CONV_INIT(t) a##t = init[t];
 #define HDA_CONV_ZERO(t) a##t = 0.0f;
 #define HDA_CONV_TAP(t) a##t += wd * q[t];
 #define HDA_CONV_STORE(t) out[t] = a##t;
+static void taps_block(float *out, const float *init, const float *p, size_t stride, const float *w, int nt)
+{
     int d;
     HDA_REP32(HDA_CONV_DECL)
     if (init != NULL) {
@@ -250,11 +251,6 @@ static void taps_block(float *out, const float *init, const float *p, size_t str
         HDA_REP32(HDA_CONV_TAP)
     }
     HDA_REP32(HDA_CONV_STORE)
-#undef HDA_CONV_DECL
-#undef HDA_CONV_INIT
-#undef HDA_CONV_ZERO
-#undef HDA_CONV_TAP
-#undef HDA_CONV_STORE
 }
 
 /* taps_block over count cells: blocks, then the remainder cell by cell (same order). */
@@ -270,6 +266,65 @@ static void taps_run(float *out, const float *init, const float *p, size_t strid
             a += w[d] * p[(size_t)d * stride + (size_t)j];
         }
         out[j] = a;
+    }
+}
+
+/*
+ * Folded taps of an even (op +) or odd (op -) factor, for the coarse path:
+ * out[t] = (init ? init[t] : 0) + wc pc[t] + sum_{j < m} w[j] (pa[j stride + t] op pb[-j stride + t]),
+ * t < HDA_CONV_BLOCK, pc NULL for no centre tap: half the multiplications of taps_block.
+ */
+#define HDA_FOLD_FN(NAME, OP) \
+    static void NAME(float *out, const float *init, const float *pc, float wc, const float *pa, const float *pb, \
+                     ptrdiff_t stride, const float *w, int m) \
+    { \
+        int j; \
+        HDA_REP32(HDA_CONV_DECL) \
+        if (init != NULL) { \
+            HDA_REP32(HDA_CONV_INIT) \
+        } else { \
+            HDA_REP32(HDA_CONV_ZERO) \
+        } \
+        if (pc != NULL) { \
+            const float wd = wc; \
+            const float *q = pc; \
+            HDA_REP32(HDA_CONV_TAP) \
+        } \
+        for (j = 0; j < m; j++) { \
+            const float wd = w[j]; \
+            const float *qa = pa + (ptrdiff_t)j * stride, *qb = pb - (ptrdiff_t)j * stride; \
+            HDA_REP32(HDA_FOLD_TAP_##OP) \
+        } \
+        HDA_REP32(HDA_CONV_STORE) \
+    }
+#define HDA_FOLD_TAP_ADD(t) a##t += wd * (qa[t] + qb[t]);
+#define HDA_FOLD_TAP_SUB(t) a##t += wd * (qa[t] - qb[t]);
+HDA_FOLD_FN(fold_block_even, ADD)
+HDA_FOLD_FN(fold_block_odd, SUB)
+
+/* The folded taps over count cells (odd: the odd factor's form), the remainder cell by cell. */
+static void fold_run(float *out, const float *init, const float *pc, float wc, const float *pa, const float *pb,
+                     ptrdiff_t stride, const float *w, int m, int odd, int count)
+{
+    int t = 0, j;
+    for (; t + HDA_CONV_BLOCK <= count; t += HDA_CONV_BLOCK) {
+        const float *in0 = (init != NULL) ? &init[t] : NULL, *c0 = (pc != NULL) ? &pc[t] : NULL;
+        if (odd) {
+            fold_block_odd(&out[t], in0, c0, wc, &pa[t], &pb[t], stride, w, m);
+        } else {
+            fold_block_even(&out[t], in0, c0, wc, &pa[t], &pb[t], stride, w, m);
+        }
+    }
+    for (; t < count; t++) {
+        float a = (init != NULL) ? init[t] : 0.0f;
+        if (pc != NULL) {
+            a += wc * pc[t];
+        }
+        for (j = 0; j < m; j++) {
+            const float x = pa[(ptrdiff_t)j * stride + t], y = pb[-(ptrdiff_t)j * stride + t];
+            a += w[j] * (odd ? x - y : x + y);
+        }
+        out[t] = a;
     }
 }
 
@@ -342,8 +397,6 @@ static void convolve_exact(const hda_sr_t *sr, const hda_grid_t *g, const float 
  * lattice cannot carry (docs/algorithms.md).
  */
 #define HDA_CONV_IA 3 /* interpolator half-length: 2 HDA_CONV_IA taps */
-static const float conv_interp[2 * HDA_CONV_IA] = {3.0f / 256.0f,   -25.0f / 256.0f, 150.0f / 256.0f,
-                                                   150.0f / 256.0f, -25.0f / 256.0f, 3.0f / 256.0f};
 
 /* Coarse lattice: rows 2q, q = 1 - HDA_CONV_IA .. qlo + qn - 1; columns 2p likewise. */
 typedef struct coarse_dims {
@@ -366,13 +419,68 @@ static int coarse_dims(int rows, int cols, int h, coarse_dims_t *cd)
     return rows >= 8 && cols >= 8 && cd->pn <= cols && need <= (size_t)HDA_DEM_MAX_CELLS;
 }
 
+/* Relative asymmetry up to which a factor is taken as even or odd (its even or odd part is used). */
+#define HDA_CONV_PARITY_TOL 1.0e-3
+
+/*
+ * A 1-D factor f (indexed -h..h) for the coarse path: its support [lo, hi]; par = +1 (even) or -1
+ * (odd) when f(-d) = par f(d) to HDA_CONV_PARITY_TOL of its largest value, then f replaced by that
+ * part (sym, indexed -h..h), else par = 0 and sym = f.
+ */
+typedef struct conv_factor {
+    float sym[HDA_PSF_MAX_SIDE];
+    int lo, hi, par;
+} conv_factor_t;
+
+static void factor_prepare(const float *f, int h, double scale, conv_factor_t *cf)
+{
+    double mx = 0.0, de = 0.0, dodd = 0.0;
+    int d;
+    for (d = -h; d <= h; d++) {
+        double x = scale * (double)f[d + h], y = scale * (double)f[-d + h];
+        mx = (fabs(x) > mx) ? fabs(x) : mx;
+        de = (fabs(x - y) > de) ? fabs(x - y) : de;
+        dodd = (fabs(x + y) > dodd) ? fabs(x + y) : dodd;
+    }
+    cf->par = (de <= HDA_CONV_PARITY_TOL * mx) ? 1 : ((dodd <= HDA_CONV_PARITY_TOL * mx) ? -1 : 0);
+    for (d = -h; d <= h; d++) {
+        double x = scale * (double)f[d + h], y = scale * (double)f[-d + h];
+        cf->sym[d + h] = (float)((cf->par == 0) ? x : 0.5 * (x + (double)cf->par * y));
+    }
+    factor_support(&cf->sym[h], h, &cf->lo, &cf->hi);
+    if (cf->par != 0) {
+        /* the support of an even or odd factor is symmetric */
+        cf->hi = (cf->hi > -cf->lo) ? cf->hi : -cf->lo;
+        cf->lo = -cf->hi;
+    }
+}
+
+/*
+ * out[t] = sum_{d = lo..hi} f(d) p[d stride + t] for count cells, p centred: folded when f is even or
+ * odd (pairs d, -d; the centre first), else tap by tap (through f's support only).
+ */
+static void factor_run(float *out, const float *init, const float *p, ptrdiff_t stride, const conv_factor_t *cf,
+                       int h, int count)
+{
+    const float *f = &cf->sym[h];
+    if (cf->par != 0 && cf->hi > 0) {
+        fold_run(out, init, (cf->par > 0) ? p : NULL, f[0], p + stride, p - stride, stride, &f[1], cf->hi,
+                 cf->par < 0, count);
+    } else {
+        taps_run(out, init, p + (ptrdiff_t)cf->lo * stride, (size_t)stride, &f[cf->lo], cf->hi - cf->lo + 1, count);
+    }
+}
+
+/* The midpoint interpolator folded: pairs (0, 1), (-1, 2), (-2, 3) around a half position. */
+static const float conv_interp_fold[HDA_CONV_IA] = {150.0f / 256.0f, -25.0f / 256.0f, 3.0f / 256.0f};
+
 /* work: HDA_DEM_MAX_CELLS floats (coarse_dims true), not in nor out. */
 static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
 {
     const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols, qlo = 1 - HDA_CONV_IA;
+    conv_factor_t fu[HDA_PSF_MAX_RANK], fv[HDA_PSF_MAX_RANK];
     float we[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1], wo[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1];
-    int ulo[HDA_PSF_MAX_RANK], uhi[HDA_PSF_MAX_RANK], elo[HDA_PSF_MAX_RANK], ne[HDA_PSF_MAX_RANK];
-    int olo[HDA_PSF_MAX_RANK], no[HDA_PSF_MAX_RANK];
+    int elo[HDA_PSF_MAX_RANK], ne[HDA_PSF_MAX_RANK], olo[HDA_PSF_MAX_RANK], no[HDA_PSF_MAX_RANK];
     coarse_dims_t cd;
     float *cgrid, *row, *ev, *od, *tmp;
     uint32_t k;
@@ -384,23 +492,28 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
     od = ev + (cd.len / 2 + 1);
     tmp = od + (cd.len / 2 + 1);
     for (k = 0; k < sr->psf_rank; k++) {
-        float wv[HDA_PSF_MAX_SIDE];
-        int vlo, vhi;
-        for (d = -h; d <= h; d++) {
-            wv[d + h] = (float)((double)sr->psf_s[k] * (double)sr->psf_v[k][d + h]);
-        }
-        factor_support(&sr->psf_u[k][h], h, &ulo[k], &uhi[k]);
-        factor_support(&wv[h], h, &vlo, &vhi);
-        /* even and odd offsets of the horizontal factor, each in increasing order */
-        elo[k] = (vlo % 2 == 0) ? vlo : vlo + 1;
-        olo[k] = (vlo % 2 == 0) ? vlo + 1 : vlo;
-        ne[k] = (vhi >= elo[k]) ? (vhi - elo[k]) / 2 + 1 : 0;
-        no[k] = (vhi >= olo[k]) ? (vhi - olo[k]) / 2 + 1 : 0;
+        const conv_factor_t *v = &fv[k];
+        factor_prepare(sr->psf_u[k], h, 1.0, &fu[k]);
+        factor_prepare(sr->psf_v[k], h, (double)sr->psf_s[k], &fv[k]);
+        /* general horizontal factor: its even and odd offsets, each in increasing order */
+        elo[k] = (v->lo % 2 == 0) ? v->lo : v->lo + 1;
+        olo[k] = (v->lo % 2 == 0) ? v->lo + 1 : v->lo;
+        ne[k] = (v->hi >= elo[k]) ? (v->hi - elo[k]) / 2 + 1 : 0;
+        no[k] = (v->hi >= olo[k]) ? (v->hi - olo[k]) / 2 + 1 : 0;
         for (d = 0; d < ne[k]; d++) {
-            we[k][d] = wv[h + elo[k] + 2 * d];
+            we[k][d] = v->sym[h + elo[k] + 2 * d];
         }
         for (d = 0; d < no[k]; d++) {
-            wo[k][d] = wv[h + olo[k] + 2 * d];
+            wo[k][d] = v->sym[h + olo[k] + 2 * d];
+        }
+        if (v->par != 0) {
+            /* folded: the even offsets 2j and the odd 2j + 1, j >= 0 */
+            for (d = 0; 2 * d <= v->hi; d++) {
+                we[k][d] = v->sym[h + 2 * d];
+            }
+            for (d = 0; 2 * d + 1 <= v->hi; d++) {
+                wo[k][d] = v->sym[h + 2 * d + 1];
+            }
         }
     }
     for (d = 0; d < cd.len; d++) {
@@ -413,24 +526,58 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
         float *crow = &cgrid[(size_t)qi * (size_t)cd.pn];
         int first = 1;
         for (k = 0; k < sr->psf_rank; k++) {
-            const int d0 = (r + ulo[k] < 0) ? -r : ulo[k];
-            const int d1 = (r + uhi[k] > rows - 1) ? rows - 1 - r : uhi[k];
+            const conv_factor_t *u = &fu[k], *v = &fv[k];
+            const int d0 = (r + u->lo < 0) ? -r : u->lo;
+            const int d1 = (r + u->hi > rows - 1) ? rows - 1 - r : u->hi;
+            const float *init;
             if (d1 < d0) {
                 continue; /* no row of the grid within this term's reach */
             }
-            taps_run(&row[cd.pad], NULL, &in[(size_t)(r + d0) * (size_t)cols], (size_t)cols,
-                     &sr->psf_u[k][h + d0], d1 - d0 + 1, cols);
+            if (d0 == u->lo && d1 == u->hi) {
+                factor_run(&row[cd.pad], NULL, &in[(size_t)r * (size_t)cols], (ptrdiff_t)cols, u, h, cols);
+            } else {
+                taps_run(&row[cd.pad], NULL, &in[(size_t)(r + d0) * (size_t)cols], (size_t)cols, &u->sym[h + d0],
+                         d1 - d0 + 1, cols);
+            }
             for (j = 0; 2 * j + 1 < cd.len; j++) {
                 ev[j] = row[2 * j];
                 od[j] = row[2 * j + 1];
             }
-            if (ne[k] > 0) {
-                taps_run(crow, first ? NULL : crow, &ev[qlo + (cd.pad + elo[k]) / 2], 1u, we[k], ne[k], cd.pn);
-                first = 0;
-            }
-            if (no[k] > 0) {
-                taps_run(crow, first ? NULL : crow, &od[qlo + (cd.pad + olo[k] - 1) / 2], 1u, wo[k], no[k], cd.pn);
-                first = 0;
+            init = first ? NULL : crow;
+            first = 0;
+            if (v->par != 0) {
+                /* offset d = 2j of output p: ev[p + pad / 2 + j]; d = 2j + 1: od[p + pad / 2 + j],
+                 * d = -(2j + 1): od[p + pad / 2 - 1 - j] */
+                const float *ec = &ev[qlo + cd.pad / 2], *oc = &od[qlo + cd.pad / 2];
+                const int me = v->hi / 2, mo = (v->hi + 1) / 2;
+                if (me > 0 || v->par > 0) {
+                    fold_run(crow, init, (v->par > 0) ? ec : NULL, we[k][0], ec + 1, ec - 1, 1, &we[k][1], me,
+                             v->par < 0, cd.pn);
+                    init = crow;
+                }
+                if (mo > 0) {
+                    fold_run(crow, init, NULL, 0.0f, oc, oc - 1, 1, wo[k], mo, v->par < 0, cd.pn);
+                    init = crow;
+                }
+                if (init == NULL) {
+                    for (j = 0; j < cd.pn; j++) {
+                        crow[j] = 0.0f;
+                    }
+                }
+            } else {
+                if (ne[k] > 0) {
+                    taps_run(crow, init, &ev[qlo + (cd.pad + elo[k]) / 2], 1u, we[k], ne[k], cd.pn);
+                    init = crow;
+                }
+                if (no[k] > 0) {
+                    taps_run(crow, init, &od[qlo + (cd.pad + olo[k] - 1) / 2], 1u, wo[k], no[k], cd.pn);
+                    init = crow;
+                }
+                if (init == NULL) {
+                    for (j = 0; j < cd.pn; j++) {
+                        crow[j] = 0.0f;
+                    }
+                }
             }
         }
         if (first) {
@@ -439,34 +586,33 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
             }
         }
     }
-    /* 2. along columns: every grid row at the lattice columns, into out as rows of pn */
-    for (i = 0; i < rows; i++) {
-        float *grow = &out[(size_t)i * (size_t)cd.pn];
-        if (i % 2 == 0) {
-            const float *crow = &cgrid[(size_t)(i / 2 - qlo) * (size_t)cd.pn];
-            for (j = 0; j < cd.pn; j++) {
-                grow[j] = crow[j];
-            }
-        } else {
-            taps_run(grow, NULL, &cgrid[(size_t)((i - 1) / 2) * (size_t)cd.pn], (size_t)cd.pn, conv_interp,
-                     2 * HDA_CONV_IA, cd.pn);
-        }
+    /* 2. along columns: the odd grid rows at the lattice columns, into out as rows of pn
+     * (the even rows are lattice rows) */
+    for (i = 1; i < rows; i += 2) {
+        const float *c0 = &cgrid[(size_t)((i - 1) / 2 - qlo) * (size_t)cd.pn];
+        fold_run(&out[(size_t)i * (size_t)cd.pn], NULL, NULL, 0.0f, c0 + cd.pn, c0, (ptrdiff_t)cd.pn,
+                 conv_interp_fold, HDA_CONV_IA, 0, cd.pn);
     }
     /* 3. along rows, last row first (row i of pn floats lies before output row i of cols) */
     for (i = rows - 1; i >= 0; i--) {
         float *orow = &out[(size_t)i * (size_t)cols];
-        const float *grow = &out[(size_t)i * (size_t)cd.pn];
+        const float *grow = (i % 2 == 0) ? &cgrid[(size_t)(i / 2 - qlo) * (size_t)cd.pn]
+                                         : &out[(size_t)i * (size_t)cd.pn];
         float *odd = &tmp[cd.pn];
-        for (j = 0; j < cd.pn; j++) {
-            tmp[j] = grow[j];
+        if (i % 2 != 0 && (size_t)i * (size_t)cols < (size_t)(i + 1) * (size_t)cd.pn) {
+            for (j = 0; j < cd.pn; j++) {
+                tmp[j] = grow[j]; /* it overlaps its own output row */
+            }
+            grow = tmp;
         }
-        taps_run(odd, NULL, tmp, 1u, conv_interp, 2 * HDA_CONV_IA, cols / 2);
+        fold_run(odd, NULL, NULL, 0.0f, grow + HDA_CONV_IA, grow + HDA_CONV_IA - 1, 1, conv_interp_fold,
+                 HDA_CONV_IA, 0, cols / 2);
         for (j = 0; 2 * j + 1 < cols; j++) {
-            orow[2 * j] = tmp[j - qlo];
+            orow[2 * j] = grow[j - qlo];
             orow[2 * j + 1] = odd[j];
         }
         if (cols % 2 != 0) {
-            orow[cols - 1] = tmp[(cols - 1) / 2 - qlo];
+            orow[cols - 1] = grow[(cols - 1) / 2 - qlo];
         }
     }
 }
