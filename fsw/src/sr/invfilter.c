@@ -419,6 +419,38 @@ static int coarse_dims(int rows, int cols, int h, coarse_dims_t *cd)
     return rows >= 8 && cols >= 8 && cd->pn <= cols && need <= (size_t)HDA_DEM_MAX_CELLS;
 }
 
+/* ev[j] = row[2 j], od[j] = row[2 j + 1], j < n; blocks that gcc -O2 vectorises. */
+static void deinterleave(float *restrict ev, float *restrict od, const float *restrict row, size_t n)
+{
+    size_t j = 0u, t;
+    for (; j + 8u <= n; j += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            ev[j + t] = row[2u * (j + t)];
+            od[j + t] = row[2u * (j + t) + 1u];
+        }
+    }
+    for (; j < n; j++) {
+        ev[j] = row[2u * j];
+        od[j] = row[2u * j + 1u];
+    }
+}
+
+/* row[2 j] = ev[j], row[2 j + 1] = od[j], j < n. */
+static void interleave(float *restrict row, const float *restrict ev, const float *restrict od, size_t n)
+{
+    size_t j = 0u, t;
+    for (; j + 8u <= n; j += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            row[2u * (j + t)] = ev[j + t];
+            row[2u * (j + t) + 1u] = od[j + t];
+        }
+    }
+    for (; j < n; j++) {
+        row[2u * j] = ev[j];
+        row[2u * j + 1u] = od[j];
+    }
+}
+
 /* Relative asymmetry up to which a factor is taken as even or odd (its even or odd part is used). */
 #define HDA_CONV_PARITY_TOL 1.0e-3
 
@@ -474,7 +506,44 @@ static void factor_run(float *out, const float *init, const float *p, ptrdiff_t 
 /* The midpoint interpolator folded: pairs (0, 1), (-1, 2), (-2, 3) around a half position. */
 static const float conv_interp_fold[HDA_CONV_IA] = {150.0f / 256.0f, -25.0f / 256.0f, 3.0f / 256.0f};
 
-/* work: HDA_DEM_MAX_CELLS floats (coarse_dims true), not in nor out. */
+/*
+ * Lattice values of the PSF applied to the grid's indicator (1 on every cell): per term the
+ * product of the column and row sums of the factors over the grid, so O(cells) instead of a
+ * convolution; the same values as the lattice pass on a field of ones, to float rounding.
+ */
+static void lattice_ones(const conv_factor_t *fu, const conv_factor_t *fv, uint32_t rank, int h, int rows, int cols,
+                         const coarse_dims_t *cd, float *cgrid, float *prof)
+{
+    const int qlo = 1 - HDA_CONV_IA;
+    float *pv = prof;
+    uint32_t k;
+    int qi, pi, d;
+    for (qi = 0; qi < cd->qn * cd->pn; qi++) {
+        cgrid[qi] = 0.0f;
+    }
+    for (k = 0; k < rank; k++) {
+        for (pi = 0; pi < cd->pn; pi++) {
+            const int c = 2 * (qlo + pi);
+            float a = 0.0f;
+            for (d = fv[k].lo; d <= fv[k].hi; d++) {
+                a += (c + d >= 0 && c + d < cols) ? fv[k].sym[h + d] : 0.0f;
+            }
+            pv[pi] = a;
+        }
+        for (qi = 0; qi < cd->qn; qi++) {
+            const int r = 2 * (qlo + qi);
+            float a = 0.0f, *crow = &cgrid[(size_t)qi * (size_t)cd->pn];
+            for (d = fu[k].lo; d <= fu[k].hi; d++) {
+                a += (r + d >= 0 && r + d < rows) ? fu[k].sym[h + d] : 0.0f;
+            }
+            for (pi = 0; pi < cd->pn; pi++) {
+                crow[pi] += a * pv[pi];
+            }
+        }
+    }
+}
+
+/* work: HDA_DEM_MAX_CELLS floats (coarse_dims true), not in nor out; in NULL: the grid's indicator. */
 static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
 {
     const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols, qlo = 1 - HDA_CONV_IA;
@@ -519,9 +588,12 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
     for (d = 0; d < cd.len; d++) {
         row[d] = 0.0f;
     }
+    if (in == NULL) {
+        lattice_ones(fu, fv, sr->psf_rank, h, rows, cols, &cd, cgrid, tmp);
+    }
     /* 1. lattice values: vertical pass at row 2q, then the horizontal pass at the even columns
      * from the row's even and odd halves (row index 2p + pad + d, pad even) */
-    for (qi = 0; qi < cd.qn; qi++) {
+    for (qi = 0; in != NULL && qi < cd.qn; qi++) {
         const int r = 2 * (qlo + qi);
         float *crow = &cgrid[(size_t)qi * (size_t)cd.pn];
         int first = 1;
@@ -539,10 +611,7 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
                 taps_run(&row[cd.pad], NULL, &in[(size_t)(r + d0) * (size_t)cols], (size_t)cols, &u->sym[h + d0],
                          d1 - d0 + 1, cols);
             }
-            for (j = 0; 2 * j + 1 < cd.len; j++) {
-                ev[j] = row[2 * j];
-                od[j] = row[2 * j + 1];
-            }
+            deinterleave(ev, od, row, (size_t)(cd.len / 2));
             init = first ? NULL : crow;
             first = 0;
             if (v->par != 0) {
@@ -607,10 +676,7 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
         }
         fold_run(odd, NULL, NULL, 0.0f, grow + HDA_CONV_IA, grow + HDA_CONV_IA - 1, 1, conv_interp_fold,
                  HDA_CONV_IA, 0, cols / 2);
-        for (j = 0; 2 * j + 1 < cols; j++) {
-            orow[2 * j] = grow[j - qlo];
-            orow[2 * j + 1] = odd[j];
-        }
+        interleave(orow, &grow[-qlo], odd, (size_t)(cols / 2));
         if (cols % 2 != 0) {
             orow[cols - 1] = grow[(cols - 1) / 2 - qlo];
         }
@@ -660,6 +726,20 @@ static void vc_update(float *restrict e, const float *restrict r0, const float *
     }
 }
 
+/* dem[k] = raw[k] + e[k] (raw + 0 = raw, NaN stays NaN), in blocks gcc -O2 vectorises. */
+static void vc_final(float *restrict dem, const float *restrict raw, const float *restrict e, size_t n)
+{
+    size_t k = 0u, t;
+    for (; k + 8u <= n; k += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            dem[k + t] = raw[k + t] + e[k + t];
+        }
+    }
+    for (; k < n; k++) {
+        dem[k] = raw[k] + e[k];
+    }
+}
+
 static int filter_cell(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, size_t k)
 {
     return isfinite(sr->dem_raw[k]) && sr->hits[k] >= cfg->filter_min_hits;
@@ -670,9 +750,11 @@ static int filter_cell(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, size_t k)
  *     e_{n+1} = e_n + beta (r_0 - H e_n),  r_0 = d - H d,  e_0 = 0,
  * so the iterations work on centimetre-sized values, not on elevations.
  * e_1 = beta r_0 needs no convolution (H e_0 = 0). Outside the mask r_0 and
- * 1 / (H m) are 0, so e stays 0 there without a test.
- * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = r_0,
- * scratch[3] = the convolution's row buffer.
+ * 1 / (H m) are 0, so e stays 0 there without a test. When every cell is in
+ * the mask and the convolution is coarse, H m comes from the PSF factors' sums
+ * over the grid (lattice_ones) instead of a convolution.
+ * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = the
+ * mask m, then r_0, scratch[3] = the convolution's work space.
  */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
 {
@@ -680,33 +762,35 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
     float *e = sr->scratch[0];
     float *inv_den = sr->scratch[1];
     float *he = sr->scratch[2];
-    float *r0 = sr->dem;
-    float *row = sr->scratch[3];
+    float *r0 = sr->dem; /* first the mask m */
+    float *work = sr->scratch[3];
     const float beta = (float)cfg->filter_gain;
-    size_t k;
+    size_t k, n_mask = 0u;
     uint32_t it;
 
     for (k = 0; k < n; k++) {
-        e[k] = filter_cell(sr, cfg, k) ? 1.0f : 0.0f;
+        int in = filter_cell(sr, cfg, k);
+        r0[k] = in ? 1.0f : 0.0f;
+        e[k] = in ? sr->dem_raw[k] : 0.0f;
+        n_mask += (size_t)in;
     }
-    hda_sr_convolve(sr, g, e, inv_den, row); /* H m */
-    for (k = 0; k < n; k++) {
-        e[k] = filter_cell(sr, cfg, k) ? sr->dem_raw[k] : 0.0f;
+    if (n_mask == n && use_coarse(sr, g)) {
+        convolve_coarse(sr, g, NULL, inv_den, work); /* H m, m = 1 on the grid */
+    } else {
+        hda_sr_convolve(sr, g, r0, inv_den, work); /* H m */
     }
-    hda_sr_convolve(sr, g, e, he, row); /* H (m d) */
+    hda_sr_convolve(sr, g, e, he, work); /* H (m d) */
     for (k = 0; k < n; k++) {
-        int ok = filter_cell(sr, cfg, k) && inv_den[k] > 0.0f;
+        int ok = r0[k] != 0.0f && inv_den[k] > 0.0f;
         inv_den[k] = ok ? 1.0f / inv_den[k] : 0.0f;
         r0[k] = ok ? sr->dem_raw[k] - he[k] * inv_den[k] : 0.0f;
         e[k] = (cfg->filter_iters > 0u) ? beta * r0[k] : 0.0f;
     }
     for (it = 1u; it < cfg->filter_iters; it++) {
-        hda_sr_convolve(sr, g, e, he, row);
+        hda_sr_convolve(sr, g, e, he, work);
         vc_update(e, r0, he, inv_den, beta, n);
     }
-    for (k = 0; k < n; k++) {
-        sr->dem[k] = (inv_den[k] > 0.0f) ? sr->dem_raw[k] + e[k] : sr->dem_raw[k];
-    }
+    vc_final(sr->dem, sr->dem_raw, e, n); /* e = 0 outside the mask: there dem = dem_raw */
     return HDA_OK;
 }
 
