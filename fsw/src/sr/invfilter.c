@@ -328,6 +328,52 @@ static void fold_run(float *out, const float *init, const float *pc, float wc, c
     }
 }
 
+/*
+ * Two even factors over the same input, sharing its loads (the vertical pass of two terms):
+ * outX[t] = wcX pc[t] + sum_{j < m} wX[j] (pa[j stride + t] + pb[-j stride + t]), X = 0, 1,
+ * t < HDA_CONV_BLOCK / 2 (16 cells: 8 vector accumulators). The pointers read only (restrict lets
+ * gcc vectorise the loop body).
+ */
+#define HDA_REP16(M) M(0) M(1) M(2) M(3) M(4) M(5) M(6) M(7) M(8) M(9) M(10) M(11) M(12) M(13) M(14) M(15)
+#define HDA_DUAL_DECL(t) float a##t = wc0 * pc[t], b##t = wc1 * pc[t];
+#define HDA_DUAL_TAP0(t) a##t += w0d * (qa[t] + qb[t]);
+#define HDA_DUAL_TAP1(t) b##t += w1d * (qa[t] + qb[t]);
+#define HDA_DUAL_STORE(t) out0[t] = a##t; out1[t] = b##t;
+static void fold_block_dual(float *restrict out0, float *restrict out1, const float *restrict pc, float wc0,
+                            float wc1, const float *restrict pa, const float *restrict pb, ptrdiff_t stride,
+                            const float *restrict w0, const float *restrict w1, int m)
+{
+    int j;
+    HDA_REP16(HDA_DUAL_DECL)
+    for (j = 0; j < m; j++) {
+        const float w0d = w0[j], w1d = w1[j];
+        const float *qa = pa + (ptrdiff_t)j * stride, *qb = pb - (ptrdiff_t)j * stride;
+        HDA_REP16(HDA_DUAL_TAP0)
+        HDA_REP16(HDA_DUAL_TAP1)
+    }
+    HDA_REP16(HDA_DUAL_STORE)
+}
+
+/* fold_block_dual over count cells, the remainder cell by cell. */
+static void fold_run_dual(float *out0, float *out1, const float *pc, float wc0, float wc1, const float *pa,
+                          const float *pb, ptrdiff_t stride, const float *w0, const float *w1, int m, int count)
+{
+    int t = 0, j;
+    for (; t + HDA_CONV_BLOCK / 2 <= count; t += HDA_CONV_BLOCK / 2) {
+        fold_block_dual(&out0[t], &out1[t], &pc[t], wc0, wc1, &pa[t], &pb[t], stride, w0, w1, m);
+    }
+    for (; t < count; t++) {
+        float a = wc0 * pc[t], b = wc1 * pc[t];
+        for (j = 0; j < m; j++) {
+            const float x = pa[(ptrdiff_t)j * stride + t] + pb[-(ptrdiff_t)j * stride + t];
+            a += w0[j] * x;
+            b += w1[j] * x;
+        }
+        out0[t] = a;
+        out1[t] = b;
+    }
+}
+
 /* Offsets [lo, hi] within -h..h outside of which the factor f (indexed -h..h) is exactly 0. */
 static void factor_support(const float *f, int h, int *lo, int *hi)
 {
@@ -414,7 +460,7 @@ static int coarse_dims(int rows, int cols, int h, coarse_dims_t *cd)
     cd->pn = (cols - 2) / 2 + 2 * HDA_CONV_IA;
     cd->pad = h + 2 * HDA_CONV_IA + ((h % 2 != 0) ? 1 : 0);
     cd->len = cols + 2 * cd->pad;
-    need = (size_t)cd->qn * (size_t)cd->pn + (size_t)cd->len + 2u * (size_t)(cd->len / 2 + 1) +
+    need = (size_t)cd->qn * (size_t)cd->pn + 2u * (size_t)cd->len + 2u * (size_t)(cd->len / 2 + 1) +
            (size_t)cd->pn + (size_t)cols;
     return rows >= 8 && cols >= 8 && cd->pn <= cols && need <= (size_t)HDA_DEM_MAX_CELLS;
 }
@@ -543,6 +589,49 @@ static void lattice_ones(const conv_factor_t *fu, const conv_factor_t *fv, uint3
     }
 }
 
+/*
+ * Horizontal pass of one term at the lattice columns, from the term's vertical pass in row
+ * (row index 2p + pad + d for output p and offset d, pad even): added to crow, or written when
+ * first. The row's even and odd halves go through ev and od.
+ */
+static void lattice_row(const conv_factor_t *v, int h, const coarse_dims_t *cd, const float *row, float *ev, float *od,
+                        const float *we, const float *wo, int elo, int ne, int olo, int no, float *crow, int first)
+{
+    const int qlo = 1 - HDA_CONV_IA;
+    const float *init = first ? NULL : crow;
+    int j;
+    (void)h;
+    deinterleave(ev, od, row, (size_t)(cd->len / 2));
+    if (v->par != 0) {
+        /* offset d = 2j of output p: ev[p + pad / 2 + j]; d = 2j + 1: od[p + pad / 2 + j],
+         * d = -(2j + 1): od[p + pad / 2 - 1 - j] */
+        const float *ec = &ev[qlo + cd->pad / 2], *oc = &od[qlo + cd->pad / 2];
+        const int me = v->hi / 2, mo = (v->hi + 1) / 2;
+        if (me > 0 || v->par > 0) {
+            fold_run(crow, init, (v->par > 0) ? ec : NULL, we[0], ec + 1, ec - 1, 1, &we[1], me, v->par < 0, cd->pn);
+            init = crow;
+        }
+        if (mo > 0) {
+            fold_run(crow, init, NULL, 0.0f, oc, oc - 1, 1, wo, mo, v->par < 0, cd->pn);
+            init = crow;
+        }
+    } else {
+        if (ne > 0) {
+            taps_run(crow, init, &ev[qlo + (cd->pad + elo) / 2], 1u, we, ne, cd->pn);
+            init = crow;
+        }
+        if (no > 0) {
+            taps_run(crow, init, &od[qlo + (cd->pad + olo - 1) / 2], 1u, wo, no, cd->pn);
+            init = crow;
+        }
+    }
+    if (init == NULL) {
+        for (j = 0; j < cd->pn; j++) {
+            crow[j] = 0.0f;
+        }
+    }
+}
+
 /* work: HDA_DEM_MAX_CELLS floats (coarse_dims true), not in nor out; in NULL: the grid's indicator. */
 static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
 {
@@ -551,13 +640,14 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
     float we[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1], wo[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1];
     int elo[HDA_PSF_MAX_RANK], ne[HDA_PSF_MAX_RANK], olo[HDA_PSF_MAX_RANK], no[HDA_PSF_MAX_RANK];
     coarse_dims_t cd;
-    float *cgrid, *row, *ev, *od, *tmp;
+    float *cgrid, *row, *row2, *ev, *od, *tmp;
     uint32_t k;
     int qi, i, j, d;
     (void)coarse_dims(rows, cols, h, &cd);
     cgrid = work;
     row = cgrid + (size_t)cd.qn * (size_t)cd.pn;
-    ev = row + cd.len;
+    row2 = row + cd.len;
+    ev = row2 + cd.len;
     od = ev + (cd.len / 2 + 1);
     tmp = od + (cd.len / 2 + 1);
     for (k = 0; k < sr->psf_rank; k++) {
@@ -587,6 +677,7 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
     }
     for (d = 0; d < cd.len; d++) {
         row[d] = 0.0f;
+        row2[d] = 0.0f;
     }
     if (in == NULL) {
         lattice_ones(fu, fv, sr->psf_rank, h, rows, cols, &cd, cgrid, tmp);
@@ -598,55 +689,36 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
         float *crow = &cgrid[(size_t)qi * (size_t)cd.pn];
         int first = 1;
         for (k = 0; k < sr->psf_rank; k++) {
-            const conv_factor_t *u = &fu[k], *v = &fv[k];
+            const conv_factor_t *u = &fu[k];
             const int d0 = (r + u->lo < 0) ? -r : u->lo;
             const int d1 = (r + u->hi > rows - 1) ? rows - 1 - r : u->hi;
-            const float *init;
+            const float *src = &in[(size_t)r * (size_t)cols];
+            int pair = 0;
             if (d1 < d0) {
                 continue; /* no row of the grid within this term's reach */
             }
-            if (d0 == u->lo && d1 == u->hi) {
-                factor_run(&row[cd.pad], NULL, &in[(size_t)r * (size_t)cols], (ptrdiff_t)cols, u, h, cols);
-            } else {
-                taps_run(&row[cd.pad], NULL, &in[(size_t)(r + d0) * (size_t)cols], (size_t)cols, &u->sym[h + d0],
-                         d1 - d0 + 1, cols);
+            if (k + 1u < sr->psf_rank && u->par > 0 && fu[k + 1u].par > 0) {
+                /* two even factors: one pass over the input rows for both (common support) */
+                const int m = (u->hi > fu[k + 1u].hi) ? u->hi : fu[k + 1u].hi;
+                pair = (r - m >= 0 && r + m <= rows - 1 && m > 0);
+                if (pair) {
+                    fold_run_dual(&row[cd.pad], &row2[cd.pad], src, u->sym[h], fu[k + 1u].sym[h], src + cols,
+                                  src - cols, (ptrdiff_t)cols, &u->sym[h + 1], &fu[k + 1u].sym[h + 1], m, cols);
+                }
             }
-            deinterleave(ev, od, row, (size_t)(cd.len / 2));
-            init = first ? NULL : crow;
+            if (!pair) {
+                if (d0 == u->lo && d1 == u->hi) {
+                    factor_run(&row[cd.pad], NULL, src, (ptrdiff_t)cols, u, h, cols);
+                } else {
+                    taps_run(&row[cd.pad], NULL, &in[(size_t)(r + d0) * (size_t)cols], (size_t)cols,
+                             &u->sym[h + d0], d1 - d0 + 1, cols);
+                }
+            }
+            lattice_row(&fv[k], h, &cd, row, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, first);
             first = 0;
-            if (v->par != 0) {
-                /* offset d = 2j of output p: ev[p + pad / 2 + j]; d = 2j + 1: od[p + pad / 2 + j],
-                 * d = -(2j + 1): od[p + pad / 2 - 1 - j] */
-                const float *ec = &ev[qlo + cd.pad / 2], *oc = &od[qlo + cd.pad / 2];
-                const int me = v->hi / 2, mo = (v->hi + 1) / 2;
-                if (me > 0 || v->par > 0) {
-                    fold_run(crow, init, (v->par > 0) ? ec : NULL, we[k][0], ec + 1, ec - 1, 1, &we[k][1], me,
-                             v->par < 0, cd.pn);
-                    init = crow;
-                }
-                if (mo > 0) {
-                    fold_run(crow, init, NULL, 0.0f, oc, oc - 1, 1, wo[k], mo, v->par < 0, cd.pn);
-                    init = crow;
-                }
-                if (init == NULL) {
-                    for (j = 0; j < cd.pn; j++) {
-                        crow[j] = 0.0f;
-                    }
-                }
-            } else {
-                if (ne[k] > 0) {
-                    taps_run(crow, init, &ev[qlo + (cd.pad + elo[k]) / 2], 1u, we[k], ne[k], cd.pn);
-                    init = crow;
-                }
-                if (no[k] > 0) {
-                    taps_run(crow, init, &od[qlo + (cd.pad + olo[k] - 1) / 2], 1u, wo[k], no[k], cd.pn);
-                    init = crow;
-                }
-                if (init == NULL) {
-                    for (j = 0; j < cd.pn; j++) {
-                        crow[j] = 0.0f;
-                    }
-                }
+            if (pair) {
+                k++;
+                lattice_row(&fv[k], h, &cd, row2, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, 0);
             }
         }
         if (first) {
