@@ -4,6 +4,7 @@
 #include "hda_test.h"
 #include "hda/hda.h"
 #include "sr/sr.h"
+#include <stdlib.h>
 
 static hda_ctx_t ctx;
 #define TR 45 /* rows */
@@ -190,11 +191,209 @@ static void test_inverse_filter_equals_former(void **state)
     }
 }
 
+/* Smooth separable PSF terms: a Gaussian of sigma sg shifted by sh cells (sh = 0: even), or its
+ * derivative (odd). */
+static void smooth_factor(float *f, int h, double sg, double sh, int odd)
+{
+    int d;
+    for (d = -h; d <= h; d++) {
+        double x = (double)d - sh;
+        double gv = exp(-x * x / (2.0 * sg * sg));
+        f[d + h] = (float)(odd ? x / sg * gv : gv);
+    }
+}
+
+/* Rank 4: two even terms (the shared vertical pass), an odd-odd term and a general one. */
+static void smooth_psf(hda_sr_t *sr, int h)
+{
+    memset(sr->psf_u, 0, sizeof sr->psf_u);
+    memset(sr->psf_v, 0, sizeof sr->psf_v);
+    sr->psf_half = (uint32_t)h;
+    sr->psf_rank = 4u;
+    smooth_factor(sr->psf_u[0], h, 4.0, 0.0, 0);
+    smooth_factor(sr->psf_v[0], h, 3.5, 0.0, 0);
+    smooth_factor(sr->psf_u[1], h, 5.0, 0.0, 0);
+    smooth_factor(sr->psf_v[1], h, 4.5, 0.0, 0);
+    smooth_factor(sr->psf_u[2], h, 4.0, 0.0, 1);
+    smooth_factor(sr->psf_v[2], h, 4.0, 0.0, 1);
+    smooth_factor(sr->psf_u[3], h, 4.0, 1.5, 0);
+    smooth_factor(sr->psf_v[3], h, 4.0, -0.5, 0);
+    sr->psf_s[0] = 0.01f;
+    sr->psf_s[1] = -0.002f;
+    sr->psf_s[2] = 0.001f;
+    sr->psf_s[3] = 0.0005f;
+}
+
+/* max |a - b| / max |b| over n cells */
+static double rel_diff(const float *a, const float *b, size_t n)
+{
+    double mx = 0.0, md = 0.0;
+    size_t k;
+    for (k = 0; k < n; k++) {
+        mx = fmax(mx, fabs((double)b[k]));
+        md = fmax(md, fabs((double)a[k] - (double)b[k]));
+    }
+    return md / mx;
+}
+
+/* The coarse path (2 x 2 lattice, interpolated, folded factors) against the exact convolution on
+ * a smooth PSF, white noise in: on the lattice (even row and column) the same values to float
+ * rounding; elsewhere within the interpolator's error on what the PSF passes near a quarter cycle
+ * per cell (measured 1.7e-3 of the peak). Grids of odd and even sizes; an 8 x 8 grid does not fit
+ * the lattice: exact. */
+static void test_coarse_convolution_equals_exact_on_smooth_psf(void **state)
+{
+    static const uint32_t shapes[][2] = {{TR, TC}, {44u, 64u}, {21u, 10u}, {8u, 8u}};
+    size_t s, k;
+    (void)state;
+    for (k = 0; k < (size_t)TR * TC; k++) {
+        in_a[k] = (float)(urand() - 0.5);
+    }
+    for (s = 0; s < 4u; s++) {
+        hda_grid_t g = grid(shapes[s][0], shapes[s][1]);
+        const size_t n = (size_t)g.rows * g.cols;
+        double peak = 0.0, d_lat = 0.0, d_all = 0.0;
+        smooth_psf(&ctx.sr, 16);
+        ctx.sr.psf_coarse = 0u;
+        hda_sr_convolve(&ctx.sr, &g, in_a, out_b, ctx.sr.scratch[3]);
+        ctx.sr.psf_coarse = 1u;
+        hda_sr_convolve(&ctx.sr, &g, in_a, out_a, ctx.sr.scratch[3]);
+        for (k = 0; k < n; k++) {
+            double d = fabs((double)out_a[k] - (double)out_b[k]);
+            peak = fmax(peak, fabs((double)out_b[k]));
+            d_all = fmax(d_all, d);
+            if ((k / g.cols) % 2u == 0u && (k % g.cols) % 2u == 0u) {
+                d_lat = fmax(d_lat, d);
+            }
+        }
+        if (getenv("HDA_TEST_VERBOSE") != NULL) {
+            print_message("grid %ux%u: lattice %.3g, all %.3g of the peak\n", g.rows, g.cols, d_lat / peak,
+                          d_all / peak);
+        }
+        if (s == 3u) {
+            assert_true(d_all == 0.0); /* does not fit: the exact path */
+        } else if (!(d_lat <= 2e-6 * peak && d_all <= 4e-3 * peak)) {
+            fail_msg("grid %ux%u: coarse - exact %.3g on the lattice, %.3g anywhere, of the peak", g.rows, g.cols,
+                     d_lat / peak, d_all / peak);
+        }
+    }
+}
+
+/* A smooth field (periods of 25 cells and more) away from the grid's edges: the coarse path equals
+ * the exact one to the interpolator's error there (6-tap midpoint: 8e-5 at 0.04 cycle per cell). */
+static void test_coarse_convolution_of_smooth_field(void **state)
+{
+    enum { BR = 100, BC = 96, EDGE = 30 };
+    static float bin[BR * BC], ba[BR * BC], bb[BR * BC];
+    hda_grid_t g = grid(BR, BC);
+    double peak = 0.0, d_in = 0.0;
+    size_t k;
+    (void)state;
+    for (k = 0; k < (size_t)BR * BC; k++) {
+        int i = (int)(k / BC), j = (int)(k % BC);
+        bin[k] = (float)(sin(0.25 * i + 0.15 * j) + cos(0.1 * i - 0.2 * j + 1.0));
+    }
+    smooth_psf(&ctx.sr, 16);
+    ctx.sr.psf_coarse = 0u;
+    hda_sr_convolve(&ctx.sr, &g, bin, bb, ctx.sr.scratch[3]);
+    ctx.sr.psf_coarse = 1u;
+    hda_sr_convolve(&ctx.sr, &g, bin, ba, ctx.sr.scratch[3]);
+    for (k = 0; k < (size_t)BR * BC; k++) {
+        int i = (int)(k / BC), j = (int)(k % BC);
+        peak = fmax(peak, fabs((double)bb[k]));
+        if (i >= EDGE && i < BR - EDGE && j >= EDGE && j < BC - EDGE) {
+            d_in = fmax(d_in, fabs((double)ba[k] - (double)bb[k]));
+        }
+    }
+    if (getenv("HDA_TEST_VERBOSE") != NULL) {
+        print_message("smooth field, interior: %.3g of the peak\n", d_in / peak);
+    }
+    assert_true(d_in <= 1.5e-4 * peak);
+}
+
+/* The grid indicator's convolution from the factors' sums equals the coarse convolution of ones. */
+static void test_convolve_ones_equals_convolution_of_ones(void **state)
+{
+    hda_grid_t g = grid(TR, TC);
+    size_t k;
+    (void)state;
+    smooth_psf(&ctx.sr, 12);
+    for (k = 0; k < (size_t)TR * TC; k++) {
+        in_a[k] = 1.0f;
+    }
+    ctx.sr.psf_coarse = 0u;
+    assert_int_equal(hda_sr_convolve_ones(&ctx.sr, &g, out_a, ctx.sr.scratch[3]), HDA_ERR_SR_PARAM);
+    ctx.sr.psf_coarse = 1u;
+    assert_int_equal(hda_sr_convolve_ones(&ctx.sr, &g, out_a, ctx.sr.scratch[3]), HDA_OK);
+    hda_sr_convolve(&ctx.sr, &g, in_a, out_b, ctx.sr.scratch[3]);
+    assert_true(rel_diff(out_a, out_b, (size_t)TR * TC) < 1e-6);
+}
+
+/* hda_sr_finish picks the coarse path for a wide smooth PSF and the exact one for a narrow PSF,
+ * and the coarse inverse filter (full mask: H m from the sums) matches the exact one within the
+ * interpolation error (a 0.3 m relief with 2 cm noise: 0.17 mm measured). */
+static void test_finish_selects_coarse_by_psf_tail(void **state)
+{
+    static float dem_exact[TR * TC];
+    const int H = HDA_PSF_MAX_HALF, side = HDA_PSF_MAX_SIDE;
+    hda_grid_t g = grid(TR, TC);
+    hda_sr_cfg_t cfg;
+    double sg;
+    size_t k;
+    int a, b;
+    (void)state;
+    hda_config_default(&ctx.cfg);
+    cfg = ctx.cfg.sr;
+    for (sg = 4.0; sg > 0.5; sg -= 3.0) { /* 4 cells: coarse; 1 cell: exact */
+        for (a = -H; a <= H; a++) {
+            for (b = -H; b <= H; b++) {
+                ctx.sr.psf_acc[(a + H) * side + (b + H)] = exp(-(a * a + b * b) / (2.0 * sg * sg));
+            }
+        }
+        for (k = 0; k < (size_t)TR * TC; k++) {
+            int i = (int)(k / TC), j = (int)(k % TC);
+            ctx.sr.w[k] = 1.0f;
+            ctx.sr.wz[k] = (float)(0.3 * sin(0.2 * i) + 0.1 * cos(0.13 * j) + 0.02 * (urand() - 0.5));
+            ctx.sr.hits[k] = 5u;
+        }
+        assert_int_equal(hda_sr_finish(&ctx.sr, &g, &cfg), HDA_OK);
+        assert_true(ctx.sr.psf_half > 0u);
+        if (sg > 2.0) {
+            assert_true(ctx.sr.psf_tail < HDA_PSF_COARSE_TAIL);
+            assert_int_equal(ctx.sr.psf_coarse, 1u);
+            memcpy(out_a, ctx.sr.dem, sizeof out_a);
+            ctx.sr.psf_coarse = 0u;
+            assert_int_equal(hda_sr_inverse_filter(&ctx.sr, &g, &cfg), HDA_OK);
+            memcpy(dem_exact, ctx.sr.dem, sizeof dem_exact);
+            {
+                double md = 0.0, ss = 0.0;
+                for (k = 0; k < (size_t)TR * TC; k++) {
+                    double d = fabs((double)out_a[k] - (double)dem_exact[k]);
+                    md = fmax(md, d);
+                    ss += d * d;
+                }
+                if (getenv("HDA_TEST_VERBOSE") != NULL) {
+                    print_message("inverse filter coarse - exact: max %.3g m, rms %.3g m\n", md,
+                                  sqrt(ss / (double)(TR * TC)));
+                }
+                assert_true(md < 2e-3 && sqrt(ss / (double)(TR * TC)) < 3e-4);
+            }
+        } else {
+            assert_true(ctx.sr.psf_tail > HDA_PSF_COARSE_TAIL);
+            assert_int_equal(ctx.sr.psf_coarse, 0u);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_convolve_equals_former_scalar),
         cmocka_unit_test(test_inverse_filter_equals_former),
+        cmocka_unit_test(test_coarse_convolution_equals_exact_on_smooth_psf),
+        cmocka_unit_test(test_coarse_convolution_of_smooth_field),
+        cmocka_unit_test(test_convolve_ones_equals_convolution_of_ones),
+        cmocka_unit_test(test_finish_selects_coarse_by_psf_tail),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -762,6 +762,15 @@ static int use_coarse(const hda_sr_t *sr, const hda_grid_t *g)
     return sr->psf_coarse != 0u && coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd);
 }
 
+int hda_sr_convolve_ones(const hda_sr_t *sr, const hda_grid_t *g, float *out, float *work)
+{
+    if (!use_coarse(sr, g)) {
+        return HDA_ERR_SR_PARAM;
+    }
+    convolve_coarse(sr, g, NULL, out, work);
+    return HDA_OK;
+}
+
 void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
 {
     if (use_coarse(sr, g)) {
@@ -795,6 +804,20 @@ static void vc_update(float *restrict e, const float *restrict r0, const float *
     }
     for (; k < n; k++) {
         e[k] += beta * (r0[k] - he[k] * inv[k]);
+    }
+}
+
+/* e[k] = beta r0[k] (the first iteration), in blocks gcc -O2 vectorises. */
+static void vc_first(float *restrict e, const float *restrict r0, float beta, size_t n)
+{
+    size_t k = 0u, t;
+    for (; k + 8u <= n; k += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            e[k + t] = beta * r0[k + t];
+        }
+    }
+    for (; k < n; k++) {
+        e[k] = beta * r0[k];
     }
 }
 
@@ -846,9 +869,7 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
         e[k] = in ? sr->dem_raw[k] : 0.0f;
         n_mask += (size_t)in;
     }
-    if (n_mask == n && use_coarse(sr, g)) {
-        convolve_coarse(sr, g, NULL, inv_den, work); /* H m, m = 1 on the grid */
-    } else {
+    if (n_mask != n || hda_sr_convolve_ones(sr, g, inv_den, work) != HDA_OK) {
         hda_sr_convolve(sr, g, r0, inv_den, work); /* H m */
     }
     hda_sr_convolve(sr, g, e, he, work); /* H (m d) */
@@ -856,8 +877,8 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
         int ok = r0[k] != 0.0f && inv_den[k] > 0.0f;
         inv_den[k] = ok ? 1.0f / inv_den[k] : 0.0f;
         r0[k] = ok ? sr->dem_raw[k] - he[k] * inv_den[k] : 0.0f;
-        e[k] = (cfg->filter_iters > 0u) ? beta * r0[k] : 0.0f;
     }
+    vc_first(e, r0, (cfg->filter_iters > 0u) ? beta : 0.0f, n);
     for (it = 1u; it < cfg->filter_iters; it++) {
         hda_sr_convolve(sr, g, e, he, work);
         vc_update(e, r0, he, inv_den, beta, n);

@@ -35,6 +35,13 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
  */
 void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work);
 
+/**
+ * out = PSF * (1 on every cell of g) from the factors' sums over the grid, without a convolution:
+ * HDA_OK on the coarse path (the same values as hda_sr_convolve of a field of ones, to float
+ * rounding), else HDA_ERR_SR_PARAM and out untouched.
+ */
+int hda_sr_convolve_ones(const hda_sr_t *sr, const hda_grid_t *g, float *out, float *work);
+
 /** Van Cittert inverse filter of dem_raw into dem with the estimated PSF. */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
 
