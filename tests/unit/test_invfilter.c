@@ -239,11 +239,11 @@ static double rel_diff(const float *a, const float *b, size_t n)
 /* The coarse path (2 x 2 lattice, interpolated, folded factors) against the exact convolution on
  * a smooth PSF, white noise in: on the lattice (even row and column) the same values to float
  * rounding; elsewhere within the interpolator's error on what the PSF passes near a quarter cycle
- * per cell (measured 1.7e-3 of the peak). Grids of odd and even sizes; an 8 x 8 grid does not fit
+ * per cell (measured 6.4e-4 of the peak). Grids of odd and even sizes; an 8 x 8 grid does not fit
  * the lattice: exact. */
 static void test_coarse_convolution_equals_exact_on_smooth_psf(void **state)
 {
-    static const uint32_t shapes[][2] = {{TR, TC}, {44u, 64u}, {21u, 10u}, {8u, 8u}};
+    static const uint32_t shapes[][2] = {{TR, TC}, {44u, 64u}, {21u, 16u}, {8u, 8u}};
     size_t s, k;
     (void)state;
     for (k = 0; k < (size_t)TR * TC; k++) {
@@ -272,7 +272,7 @@ static void test_coarse_convolution_equals_exact_on_smooth_psf(void **state)
         }
         if (s == 3u) {
             assert_true(d_all == 0.0); /* does not fit: the exact path */
-        } else if (!(d_lat <= 2e-6 * peak && d_all <= 4e-3 * peak)) {
+        } else if (!(d_lat <= 2e-6 * peak && d_all <= 2e-3 * peak)) {
             fail_msg("grid %ux%u: coarse - exact %.3g on the lattice, %.3g anywhere, of the peak", g.rows, g.cols,
                      d_lat / peak, d_all / peak);
         }
@@ -280,7 +280,7 @@ static void test_coarse_convolution_equals_exact_on_smooth_psf(void **state)
 }
 
 /* A smooth field (periods of 25 cells and more) away from the grid's edges: the coarse path equals
- * the exact one to the interpolator's error there (6-tap midpoint: 8e-5 at 0.04 cycle per cell). */
+ * the exact one to the interpolator's error there (8-tap midpoint: 4e-6 at 0.04 cycle per cell). */
 static void test_coarse_convolution_of_smooth_field(void **state)
 {
     enum { BR = 100, BC = 96, EDGE = 30 };
@@ -308,7 +308,7 @@ static void test_coarse_convolution_of_smooth_field(void **state)
     if (getenv("HDA_TEST_VERBOSE") != NULL) {
         print_message("smooth field, interior: %.3g of the peak\n", d_in / peak);
     }
-    assert_true(d_in <= 1.5e-4 * peak);
+    assert_true(d_in <= 2e-5 * peak);
 }
 
 /* The grid indicator's convolution from the factors' sums equals the coarse convolution of ones. */
@@ -331,7 +331,7 @@ static void test_convolve_ones_equals_convolution_of_ones(void **state)
 
 /* hda_sr_finish picks the coarse path for a wide smooth PSF and the exact one for a narrow PSF,
  * and the coarse inverse filter (full mask: H m from the sums) matches the exact one within the
- * interpolation error (a 0.3 m relief with 2 cm noise: 0.17 mm measured). */
+ * interpolation error (a 0.3 m relief with 2 cm noise: 0.19 mm at most, 0.04 mm RMS measured). */
 static void test_finish_selects_coarse_by_psf_tail(void **state)
 {
     static float dem_exact[TR * TC];
@@ -376,7 +376,7 @@ static void test_finish_selects_coarse_by_psf_tail(void **state)
                     print_message("inverse filter coarse - exact: max %.3g m, rms %.3g m\n", md,
                                   sqrt(ss / (double)(TR * TC)));
                 }
-                assert_true(md < 2e-3 && sqrt(ss / (double)(TR * TC)) < 3e-4);
+                assert_true(md < 1e-3 && sqrt(ss / (double)(TR * TC)) < 1.2e-4);
             }
         } else {
             assert_true(ctx.sr.psf_tail > HDA_PSF_COARSE_TAIL);

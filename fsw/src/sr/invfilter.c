@@ -436,13 +436,13 @@ static void convolve_exact(const hda_sr_t *sr, const hda_grid_t *g, const float 
  * Coarse evaluation: the convolution exactly at the cells of even row and
  * column (and at the lattice points just outside the grid that the
  * interpolator reaches; zero input there), then the other three cells in four
- * by 6-tap Lagrange midpoint interpolation, first along columns, then along
+ * by 8-tap Lagrange midpoint interpolation, first along columns, then along
  * rows. It costs 3/8 of the exact taps. Used when the PSF's transfer function
  * is below HDA_PSF_COARSE_TAIL beyond a quarter cycle per cell (the lattice's
  * Nyquist frequency): then H x, whatever x, hardly holds a frequency the
  * lattice cannot carry (docs/algorithms.md).
  */
-#define HDA_CONV_IA 3 /* interpolator half-length: 2 HDA_CONV_IA taps */
+#define HDA_CONV_IA 4 /* interpolator half-length: 2 HDA_CONV_IA taps */
 
 /* Coarse lattice: rows 2q, q = 1 - HDA_CONV_IA .. qlo + qn - 1; columns 2p likewise. */
 typedef struct coarse_dims {
@@ -549,8 +549,10 @@ static void factor_run(float *out, const float *init, const float *p, ptrdiff_t 
     }
 }
 
-/* The midpoint interpolator folded: pairs (0, 1), (-1, 2), (-2, 3) around a half position. */
-static const float conv_interp_fold[HDA_CONV_IA] = {150.0f / 256.0f, -25.0f / 256.0f, 3.0f / 256.0f};
+/* The 8-tap Lagrange midpoint interpolator folded: pairs (0, 1), (-1, 2), (-2, 3), (-3, 4) around a
+ * half position (its response falls short of 1 by 1e-4 at 0.06 and 9e-4 at 0.08 cycle per cell). */
+static const float conv_interp_fold[HDA_CONV_IA] = {1225.0f / 2048.0f, -245.0f / 2048.0f, 49.0f / 2048.0f,
+                                                    -5.0f / 2048.0f};
 
 /*
  * Lattice values of the PSF applied to the grid's indicator (1 on every cell): per term the
