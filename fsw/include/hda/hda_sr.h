@@ -43,7 +43,7 @@ extern "C" {
 #error "HDA_PSF_MAX_RANK must be in [1, 8]"
 #endif
 
-/** PSF transfer tail (psf_tail) up to which the convolution runs on the 2 x 2 coarse lattice. */
+/** PSF transfer tail (psf_tail) up to which the convolution runs on the 2 x 2 coarse lattice (0: always exact). */
 #ifndef HDA_PSF_COARSE_TAIL
 #define HDA_PSF_COARSE_TAIL 0.01
 #endif

@@ -534,8 +534,9 @@ static void factor_prepare(const float *f, int h, double scale, conv_factor_t *c
 }
 
 /*
- * out[t] = sum_{d = lo..hi} f(d) p[d stride + t] for count cells, p centred: folded when f is even or
- * odd (pairs d, -d; the centre first), else tap by tap (through f's support only).
+ * out[t] = sum_{d = lo..hi} f(d) p[d stride + t] for count cells, p centred (p + lo stride and
+ * p + hi stride valid): folded when f is even or odd (pairs d, -d; the centre first), else tap by
+ * tap (through f's support only).
  */
 static void factor_run(float *out, const float *init, const float *p, ptrdiff_t stride, const conv_factor_t *cf,
                        int h, int count)
@@ -596,13 +597,12 @@ static void lattice_ones(const conv_factor_t *fu, const conv_factor_t *fv, uint3
  * (row index 2p + pad + d for output p and offset d, pad even): added to crow, or written when
  * first. The row's even and odd halves go through ev and od.
  */
-static void lattice_row(const conv_factor_t *v, int h, const coarse_dims_t *cd, const float *row, float *ev, float *od,
+static void lattice_row(const conv_factor_t *v, const coarse_dims_t *cd, const float *row, float *ev, float *od,
                         const float *we, const float *wo, int elo, int ne, int olo, int no, float *crow, int first)
 {
     const int qlo = 1 - HDA_CONV_IA;
     const float *init = first ? NULL : crow;
     int j;
-    (void)h;
     deinterleave(ev, od, row, (size_t)(cd->len / 2));
     if (v->par != 0) {
         /* offset d = 2j of output p: ev[p + pad / 2 + j]; d = 2j + 1: od[p + pad / 2 + j],
@@ -694,7 +694,6 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
             const conv_factor_t *u = &fu[k];
             const int d0 = (r + u->lo < 0) ? -r : u->lo;
             const int d1 = (r + u->hi > rows - 1) ? rows - 1 - r : u->hi;
-            const float *src = &in[(size_t)r * (size_t)cols];
             int pair = 0;
             if (d1 < d0) {
                 continue; /* no row of the grid within this term's reach */
@@ -704,23 +703,25 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
                 const int m = (u->hi > fu[k + 1u].hi) ? u->hi : fu[k + 1u].hi;
                 pair = (r - m >= 0 && r + m <= rows - 1 && m > 0);
                 if (pair) {
+                    const float *src = &in[(size_t)r * (size_t)cols];
                     fold_run_dual(&row[cd.pad], &row2[cd.pad], src, u->sym[h], fu[k + 1u].sym[h], src + cols,
                                   src - cols, (ptrdiff_t)cols, &u->sym[h + 1], &fu[k + 1u].sym[h + 1], m, cols);
                 }
             }
             if (!pair) {
-                if (d0 == u->lo && d1 == u->hi) {
-                    factor_run(&row[cd.pad], NULL, src, (ptrdiff_t)cols, u, h, cols);
+                if (u->par != 0 && d0 == u->lo && d1 == u->hi) {
+                    /* the whole (symmetric) support inside the grid: row r is too */
+                    factor_run(&row[cd.pad], NULL, &in[(size_t)r * (size_t)cols], (ptrdiff_t)cols, u, h, cols);
                 } else {
                     taps_run(&row[cd.pad], NULL, &in[(size_t)(r + d0) * (size_t)cols], (size_t)cols,
                              &u->sym[h + d0], d1 - d0 + 1, cols);
                 }
             }
-            lattice_row(&fv[k], h, &cd, row, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, first);
+            lattice_row(&fv[k], &cd, row, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, first);
             first = 0;
             if (pair) {
                 k++;
-                lattice_row(&fv[k], h, &cd, row2, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, 0);
+                lattice_row(&fv[k], &cd, row2, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, 0);
             }
         }
         if (first) {
@@ -913,7 +914,7 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
     const int c = (int)side / 2;
     const size_t n = (size_t)side * side;
     const float beta = (float)cfg->filter_gain;
-    float *d = sr->scratch[0], *z = sr->scratch[1], *hz = sr->scratch[2], *row = sr->scratch[3];
+    float *d = sr->scratch[0], *z = sr->scratch[1], *hz = sr->scratch[2], *work = sr->scratch[3];
     hda_grid_t pg;
     uint32_t it;
     size_t k;
@@ -933,12 +934,12 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
         }
     }
     hz[(size_t)c * side + (size_t)c] = 1.0f; /* a cap narrower than a cell is that cell */
-    hda_sr_convolve(sr, &pg, hz, d, row); /* d = H t */
+    hda_sr_convolve(sr, &pg, hz, d, work); /* d = H t */
     for (k = 0; k < n; k++) {
         z[k] = d[k];
     }
     for (it = 0u; it < iters; it++) {
-        hda_sr_convolve(sr, &pg, z, hz, row);
+        hda_sr_convolve(sr, &pg, z, hz, work);
         vc_update(z, d, hz, NULL, beta, n);
     }
     gain = (double)z[(size_t)c * side + (size_t)c];
@@ -971,8 +972,9 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
         /* one mode for the DEM and the rock gain's patch */
         const int side = (int)gain_patch_side(2u * sr->psf_half + 41u);
         coarse_dims_t cd;
-        sr->psf_coarse = (sr->psf_tail <= HDA_PSF_COARSE_TAIL && coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd) &&
-                          coarse_dims(side, side, (int)sr->psf_half, &cd)) ? 1u : 0u;
+        const int fits = coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd) &&
+                         coarse_dims(side, side, (int)sr->psf_half, &cd);
+        sr->psf_coarse = (sr->psf_tail <= HDA_PSF_COARSE_TAIL && fits) ? 1u : 0u;
     }
     /* A DEM that already keeps most of a reference rock needs no inverse filter: the filter
      * would only amplify noise and ring beside sharp edges. */
