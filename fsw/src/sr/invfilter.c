@@ -17,6 +17,7 @@
  * magnitude <= 1 for beta <= 1: no unbounded noise gain, no ringing growth.
  */
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "sr/sr.h"
@@ -146,6 +147,62 @@ static void psf_separate(hda_sr_t *sr)
     sr->psf_rank_residual = (total > 0.0) ? sqrt(resid / total) : 0.0;
 }
 
+/* Frequency samples per cycle of the PSF tail test (a power of 2). */
+#define HDA_PSF_TAIL_NF 64
+
+/*
+ * Largest magnitude of the separable PSF's transfer function where |fx| or |fy|
+ * is at least a quarter cycle per cell, relative to its value at 0, bounded
+ * from the 1-D factors' spectra: max over the two axes of
+ * sum_k s_k max_high |U_k| max |V_k| (and the converse), sampled every
+ * 1 / HDA_PSF_TAIL_NF cycle per cell.
+ */
+static double psf_tail(const hda_sr_t *sr)
+{
+    const int h = (int)sr->psf_half;
+    double cs[HDA_PSF_TAIL_NF], sn[HDA_PSF_TAIL_NF];
+    double tail_u = 0.0, tail_v = 0.0, dc = 0.0;
+    uint32_t k;
+    int m, d, f;
+    for (m = 0; m < HDA_PSF_TAIL_NF; m++) {
+        double a = 2.0 * 3.14159265358979323846 * (double)m / (double)HDA_PSF_TAIL_NF;
+        cs[m] = cos(a);
+        sn[m] = sin(a);
+    }
+    for (k = 0; k < sr->psf_rank; k++) {
+        double hi[2] = {0.0, 0.0}, mx[2] = {0.0, 0.0}, zero[2] = {0.0, 0.0};
+        int t;
+        for (t = 0; t < 2; t++) {
+            const float *fac = (t == 0) ? sr->psf_u[k] : sr->psf_v[k];
+            for (f = 0; f <= HDA_PSF_TAIL_NF / 2; f++) {
+                double re = 0.0, im = 0.0, mag;
+                for (d = -h; d <= h; d++) {
+                    int idx = ((f * d) % HDA_PSF_TAIL_NF + HDA_PSF_TAIL_NF) % HDA_PSF_TAIL_NF;
+                    re += (double)fac[d + h] * cs[idx];
+                    im -= (double)fac[d + h] * sn[idx];
+                }
+                mag = sqrt(re * re + im * im);
+                if (f == 0) {
+                    zero[t] = re;
+                }
+                if (mag > mx[t]) {
+                    mx[t] = mag;
+                }
+                if (4 * f >= HDA_PSF_TAIL_NF && mag > hi[t]) {
+                    hi[t] = mag;
+                }
+            }
+        }
+        dc += (double)sr->psf_s[k] * zero[0] * zero[1];
+        tail_u += (double)sr->psf_s[k] * hi[0] * mx[1];
+        tail_v += (double)sr->psf_s[k] * mx[0] * hi[1];
+    }
+    if (!(fabs(dc) > 0.0)) {
+        return 1.0;
+    }
+    return ((tail_u > tail_v) ? tail_u : tail_v) / fabs(dc);
+}
+
 /*
  * Convolution: out = (sum_k s_k u_k v_k^T) * in over the grid, cells outside
  * contributing 0. Row by row: per term a vertical pass with u_k into a row
@@ -174,13 +231,13 @@ static void psf_separate(hda_sr_t *sr)
 
 /* out[t] = (init ? init[t] : 0) + w[0] p[t] + w[1] p[stride + t] + ... + w[nt - 1] p[(nt - 1) stride + t],
  * t < HDA_CONV_BLOCK, added left to right. init may be out. */
-static void taps_block(float *out, const float *init, const float *p, size_t stride, const float *w, int nt)
-{
 #define HDA_CONV_DECL(t) float a##t;
 #define HDA_CONV_INIT(t) a##t = init[t];
 #define HDA_CONV_ZERO(t) a##t = 0.0f;
 #define HDA_CONV_TAP(t) a##t += wd * q[t];
 #define HDA_CONV_STORE(t) out[t] = a##t;
+static void taps_block(float *out, const float *init, const float *p, size_t stride, const float *w, int nt)
+{
     int d;
     HDA_REP32(HDA_CONV_DECL)
     if (init != NULL) {
@@ -194,11 +251,6 @@ static void taps_block(float *out, const float *init, const float *p, size_t str
         HDA_REP32(HDA_CONV_TAP)
     }
     HDA_REP32(HDA_CONV_STORE)
-#undef HDA_CONV_DECL
-#undef HDA_CONV_INIT
-#undef HDA_CONV_ZERO
-#undef HDA_CONV_TAP
-#undef HDA_CONV_STORE
 }
 
 /* taps_block over count cells: blocks, then the remainder cell by cell (same order). */
@@ -217,6 +269,111 @@ static void taps_run(float *out, const float *init, const float *p, size_t strid
     }
 }
 
+/*
+ * Folded taps of an even (op +) or odd (op -) factor, for the coarse path:
+ * out[t] = (init ? init[t] : 0) + wc pc[t] + sum_{j < m} w[j] (pa[j stride + t] op pb[-j stride + t]),
+ * t < HDA_CONV_BLOCK, pc NULL for no centre tap: half the multiplications of taps_block.
+ */
+#define HDA_FOLD_FN(NAME, OP) \
+    static void NAME(float *out, const float *init, const float *pc, float wc, const float *pa, const float *pb, \
+                     ptrdiff_t stride, const float *w, int m) \
+    { \
+        int j; \
+        HDA_REP32(HDA_CONV_DECL) \
+        if (init != NULL) { \
+            HDA_REP32(HDA_CONV_INIT) \
+        } else { \
+            HDA_REP32(HDA_CONV_ZERO) \
+        } \
+        if (pc != NULL) { \
+            const float wd = wc; \
+            const float *q = pc; \
+            HDA_REP32(HDA_CONV_TAP) \
+        } \
+        for (j = 0; j < m; j++) { \
+            const float wd = w[j]; \
+            const float *qa = pa + (ptrdiff_t)j * stride, *qb = pb - (ptrdiff_t)j * stride; \
+            HDA_REP32(HDA_FOLD_TAP_##OP) \
+        } \
+        HDA_REP32(HDA_CONV_STORE) \
+    }
+#define HDA_FOLD_TAP_ADD(t) a##t += wd * (qa[t] + qb[t]);
+#define HDA_FOLD_TAP_SUB(t) a##t += wd * (qa[t] - qb[t]);
+HDA_FOLD_FN(fold_block_even, ADD)
+HDA_FOLD_FN(fold_block_odd, SUB)
+
+/* The folded taps over count cells (odd: the odd factor's form), the remainder cell by cell. */
+static void fold_run(float *out, const float *init, const float *pc, float wc, const float *pa, const float *pb,
+                     ptrdiff_t stride, const float *w, int m, int odd, int count)
+{
+    int t = 0, j;
+    for (; t + HDA_CONV_BLOCK <= count; t += HDA_CONV_BLOCK) {
+        const float *in0 = (init != NULL) ? &init[t] : NULL, *c0 = (pc != NULL) ? &pc[t] : NULL;
+        if (odd) {
+            fold_block_odd(&out[t], in0, c0, wc, &pa[t], &pb[t], stride, w, m);
+        } else {
+            fold_block_even(&out[t], in0, c0, wc, &pa[t], &pb[t], stride, w, m);
+        }
+    }
+    for (; t < count; t++) {
+        float a = (init != NULL) ? init[t] : 0.0f;
+        if (pc != NULL) {
+            a += wc * pc[t];
+        }
+        for (j = 0; j < m; j++) {
+            const float x = pa[(ptrdiff_t)j * stride + t], y = pb[-(ptrdiff_t)j * stride + t];
+            a += w[j] * (odd ? x - y : x + y);
+        }
+        out[t] = a;
+    }
+}
+
+/*
+ * Two even factors over the same input, sharing its loads (the vertical pass of two terms):
+ * outX[t] = wcX pc[t] + sum_{j < m} wX[j] (pa[j stride + t] + pb[-j stride + t]), X = 0, 1,
+ * t < HDA_CONV_BLOCK / 2 (16 cells: 8 vector accumulators). The pointers read only (restrict lets
+ * gcc vectorise the loop body).
+ */
+#define HDA_REP16(M) M(0) M(1) M(2) M(3) M(4) M(5) M(6) M(7) M(8) M(9) M(10) M(11) M(12) M(13) M(14) M(15)
+#define HDA_DUAL_DECL(t) float a##t = wc0 * pc[t], b##t = wc1 * pc[t];
+#define HDA_DUAL_TAP0(t) a##t += w0d * (qa[t] + qb[t]);
+#define HDA_DUAL_TAP1(t) b##t += w1d * (qa[t] + qb[t]);
+#define HDA_DUAL_STORE(t) out0[t] = a##t; out1[t] = b##t;
+static void fold_block_dual(float *restrict out0, float *restrict out1, const float *restrict pc, float wc0,
+                            float wc1, const float *restrict pa, const float *restrict pb, ptrdiff_t stride,
+                            const float *restrict w0, const float *restrict w1, int m)
+{
+    int j;
+    HDA_REP16(HDA_DUAL_DECL)
+    for (j = 0; j < m; j++) {
+        const float w0d = w0[j], w1d = w1[j];
+        const float *qa = pa + (ptrdiff_t)j * stride, *qb = pb - (ptrdiff_t)j * stride;
+        HDA_REP16(HDA_DUAL_TAP0)
+        HDA_REP16(HDA_DUAL_TAP1)
+    }
+    HDA_REP16(HDA_DUAL_STORE)
+}
+
+/* fold_block_dual over count cells, the remainder cell by cell. */
+static void fold_run_dual(float *out0, float *out1, const float *pc, float wc0, float wc1, const float *pa,
+                          const float *pb, ptrdiff_t stride, const float *w0, const float *w1, int m, int count)
+{
+    int t = 0, j;
+    for (; t + HDA_CONV_BLOCK / 2 <= count; t += HDA_CONV_BLOCK / 2) {
+        fold_block_dual(&out0[t], &out1[t], &pc[t], wc0, wc1, &pa[t], &pb[t], stride, w0, w1, m);
+    }
+    for (; t < count; t++) {
+        float a = wc0 * pc[t], b = wc1 * pc[t];
+        for (j = 0; j < m; j++) {
+            const float x = pa[(ptrdiff_t)j * stride + t] + pb[-(ptrdiff_t)j * stride + t];
+            a += w0[j] * x;
+            b += w1[j] * x;
+        }
+        out0[t] = a;
+        out1[t] = b;
+    }
+}
+
 /* Offsets [lo, hi] within -h..h outside of which the factor f (indexed -h..h) is exactly 0. */
 static void factor_support(const float *f, int h, int *lo, int *hi)
 {
@@ -231,7 +388,8 @@ static void factor_support(const float *f, int h, int *lo, int *hi)
     *hi = b;
 }
 
-void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *row)
+/* Every cell exactly. row: HDA_DEM_MAX_COLS + 2 h floats, not in nor out. */
+static void convolve_exact(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *row)
 {
     const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols;
     float wv[HDA_PSF_MAX_RANK][HDA_PSF_MAX_SIDE];
@@ -274,6 +432,357 @@ void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, f
     }
 }
 
+/*
+ * Coarse evaluation: the convolution exactly at the cells of even row and
+ * column (and at the lattice points just outside the grid that the
+ * interpolator reaches; zero input there), then the other three cells in four
+ * by 8-tap Lagrange midpoint interpolation, first along columns, then along
+ * rows. It costs 3/8 of the exact taps. Used when the PSF's transfer function
+ * is below HDA_PSF_COARSE_TAIL beyond a quarter cycle per cell (the lattice's
+ * Nyquist frequency): then H x, whatever x, hardly holds a frequency the
+ * lattice cannot carry (docs/algorithms.md).
+ */
+#define HDA_CONV_IA 4 /* interpolator half-length: 2 HDA_CONV_IA taps */
+
+/* Coarse lattice: rows 2q, q = 1 - HDA_CONV_IA .. qlo + qn - 1; columns 2p likewise. */
+typedef struct coarse_dims {
+    int qn, pn; /* lattice rows and columns (qlo = plo = 1 - HDA_CONV_IA) */
+    int pad;    /* zeros on each side of the row buffer (even) */
+    int len;    /* row buffer length, cols + 2 pad */
+} coarse_dims_t;
+
+/* 1 when the coarse evaluation of a rows x cols grid fits its work space (one scratch array,
+ * and the column-interpolated rows in the output array). */
+static int coarse_dims(int rows, int cols, int h, coarse_dims_t *cd)
+{
+    size_t need;
+    cd->qn = (rows - 2) / 2 + 2 * HDA_CONV_IA;
+    cd->pn = (cols - 2) / 2 + 2 * HDA_CONV_IA;
+    cd->pad = h + 2 * HDA_CONV_IA + ((h % 2 != 0) ? 1 : 0);
+    cd->len = cols + 2 * cd->pad;
+    need = (size_t)cd->qn * (size_t)cd->pn + 2u * (size_t)cd->len + 2u * (size_t)(cd->len / 2 + 1) +
+           (size_t)cd->pn + (size_t)cols;
+    return rows >= 8 && cols >= 8 && cd->pn <= cols && need <= (size_t)HDA_DEM_MAX_CELLS;
+}
+
+/* ev[j] = row[2 j], od[j] = row[2 j + 1], j < n; blocks that gcc -O2 vectorises. */
+static void deinterleave(float *restrict ev, float *restrict od, const float *restrict row, size_t n)
+{
+    size_t j = 0u, t;
+    for (; j + 8u <= n; j += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            ev[j + t] = row[2u * (j + t)];
+            od[j + t] = row[2u * (j + t) + 1u];
+        }
+    }
+    for (; j < n; j++) {
+        ev[j] = row[2u * j];
+        od[j] = row[2u * j + 1u];
+    }
+}
+
+/* row[2 j] = ev[j], row[2 j + 1] = od[j], j < n. */
+static void interleave(float *restrict row, const float *restrict ev, const float *restrict od, size_t n)
+{
+    size_t j = 0u, t;
+    for (; j + 8u <= n; j += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            row[2u * (j + t)] = ev[j + t];
+            row[2u * (j + t) + 1u] = od[j + t];
+        }
+    }
+    for (; j < n; j++) {
+        row[2u * j] = ev[j];
+        row[2u * j + 1u] = od[j];
+    }
+}
+
+/* Relative asymmetry up to which a factor is taken as even or odd (its even or odd part is used). */
+#define HDA_CONV_PARITY_TOL 1.0e-3
+
+/*
+ * A 1-D factor f (indexed -h..h) for the coarse path: its support [lo, hi]; par = +1 (even) or -1
+ * (odd) when f(-d) = par f(d) to HDA_CONV_PARITY_TOL of its largest value, then f replaced by that
+ * part (sym, indexed -h..h), else par = 0 and sym = f.
+ */
+typedef struct conv_factor {
+    float sym[HDA_PSF_MAX_SIDE];
+    int lo, hi, par;
+} conv_factor_t;
+
+static void factor_prepare(const float *f, int h, double scale, conv_factor_t *cf)
+{
+    double mx = 0.0, de = 0.0, dodd = 0.0;
+    int d;
+    for (d = -h; d <= h; d++) {
+        double x = scale * (double)f[d + h], y = scale * (double)f[-d + h];
+        mx = (fabs(x) > mx) ? fabs(x) : mx;
+        de = (fabs(x - y) > de) ? fabs(x - y) : de;
+        dodd = (fabs(x + y) > dodd) ? fabs(x + y) : dodd;
+    }
+    cf->par = (de <= HDA_CONV_PARITY_TOL * mx) ? 1 : ((dodd <= HDA_CONV_PARITY_TOL * mx) ? -1 : 0);
+    for (d = -h; d <= h; d++) {
+        double x = scale * (double)f[d + h], y = scale * (double)f[-d + h];
+        cf->sym[d + h] = (float)((cf->par == 0) ? x : 0.5 * (x + (double)cf->par * y));
+    }
+    factor_support(&cf->sym[h], h, &cf->lo, &cf->hi);
+    if (cf->par != 0) {
+        /* the support of an even or odd factor is symmetric */
+        cf->hi = (cf->hi > -cf->lo) ? cf->hi : -cf->lo;
+        cf->lo = -cf->hi;
+    }
+}
+
+/*
+ * out[t] = sum_{d = lo..hi} f(d) p[d stride + t] for count cells, p centred (p + lo stride and
+ * p + hi stride valid): folded when f is even or odd (pairs d, -d; the centre first), else tap by
+ * tap (through f's support only).
+ */
+static void factor_run(float *out, const float *init, const float *p, ptrdiff_t stride, const conv_factor_t *cf,
+                       int h, int count)
+{
+    const float *f = &cf->sym[h];
+    if (cf->par != 0 && cf->hi > 0) {
+        fold_run(out, init, (cf->par > 0) ? p : NULL, f[0], p + stride, p - stride, stride, &f[1], cf->hi,
+                 cf->par < 0, count);
+    } else {
+        taps_run(out, init, p + (ptrdiff_t)cf->lo * stride, (size_t)stride, &f[cf->lo], cf->hi - cf->lo + 1, count);
+    }
+}
+
+/* The 8-tap Lagrange midpoint interpolator folded: pairs (0, 1), (-1, 2), (-2, 3), (-3, 4) around a
+ * half position (its response falls short of 1 by 1e-4 at 0.06 and 9e-4 at 0.08 cycle per cell). */
+static const float conv_interp_fold[HDA_CONV_IA] = {1225.0f / 2048.0f, -245.0f / 2048.0f, 49.0f / 2048.0f,
+                                                    -5.0f / 2048.0f};
+
+/*
+ * Lattice values of the PSF applied to the grid's indicator (1 on every cell): per term the
+ * product of the column and row sums of the factors over the grid, so O(cells) instead of a
+ * convolution; the same values as the lattice pass on a field of ones, to float rounding.
+ */
+static void lattice_ones(const conv_factor_t *fu, const conv_factor_t *fv, uint32_t rank, int h, int rows, int cols,
+                         const coarse_dims_t *cd, float *cgrid, float *prof)
+{
+    const int qlo = 1 - HDA_CONV_IA;
+    float *pv = prof;
+    uint32_t k;
+    int qi, pi, d;
+    for (qi = 0; qi < cd->qn * cd->pn; qi++) {
+        cgrid[qi] = 0.0f;
+    }
+    for (k = 0; k < rank; k++) {
+        for (pi = 0; pi < cd->pn; pi++) {
+            const int c = 2 * (qlo + pi);
+            float a = 0.0f;
+            for (d = fv[k].lo; d <= fv[k].hi; d++) {
+                a += (c + d >= 0 && c + d < cols) ? fv[k].sym[h + d] : 0.0f;
+            }
+            pv[pi] = a;
+        }
+        for (qi = 0; qi < cd->qn; qi++) {
+            const int r = 2 * (qlo + qi);
+            float a = 0.0f, *crow = &cgrid[(size_t)qi * (size_t)cd->pn];
+            for (d = fu[k].lo; d <= fu[k].hi; d++) {
+                a += (r + d >= 0 && r + d < rows) ? fu[k].sym[h + d] : 0.0f;
+            }
+            for (pi = 0; pi < cd->pn; pi++) {
+                crow[pi] += a * pv[pi];
+            }
+        }
+    }
+}
+
+/*
+ * Horizontal pass of one term at the lattice columns, from the term's vertical pass in row
+ * (row index 2p + pad + d for output p and offset d, pad even): added to crow, or written when
+ * first. The row's even and odd halves go through ev and od.
+ */
+static void lattice_row(const conv_factor_t *v, const coarse_dims_t *cd, const float *row, float *ev, float *od,
+                        const float *we, const float *wo, int elo, int ne, int olo, int no, float *crow, int first)
+{
+    const int qlo = 1 - HDA_CONV_IA;
+    const float *init = first ? NULL : crow;
+    int j;
+    deinterleave(ev, od, row, (size_t)(cd->len / 2));
+    if (v->par != 0) {
+        /* offset d = 2j of output p: ev[p + pad / 2 + j]; d = 2j + 1: od[p + pad / 2 + j],
+         * d = -(2j + 1): od[p + pad / 2 - 1 - j] */
+        const float *ec = &ev[qlo + cd->pad / 2], *oc = &od[qlo + cd->pad / 2];
+        const int me = v->hi / 2, mo = (v->hi + 1) / 2;
+        if (me > 0 || v->par > 0) {
+            fold_run(crow, init, (v->par > 0) ? ec : NULL, we[0], ec + 1, ec - 1, 1, &we[1], me, v->par < 0, cd->pn);
+            init = crow;
+        }
+        if (mo > 0) {
+            fold_run(crow, init, NULL, 0.0f, oc, oc - 1, 1, wo, mo, v->par < 0, cd->pn);
+            init = crow;
+        }
+    } else {
+        if (ne > 0) {
+            taps_run(crow, init, &ev[qlo + (cd->pad + elo) / 2], 1u, we, ne, cd->pn);
+            init = crow;
+        }
+        if (no > 0) {
+            taps_run(crow, init, &od[qlo + (cd->pad + olo - 1) / 2], 1u, wo, no, cd->pn);
+            init = crow;
+        }
+    }
+    if (init == NULL) {
+        for (j = 0; j < cd->pn; j++) {
+            crow[j] = 0.0f;
+        }
+    }
+}
+
+/* work: HDA_DEM_MAX_CELLS floats (coarse_dims true), not in nor out; in NULL: the grid's indicator. */
+static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
+{
+    const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols, qlo = 1 - HDA_CONV_IA;
+    conv_factor_t fu[HDA_PSF_MAX_RANK], fv[HDA_PSF_MAX_RANK];
+    float we[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1], wo[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1];
+    int elo[HDA_PSF_MAX_RANK], ne[HDA_PSF_MAX_RANK], olo[HDA_PSF_MAX_RANK], no[HDA_PSF_MAX_RANK];
+    coarse_dims_t cd;
+    float *cgrid, *row, *row2, *ev, *od, *tmp;
+    uint32_t k;
+    int qi, i, j, d;
+    (void)coarse_dims(rows, cols, h, &cd);
+    cgrid = work;
+    row = cgrid + (size_t)cd.qn * (size_t)cd.pn;
+    row2 = row + cd.len;
+    ev = row2 + cd.len;
+    od = ev + (cd.len / 2 + 1);
+    tmp = od + (cd.len / 2 + 1);
+    for (k = 0; k < sr->psf_rank; k++) {
+        const conv_factor_t *v = &fv[k];
+        factor_prepare(sr->psf_u[k], h, 1.0, &fu[k]);
+        factor_prepare(sr->psf_v[k], h, (double)sr->psf_s[k], &fv[k]);
+        /* general horizontal factor: its even and odd offsets, each in increasing order */
+        elo[k] = (v->lo % 2 == 0) ? v->lo : v->lo + 1;
+        olo[k] = (v->lo % 2 == 0) ? v->lo + 1 : v->lo;
+        ne[k] = (v->hi >= elo[k]) ? (v->hi - elo[k]) / 2 + 1 : 0;
+        no[k] = (v->hi >= olo[k]) ? (v->hi - olo[k]) / 2 + 1 : 0;
+        for (d = 0; d < ne[k]; d++) {
+            we[k][d] = v->sym[h + elo[k] + 2 * d];
+        }
+        for (d = 0; d < no[k]; d++) {
+            wo[k][d] = v->sym[h + olo[k] + 2 * d];
+        }
+        if (v->par != 0) {
+            /* folded: the even offsets 2j and the odd 2j + 1, j >= 0 */
+            for (d = 0; 2 * d <= v->hi; d++) {
+                we[k][d] = v->sym[h + 2 * d];
+            }
+            for (d = 0; 2 * d + 1 <= v->hi; d++) {
+                wo[k][d] = v->sym[h + 2 * d + 1];
+            }
+        }
+    }
+    for (d = 0; d < cd.len; d++) {
+        row[d] = 0.0f;
+        row2[d] = 0.0f;
+    }
+    if (in == NULL) {
+        lattice_ones(fu, fv, sr->psf_rank, h, rows, cols, &cd, cgrid, tmp);
+    }
+    /* 1. lattice values: vertical pass at row 2q, then the horizontal pass at the even columns
+     * from the row's even and odd halves (row index 2p + pad + d, pad even) */
+    for (qi = 0; in != NULL && qi < cd.qn; qi++) {
+        const int r = 2 * (qlo + qi);
+        float *crow = &cgrid[(size_t)qi * (size_t)cd.pn];
+        int first = 1;
+        for (k = 0; k < sr->psf_rank; k++) {
+            const conv_factor_t *u = &fu[k];
+            const int d0 = (r + u->lo < 0) ? -r : u->lo;
+            const int d1 = (r + u->hi > rows - 1) ? rows - 1 - r : u->hi;
+            int pair = 0;
+            if (d1 < d0) {
+                continue; /* no row of the grid within this term's reach */
+            }
+            if (k + 1u < sr->psf_rank && u->par > 0 && fu[k + 1u].par > 0) {
+                /* two even factors: one pass over the input rows for both (common support) */
+                const int m = (u->hi > fu[k + 1u].hi) ? u->hi : fu[k + 1u].hi;
+                pair = (r - m >= 0 && r + m <= rows - 1 && m > 0);
+                if (pair) {
+                    const float *src = &in[(size_t)r * (size_t)cols];
+                    fold_run_dual(&row[cd.pad], &row2[cd.pad], src, u->sym[h], fu[k + 1u].sym[h], src + cols,
+                                  src - cols, (ptrdiff_t)cols, &u->sym[h + 1], &fu[k + 1u].sym[h + 1], m, cols);
+                }
+            }
+            if (!pair) {
+                if (u->par != 0 && d0 == u->lo && d1 == u->hi) {
+                    /* the whole (symmetric) support inside the grid: row r is too */
+                    factor_run(&row[cd.pad], NULL, &in[(size_t)r * (size_t)cols], (ptrdiff_t)cols, u, h, cols);
+                } else {
+                    taps_run(&row[cd.pad], NULL, &in[(size_t)(r + d0) * (size_t)cols], (size_t)cols,
+                             &u->sym[h + d0], d1 - d0 + 1, cols);
+                }
+            }
+            lattice_row(&fv[k], &cd, row, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, first);
+            first = 0;
+            if (pair) {
+                k++;
+                lattice_row(&fv[k], &cd, row2, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, 0);
+            }
+        }
+        if (first) {
+            for (j = 0; j < cd.pn; j++) {
+                crow[j] = 0.0f;
+            }
+        }
+    }
+    /* 2. along columns: the odd grid rows at the lattice columns, into out as rows of pn
+     * (the even rows are lattice rows) */
+    for (i = 1; i < rows; i += 2) {
+        const float *c0 = &cgrid[(size_t)((i - 1) / 2 - qlo) * (size_t)cd.pn];
+        fold_run(&out[(size_t)i * (size_t)cd.pn], NULL, NULL, 0.0f, c0 + cd.pn, c0, (ptrdiff_t)cd.pn,
+                 conv_interp_fold, HDA_CONV_IA, 0, cd.pn);
+    }
+    /* 3. along rows, last row first (row i of pn floats lies before output row i of cols) */
+    for (i = rows - 1; i >= 0; i--) {
+        float *orow = &out[(size_t)i * (size_t)cols];
+        const float *grow = (i % 2 == 0) ? &cgrid[(size_t)(i / 2 - qlo) * (size_t)cd.pn]
+                                         : &out[(size_t)i * (size_t)cd.pn];
+        float *odd = &tmp[cd.pn];
+        if (i % 2 != 0 && (size_t)i * (size_t)cols < (size_t)(i + 1) * (size_t)cd.pn) {
+            for (j = 0; j < cd.pn; j++) {
+                tmp[j] = grow[j]; /* it overlaps its own output row */
+            }
+            grow = tmp;
+        }
+        fold_run(odd, NULL, NULL, 0.0f, grow + HDA_CONV_IA, grow + HDA_CONV_IA - 1, 1, conv_interp_fold,
+                 HDA_CONV_IA, 0, cols / 2);
+        interleave(orow, &grow[-qlo], odd, (size_t)(cols / 2));
+        if (cols % 2 != 0) {
+            orow[cols - 1] = grow[(cols - 1) / 2 - qlo];
+        }
+    }
+}
+
+/* The coarse evaluation applies when the PSF is smooth enough (sr->psf_coarse) and fits. */
+static int use_coarse(const hda_sr_t *sr, const hda_grid_t *g)
+{
+    coarse_dims_t cd;
+    return sr->psf_coarse != 0u && coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd);
+}
+
+int hda_sr_convolve_ones(const hda_sr_t *sr, const hda_grid_t *g, float *out, float *work)
+{
+    if (!use_coarse(sr, g)) {
+        return HDA_ERR_SR_PARAM;
+    }
+    convolve_coarse(sr, g, NULL, out, work);
+    return HDA_OK;
+}
+
+void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
+{
+    if (use_coarse(sr, g)) {
+        convolve_coarse(sr, g, in, out, work);
+    } else {
+        convolve_exact(sr, g, in, out, work);
+    }
+}
+
 /* e[k] += beta (r0[k] - he[k] inv[k]) (inv NULL: beta (r0[k] - he[k])), in blocks gcc -O2
  * vectorises (the same operations per cell). */
 static void vc_update(float *restrict e, const float *restrict r0, const float *restrict he,
@@ -301,6 +810,34 @@ static void vc_update(float *restrict e, const float *restrict r0, const float *
     }
 }
 
+/* e[k] = beta r0[k] (the first iteration), in blocks gcc -O2 vectorises. */
+static void vc_first(float *restrict e, const float *restrict r0, float beta, size_t n)
+{
+    size_t k = 0u, t;
+    for (; k + 8u <= n; k += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            e[k + t] = beta * r0[k + t];
+        }
+    }
+    for (; k < n; k++) {
+        e[k] = beta * r0[k];
+    }
+}
+
+/* dem[k] = raw[k] + e[k] (raw + 0 = raw, NaN stays NaN), in blocks gcc -O2 vectorises. */
+static void vc_final(float *restrict dem, const float *restrict raw, const float *restrict e, size_t n)
+{
+    size_t k = 0u, t;
+    for (; k + 8u <= n; k += 8u) {
+        for (t = 0u; t < 8u; t++) {
+            dem[k + t] = raw[k + t] + e[k + t];
+        }
+    }
+    for (; k < n; k++) {
+        dem[k] = raw[k] + e[k];
+    }
+}
+
 static int filter_cell(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, size_t k)
 {
     return isfinite(sr->dem_raw[k]) && sr->hits[k] >= cfg->filter_min_hits;
@@ -311,9 +848,11 @@ static int filter_cell(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, size_t k)
  *     e_{n+1} = e_n + beta (r_0 - H e_n),  r_0 = d - H d,  e_0 = 0,
  * so the iterations work on centimetre-sized values, not on elevations.
  * e_1 = beta r_0 needs no convolution (H e_0 = 0). Outside the mask r_0 and
- * 1 / (H m) are 0, so e stays 0 there without a test.
- * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = r_0,
- * scratch[3] = the convolution's row buffer.
+ * 1 / (H m) are 0, so e stays 0 there without a test. When every cell is in
+ * the mask and the convolution is coarse, H m comes from the PSF factors' sums
+ * over the grid (lattice_ones) instead of a convolution.
+ * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = the
+ * mask m, then r_0, scratch[3] = the convolution's work space.
  */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
 {
@@ -321,33 +860,33 @@ int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t 
     float *e = sr->scratch[0];
     float *inv_den = sr->scratch[1];
     float *he = sr->scratch[2];
-    float *r0 = sr->dem;
-    float *row = sr->scratch[3];
+    float *r0 = sr->dem; /* first the mask m */
+    float *work = sr->scratch[3];
     const float beta = (float)cfg->filter_gain;
-    size_t k;
+    size_t k, n_mask = 0u;
     uint32_t it;
 
     for (k = 0; k < n; k++) {
-        e[k] = filter_cell(sr, cfg, k) ? 1.0f : 0.0f;
+        int in = filter_cell(sr, cfg, k);
+        r0[k] = in ? 1.0f : 0.0f;
+        e[k] = in ? sr->dem_raw[k] : 0.0f;
+        n_mask += (size_t)in;
     }
-    hda_sr_convolve(sr, g, e, inv_den, row); /* H m */
-    for (k = 0; k < n; k++) {
-        e[k] = filter_cell(sr, cfg, k) ? sr->dem_raw[k] : 0.0f;
+    if (n_mask != n || hda_sr_convolve_ones(sr, g, inv_den, work) != HDA_OK) {
+        hda_sr_convolve(sr, g, r0, inv_den, work); /* H m */
     }
-    hda_sr_convolve(sr, g, e, he, row); /* H (m d) */
+    hda_sr_convolve(sr, g, e, he, work); /* H (m d) */
     for (k = 0; k < n; k++) {
-        int ok = filter_cell(sr, cfg, k) && inv_den[k] > 0.0f;
+        int ok = r0[k] != 0.0f && inv_den[k] > 0.0f;
         inv_den[k] = ok ? 1.0f / inv_den[k] : 0.0f;
         r0[k] = ok ? sr->dem_raw[k] - he[k] * inv_den[k] : 0.0f;
-        e[k] = (cfg->filter_iters > 0u) ? beta * r0[k] : 0.0f;
     }
+    vc_first(e, r0, (cfg->filter_iters > 0u) ? beta : 0.0f, n);
     for (it = 1u; it < cfg->filter_iters; it++) {
-        hda_sr_convolve(sr, g, e, he, row);
+        hda_sr_convolve(sr, g, e, he, work);
         vc_update(e, r0, he, inv_den, beta, n);
     }
-    for (k = 0; k < n; k++) {
-        sr->dem[k] = (inv_den[k] > 0.0f) ? sr->dem_raw[k] + e[k] : sr->dem_raw[k];
-    }
+    vc_final(sr->dem, sr->dem_raw, e, n); /* e = 0 outside the mask: there dem = dem_raw */
     return HDA_OK;
 }
 
@@ -375,7 +914,7 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
     const int c = (int)side / 2;
     const size_t n = (size_t)side * side;
     const float beta = (float)cfg->filter_gain;
-    float *d = sr->scratch[0], *z = sr->scratch[1], *hz = sr->scratch[2], *row = sr->scratch[3];
+    float *d = sr->scratch[0], *z = sr->scratch[1], *hz = sr->scratch[2], *work = sr->scratch[3];
     hda_grid_t pg;
     uint32_t it;
     size_t k;
@@ -395,12 +934,12 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
         }
     }
     hz[(size_t)c * side + (size_t)c] = 1.0f; /* a cap narrower than a cell is that cell */
-    hda_sr_convolve(sr, &pg, hz, d, row); /* d = H t */
+    hda_sr_convolve(sr, &pg, hz, d, work); /* d = H t */
     for (k = 0; k < n; k++) {
         z[k] = d[k];
     }
     for (it = 0u; it < iters; it++) {
-        hda_sr_convolve(sr, &pg, z, hz, row);
+        hda_sr_convolve(sr, &pg, z, hz, work);
         vc_update(z, d, hz, NULL, beta, n);
     }
     gain = (double)z[(size_t)c * side + (size_t)c];
@@ -428,6 +967,15 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
     }
     psf_finalise(sr);
     psf_separate(sr);
+    sr->psf_tail = (sr->psf_half > 0u && sr->psf_rank > 0u) ? psf_tail(sr) : 1.0;
+    {
+        /* one mode for the DEM and the rock gain's patch */
+        const int side = (int)gain_patch_side(2u * sr->psf_half + 41u);
+        coarse_dims_t cd;
+        const int fits = coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd) &&
+                         coarse_dims(side, side, (int)sr->psf_half, &cd);
+        sr->psf_coarse = (sr->psf_tail <= HDA_PSF_COARSE_TAIL && fits) ? 1u : 0u;
+    }
     /* A DEM that already keeps most of a reference rock needs no inverse filter: the filter
      * would only amplify noise and ring beside sharp edges. */
     sr->rock_gain = rock_gain(sr, g, cfg, 0u);
