@@ -114,53 +114,83 @@ float hda_sr_cell_mean(const hda_sr_t *sr, uint32_t k)
     return (float)((double)sr->wz[k] / (double)sr->w[k]);
 }
 
-/* Linearised footprint of one pixel: ground offsets per unit a and b. */
-typedef struct footprint {
-    double px, py, pz; /* ground point of the pixel centre */
-    double m[2][2];    /* (a, b) = m * (dx, dy) */
-    double ext_x, ext_y; /* half extent of the back-projection square on the ground */
-} footprint_t;
+/* ------------------------------------------------------------------ footprints
+ *
+ * Pixel (u, v) has the corners (u, v), (u+1, v), (u, v+1), (u+1, v+1) (corner (a, b) at pixel
+ * position (a - 1/2, b - 1/2)), which adjacent pixels share. Each corner ray c = R n, intersected with
+ * the plane z = p.z of the pixel, lands at t.xy + h (c.x / c.z, c.y / c.z) with h = p.z - t.z: so a
+ * frame needs, per corner, only the slopes (c.x / c.z, c.y / c.z), computed once per frame, two corner
+ * rows at a time (sr->bp_corner), and per pixel the centre ray and h.
+ */
 
-static int pixel_footprint(const hda_sensor_t *s, const hda_mat3_t *R, const hda_pose_t *pose, uint32_t u,
-                           uint32_t v, double r, double scale, footprint_t *fp)
+/* Slopes of corner row b into slot `slot` of the work rows. The corner ray of corner (a, b) is the
+ * pinhole direction n = ((a - 1/2 - cx) / f, (b - 1/2 - cy) / f, 1) (hda_sensor_dir before its
+ * normalisation, which the slopes do not see); it descends when the unit ray's z = (R n).z / |n|
+ * is below -1e-6. */
+static void corner_row(hda_sr_t *sr, int slot, const hda_sensor_cfg_t *s, const hda_mat3_t *R, uint32_t b)
 {
-    hda_vec3_t d = hda_m3_apply(R, hda_sensor_ray(s, u, v));
-    hda_vec3_t g[4];
-    double eu_x, eu_y, ev_x, ev_y, det;
-    int k;
-    fp->px = pose->t.x + r * d.x;
-    fp->py = pose->t.y + r * d.y;
-    fp->pz = pose->t.z + r * d.z;
-    for (k = 0; k < 4; k++) {
-        uint32_t a = u + (uint32_t)(k & 1);
-        uint32_t b = v + (uint32_t)(k >> 1);
-        hda_vec3_t c = hda_m3_apply(R, hda_sensor_corner(s, a, b));
-        double sc;
-        if (!(c.z < -1.0e-6)) {
-            return 0; /* corner ray does not descend: no ground footprint */
+    const uint32_t n = s->cols + 1u;
+    const double invf = 1.0 / s->f, x0 = (-0.5 - s->cx) * invf;
+    const double ny = ((double)b - 0.5 - s->cy) * invf;
+    const double r00 = R->m[0][0], r10 = R->m[1][0], r20 = R->m[2][0];
+    const double bx = R->m[0][1] * ny + R->m[0][2], by = R->m[1][1] * ny + R->m[1][2], bz = R->m[2][1] * ny + R->m[2][2];
+    const double n2y = 1.0 + ny * ny;
+    double(*xy)[2] = sr->bp_corner[slot];
+    uint8_t *ok = sr->bp_corner_ok[slot];
+    uint32_t a;
+    for (a = 0; a < n; a++) {
+        const double nx = x0 + (double)a * invf;
+        const double cz = r20 * nx + bz;
+        if (cz < 0.0 && cz * cz > 1.0e-12 * (nx * nx + n2y)) {
+            const double iz = 1.0 / cz;
+            xy[a][0] = (r00 * nx + bx) * iz;
+            xy[a][1] = (r10 * nx + by) * iz;
+            ok[a] = 1u;
+        } else {
+            xy[a][0] = 0.0; /* corner ray does not descend: no ground footprint */
+            xy[a][1] = 0.0;
+            ok[a] = 0u;
         }
-        sc = (fp->pz - pose->t.z) / c.z;
-        if (!(sc > 0.0)) {
-            return 0;
-        }
-        g[k] = hda_v3(pose->t.x + sc * c.x, pose->t.y + sc * c.y, 0.0);
     }
-    /* corners: 0 (u-,v-), 1 (u+,v-), 2 (u-,v+), 3 (u+,v+) */
-    eu_x = 0.5 * ((g[1].x - g[0].x) + (g[3].x - g[2].x));
-    eu_y = 0.5 * ((g[1].y - g[0].y) + (g[3].y - g[2].y));
-    ev_x = 0.5 * ((g[2].x - g[0].x) + (g[3].x - g[1].x));
-    ev_y = 0.5 * ((g[2].y - g[0].y) + (g[3].y - g[1].y));
-    det = eu_x * ev_y - ev_x * eu_y;
-    if (!(fabs(det) > 1.0e-12)) {
+}
+
+/* Ground edge vectors of pixel u of the pixel row whose corner rows are in slots c0 (top) and c1
+ * (bottom), for the plane at h = p.z - t.z below the sensor: e = (eu_x, eu_y, ev_x, ev_y), and the
+ * half extents of the back-projection square. 0 when the pixel has no ground footprint. */
+static int pixel_edges(const hda_sr_t *sr, int c0, int c1, uint32_t u, double h, double scale, double e[4],
+                       double *det, hda_sr_footprint_t *fp)
+{
+    const double(*g0)[2] = sr->bp_corner[c0];
+    const double(*g1)[2] = sr->bp_corner[c1];
+    if ((sr->bp_corner_ok[c0][u] & sr->bp_corner_ok[c0][u + 1u] & sr->bp_corner_ok[c1][u] &
+         sr->bp_corner_ok[c1][u + 1u]) == 0u) {
+        return 0; /* a corner ray does not descend */
+    }
+    if (!(h < 0.0)) {
+        return 0; /* the plane of the pixel is not below the sensor */
+    }
+    /* corners: 0 (u-,v-), 1 (u+,v-), 2 (u-,v+), 3 (u+,v+); e_u, e_v the mean edge vectors */
+    e[0] = 0.5 * h * ((g0[u + 1u][0] - g0[u][0]) + (g1[u + 1u][0] - g1[u][0]));
+    e[1] = 0.5 * h * ((g0[u + 1u][1] - g0[u][1]) + (g1[u + 1u][1] - g1[u][1]));
+    e[2] = 0.5 * h * ((g1[u][0] - g0[u][0]) + (g1[u + 1u][0] - g0[u + 1u][0]));
+    e[3] = 0.5 * h * ((g1[u][1] - g0[u][1]) + (g1[u + 1u][1] - g0[u + 1u][1]));
+    *det = e[0] * e[3] - e[2] * e[1];
+    if (!(fabs(*det) > 1.0e-12)) {
         return 0;
     }
-    fp->m[0][0] = ev_y / det;
-    fp->m[0][1] = -ev_x / det;
-    fp->m[1][0] = -eu_y / det;
-    fp->m[1][1] = eu_x / det;
-    fp->ext_x = 0.5 * scale * (fabs(eu_x) + fabs(ev_x));
-    fp->ext_y = 0.5 * scale * (fabs(eu_y) + fabs(ev_y));
+    fp->ext_x = 0.5 * scale * (fabs(e[0]) + fabs(e[2]));
+    fp->ext_y = 0.5 * scale * (fabs(e[1]) + fabs(e[3]));
     return 1;
+}
+
+/* (a, b) = m (dx, dy): m the inverse of the edge matrix [e_u e_v]. */
+static void footprint_matrix(const double e[4], double det, hda_sr_footprint_t *fp)
+{
+    const double inv = 1.0 / det;
+    fp->m[0][0] = e[3] * inv;
+    fp->m[0][1] = -e[2] * inv;
+    fp->m[1][0] = -e[1] * inv;
+    fp->m[1][1] = e[0] * inv;
 }
 
 /* Outlier test of elevation z against the live map at cell k. */
@@ -185,7 +215,7 @@ static int is_outlier(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, uint32_t k, d
 
 /* PSF value at cell offset (di, dj) for a footprint: separable in (a, b),
  * value = A(a) A(b) with (a, b) = m (dj s, di s), A the correlation table. */
-static float psf_value(const hda_sr_t *sr, const hda_grid_t *g, const footprint_t *fp, int di, int dj)
+static float psf_value(const hda_sr_t *sr, const hda_grid_t *g, const hda_sr_footprint_t *fp, int di, int dj)
 {
     double dx = (double)dj * g->cell, dy = (double)di * g->cell;
     float a = (float)(fp->m[0][0] * dx + fp->m[0][1] * dy);
@@ -195,7 +225,7 @@ static float psf_value(const hda_sr_t *sr, const hda_grid_t *g, const footprint_
 }
 
 /* Add the frame's (central) footprint to the PSF estimate with weight wgt. */
-static void psf_accumulate(hda_sr_t *sr, const hda_grid_t *g, const footprint_t *fp, double wgt)
+static void psf_accumulate(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_footprint_t *fp, double wgt)
 {
     const int h = HDA_PSF_MAX_HALF;
     const int side = HDA_PSF_MAX_SIDE;
@@ -227,39 +257,384 @@ static void psf_accumulate(hda_sr_t *sr, const hda_grid_t *g, const footprint_t 
     sr->psf_frames_weight += wgt;
 }
 
-/*
- * Accumulate one pixel into every cell whose centre lies in its footprint
- * square |a|, |b| <= scale/2, (a, b) the pixel coordinates of the cell
- * centre relative to the pixel centre. Over the footprint's bounding box
- * (a, b) is affine in the cell indices (i, j), so the Gaussian beam weight
- * exp(-(a^2 + b^2) / (2 sigma^2)) = exp(-Q(i, j)), Q quadratic, follows an
- * exact product recurrence along rows and columns: a handful of exp() per
- * pixel, multiplications per cell. Returns the number of cells hit.
+/* ------------------------------------------------------------------ splat
+ *
+ * Cell (i, j) of the footprint's bounding box, at (s, t) = (i - i0, j - j0), has the pixel
+ * coordinates a = a00 + s dai + t daj, b = b00 + s dbi + t dbj (affine), and the beam weight
+ * w(s, t) = exp(-Q(s, t)), Q = k (a^2 + b^2).
+ *  - Each row's cells form one interval of t, cut from the two strips |a| <= hb, |b| <= hb (their
+ *    t bounds are affine in s) and, when it cuts the square, the disc a^2 + b^2 <= r2 (a quadratic
+ *    in t): computed in double, so the cell loop has no test.
+ *  - The weights follow exact product recurrences: with c = w(s, t+1) / w(s, t) and
+ *    r = w(s+1, t) / w(s, t), a step right is w *= c, c *= qj, r *= cij; a step down w *= r, r *= qi,
+ *    c *= cij (qj = exp(-2 k |d_j|^2), qi = exp(-2 k |d_i|^2), cij = exp(-2 k d_i.d_j)). A cursor
+ *    (w, c, r) in double walks from row start to row start: six exp per pixel, none per row.
+ *  - Along a row four float lanes hold the weights of four consecutive cells and their four-cell
+ *    ratios: W *= R4, R4 *= qj^16 per block of four cells; the last 1-4 cells take a masked block
+ *    (lanes beyond the row add +0.0f and no hit, which leaves every accumulator as it was: none is
+ *    ever -0.0). Relative error of a weight against exp(): <= (m^2 + 3m + 1) 2^-24 + 1e-13 to first
+ *    order, m the blocks before it in its row (docs/algorithms.md).
  */
-static uint32_t splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, const footprint_t *fp,
-                      double inv2s2, float w_frame)
+
+/* Beyond this many e-foldings between adjacent cells the recurrences could leave the double range
+ * (cells much larger than the pixel footprint): such pixels take exp() per cell. */
+#define SPLAT_MAX_STEP_EXPONENT 16.0
+/* Steps below this (pixels per cell) make a strip bound parallel to the rows (or columns). */
+#define SPLAT_MIN_SLOPE 1.0e-9
+/* "No bound" for a strip parallel to the rows: far outside any row, finite. */
+#define SPLAT_FAR 1.0e30
+
+/* exp(x) for |x| <= 700 to ~2 ulp: 2^(k/64) from a table times a degree-5 polynomial of the
+ * remainder |r| <= ln2 / 128 (truncation < 4e-17). Pure arithmetic: the same on every target. */
+static const double exp_tab[64] = {
+    0x1.0000000000000p+0, 0x1.02c9a3e778061p+0, 0x1.059b0d3158574p+0, 0x1.0874518759bc8p+0,
+    0x1.0b5586cf9890fp+0, 0x1.0e3ec32d3d1a2p+0, 0x1.11301d0125b51p+0, 0x1.1429aaea92de0p+0,
+    0x1.172b83c7d517bp+0, 0x1.1a35beb6fcb75p+0, 0x1.1d4873168b9aap+0, 0x1.2063b88628cd6p+0,
+    0x1.2387a6e756238p+0, 0x1.26b4565e27cddp+0, 0x1.29e9df51fdee1p+0, 0x1.2d285a6e4030bp+0,
+    0x1.306fe0a31b715p+0, 0x1.33c08b26416ffp+0, 0x1.371a7373aa9cbp+0, 0x1.3a7db34e59ff7p+0,
+    0x1.3dea64c123422p+0, 0x1.4160a21f72e2ap+0, 0x1.44e086061892dp+0, 0x1.486a2b5c13cd0p+0,
+    0x1.4bfdad5362a27p+0, 0x1.4f9b2769d2ca7p+0, 0x1.5342b569d4f82p+0, 0x1.56f4736b527dap+0,
+    0x1.5ab07dd485429p+0, 0x1.5e76f15ad2148p+0, 0x1.6247eb03a5585p+0, 0x1.6623882552225p+0,
+    0x1.6a09e667f3bcdp+0, 0x1.6dfb23c651a2fp+0, 0x1.71f75e8ec5f74p+0, 0x1.75feb564267c9p+0,
+    0x1.7a11473eb0187p+0, 0x1.7e2f336cf4e62p+0, 0x1.82589994cce13p+0, 0x1.868d99b4492edp+0,
+    0x1.8ace5422aa0dbp+0, 0x1.8f1ae99157736p+0, 0x1.93737b0cdc5e5p+0, 0x1.97d829fde4e50p+0,
+    0x1.9c49182a3f090p+0, 0x1.a0c667b5de565p+0, 0x1.a5503b23e255dp+0, 0x1.a9e6b5579fdbfp+0,
+    0x1.ae89f995ad3adp+0, 0x1.b33a2b84f15fbp+0, 0x1.b7f76f2fb5e47p+0, 0x1.bcc1e904bc1d2p+0,
+    0x1.c199bdd85529cp+0, 0x1.c67f12e57d14bp+0, 0x1.cb720dcef9069p+0, 0x1.d072d4a07897cp+0,
+    0x1.d5818dcfba487p+0, 0x1.da9e603db3285p+0, 0x1.dfc97337b9b5fp+0, 0x1.e502ee78b3ff6p+0,
+    0x1.ea4afa2a490dap+0, 0x1.efa1bee615a27p+0, 0x1.f50765b6e4540p+0, 0x1.fa7c1819e90d8p+0,
+};
+
+/* x clamped to [-700, 700] (NaN to -700: never reached with finite footprints). */
+static double exp_arg(double x)
 {
-    const float hb = (float)(0.5 * cfg->footprint_scale) * 1.000001f;
-    const float minw = (float)cfg->min_weight;
+    x = (x < 700.0) ? x : 700.0;
+    return (x > -700.0) ? x : -700.0;
+}
+
+static double splat_exp(double x)
+{
+    const double shift = 0x1.8p52;                  /* adding it rounds to an integer, kept in the low bits */
+    const double inv_ln2_64 = 0x1.71547652b82fep+6; /* 64 / ln 2 */
+    const double ln2_64_hi = 0x1.62e42ff000000p-7;  /* ln 2 / 64, 34 bits: kd * hi is exact */
+    const double ln2_64_lo = -0x1.718432a1b0e26p-41;
+    double kd, r, p, sc;
+    uint64_t ki, sb;
+    x = exp_arg(x);
+    kd = x * inv_ln2_64 + shift;
+    memcpy(&ki, &kd, sizeof ki);
+    kd -= shift; /* k = round(x 64 / ln 2), |k| <= 64700 */
+    r = (x - kd * ln2_64_hi) - kd * ln2_64_lo;
+    /* 2^(k/64) = 2^floor(k/64) tab[k mod 64]; the low bits of ki hold k (two's complement) */
+    memcpy(&sb, &exp_tab[ki & 63u], sizeof sb);
+    sb += (ki >> 6) << 52; /* the 2^45 of the shift leaves the word */
+    memcpy(&sc, &sb, sizeof sc);
+    p = r * r * (0.5 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0))));
+    return sc + sc * (r + p);
+}
+
+#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT)
+typedef double lane_d2 __attribute__((vector_size(16)));
+typedef uint64_t lane_u2 __attribute__((vector_size(16)));
+
+/* splat_exp of two values at once: the same operations, lane by lane. */
+static lane_d2 splat_exp2(lane_d2 x)
+{
+    const lane_d2 shift = {0x1.8p52, 0x1.8p52};
+    const lane_d2 inv_ln2_64 = {0x1.71547652b82fep+6, 0x1.71547652b82fep+6};
+    const lane_d2 ln2_64_hi = {0x1.62e42ff000000p-7, 0x1.62e42ff000000p-7};
+    const lane_d2 ln2_64_lo = {-0x1.718432a1b0e26p-41, -0x1.718432a1b0e26p-41};
+    lane_d2 kd = x * inv_ln2_64 + shift, r, p, sc;
+    lane_u2 ki, sb;
+    uint64_t t0, t1;
+    memcpy(&ki, &kd, sizeof ki);
+    kd -= shift;
+    r = (x - kd * ln2_64_hi) - kd * ln2_64_lo;
+    memcpy(&t0, &exp_tab[ki[0] & 63u], sizeof t0);
+    memcpy(&t1, &exp_tab[ki[1] & 63u], sizeof t1);
+    sb = (lane_u2){t0, t1} + ((ki >> 6) << 52);
+    memcpy(&sc, &sb, sizeof sc);
+    p = r * r * (0.5 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0))));
+    return sc + sc * (r + p);
+}
+
+/* y[i] = splat_exp(x[i]), i < 6, two at a time. */
+static void splat_exp6(const double x[6], double y[6])
+{
+    uint32_t i;
+    for (i = 0; i < 6u; i += 2u) {
+        const lane_d2 v = {exp_arg(x[i]), exp_arg(x[i + 1u])};
+        const lane_d2 e = splat_exp2(v);
+        y[i] = e[0];
+        y[i + 1u] = e[1];
+    }
+}
+#else
+static void splat_exp6(const double x[6], double y[6])
+{
+    uint32_t i;
+    for (i = 0; i < 6u; i++) {
+        y[i] = splat_exp(x[i]);
+    }
+}
+#endif
+
+#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT)
+/* GCC vector extensions: four float lanes (SSE2 / NEON registers; scalar code elsewhere). */
+typedef float lane_f4 __attribute__((vector_size(16)));
+typedef int32_t lane_i4 __attribute__((vector_size(16)));
+typedef uint16_t lane_h4 __attribute__((vector_size(8)));
+typedef int16_t lane_s4 __attribute__((vector_size(8)));
+#define LANES_SPLAT(x) ((lane_f4){(x), (x), (x), (x)})
+#define LANES_MUL(a, b) ((a) * (b))
+#define LANE(v, l) ((v)[l])
+
+/* One block of four cells from o on: lanes l < rem add weight W[l]. */
+static void block4(float *pw, float *pwz, float *pwzz, uint16_t *ph, lane_f4 W, lane_f4 z, lane_f4 zz, int32_t rem)
+{
+    const lane_h4 full = {UINT16_MAX, UINT16_MAX, UINT16_MAX, UINT16_MAX};
+    const lane_i4 idx = {0, 1, 2, 3};
+    const lane_s4 idx16 = {0, 1, 2, 3};
+    const lane_i4 rv = {rem, rem, rem, rem};
+    const lane_s4 rv16 = {(int16_t)rem, (int16_t)rem, (int16_t)rem, (int16_t)rem};
+    lane_f4 a, c, e;
+    lane_h4 h;
+    W = (lane_f4)((lane_i4)W & (idx < rv));
+    memcpy(&a, pw, sizeof a);
+    memcpy(&c, pwz, sizeof c);
+    memcpy(&e, pwzz, sizeof e);
+    memcpy(&h, ph, sizeof h);
+    a += W;
+    c += W * z;
+    e += W * zz;
+    h -= (lane_h4)(h != full) & (lane_h4)(idx16 < rv16); /* +1 below saturation, lanes < rem */
+    memcpy(pw, &a, sizeof a);
+    memcpy(pwz, &c, sizeof c);
+    memcpy(pwzz, &e, sizeof e);
+    memcpy(ph, &h, sizeof h);
+}
+
+/* Accumulate n >= 1 consecutive cells from the lanes W (the weights of four cells) and R (their
+ * four-cell ratios): full blocks, then a masked last block. The row must hold 4 ceil(n / 4) cells
+ * from pw on; the lanes beyond n add +0.0f and no hit, which changes no accumulator. */
+static void row_accumulate(float *pw, float *pwz, float *pwzz, uint16_t *ph, uint32_t n, lane_f4 W, lane_f4 R,
+                           lane_f4 q16, lane_f4 z, lane_f4 zz)
+{
+    const lane_h4 one = {1u, 1u, 1u, 1u}, zero = {0u, 0u, 0u, 0u};
+    uint32_t b = (n - 1u) >> 2; /* full blocks */
+    for (; b > 0u; b--) {
+        lane_f4 a, c, e;
+        lane_h4 h;
+        memcpy(&a, pw, sizeof a);
+        memcpy(&c, pwz, sizeof c);
+        memcpy(&e, pwzz, sizeof e);
+        memcpy(&h, ph, sizeof h);
+        a += W;
+        c += W * z;
+        e += W * zz;
+        h += one;
+        h += (lane_h4)(h == zero); /* saturating: 65535 + 1 wraps to 0, back to 65535 */
+        memcpy(pw, &a, sizeof a);
+        memcpy(pwz, &c, sizeof c);
+        memcpy(pwzz, &e, sizeof e);
+        memcpy(ph, &h, sizeof h);
+        W *= R;
+        R *= q16;
+        pw += 4;
+        pwz += 4;
+        pwzz += 4;
+        ph += 4;
+    }
+    block4(pw, pwz, pwzz, ph, W, z, zz, (int32_t)(((n - 1u) & 3u) + 1u));
+}
+#else
+/* The same arithmetic lane by lane, bit for bit (no vector extensions). */
+typedef struct lane_f4 {
+    float v[4];
+} lane_f4;
+
+static lane_f4 lanes_splat(float x)
+{
+    lane_f4 r;
+    uint32_t l;
+    for (l = 0; l < 4u; l++) {
+        r.v[l] = x;
+    }
+    return r;
+}
+
+static lane_f4 lanes_mul(lane_f4 a, lane_f4 b)
+{
+    uint32_t l;
+    for (l = 0; l < 4u; l++) {
+        a.v[l] *= b.v[l];
+    }
+    return a;
+}
+#define LANES_SPLAT(x) lanes_splat(x)
+#define LANES_MUL(a, b) lanes_mul((a), (b))
+#define LANE(x, l) ((x).v[l])
+
+#endif
+
+/* One cell: weight wgt at elevation z. */
+static void cell_add(float *pw, float *pwz, float *pwzz, uint16_t *ph, float wgt, float z, float zz)
+{
+    *pw += wgt;
+    *pwz += wgt * z;
+    *pwzz += wgt * zz;
+    *ph = (uint16_t)(*ph + (*ph < UINT16_MAX ? 1u : 0u));
+}
+
+/* The same arithmetic cell by cell, bit for bit: the form without vector extensions, and rows that
+ * end within 3 cells of the grid's edge (no room for a last block of four). */
+static void row_accumulate_edge(float *pw, float *pwz, float *pwzz, uint16_t *ph, uint32_t n, lane_f4 W, lane_f4 R,
+                                lane_f4 q16, lane_f4 z, lane_f4 zz)
+{
+    const float zs = LANE(z, 0), zzs = LANE(zz, 0), q = LANE(q16, 0);
+    float w0 = LANE(W, 0), w1 = LANE(W, 1), w2 = LANE(W, 2), w3 = LANE(W, 3);
+    float r0 = LANE(R, 0), r1 = LANE(R, 1), r2 = LANE(R, 2), r3 = LANE(R, 3);
+    uint32_t j;
+    for (j = 0; j + 4u <= n; j += 4u) {
+        cell_add(&pw[j], &pwz[j], &pwzz[j], &ph[j], w0, zs, zzs);
+        cell_add(&pw[j + 1u], &pwz[j + 1u], &pwzz[j + 1u], &ph[j + 1u], w1, zs, zzs);
+        cell_add(&pw[j + 2u], &pwz[j + 2u], &pwzz[j + 2u], &ph[j + 2u], w2, zs, zzs);
+        cell_add(&pw[j + 3u], &pwz[j + 3u], &pwzz[j + 3u], &ph[j + 3u], w3, zs, zzs);
+        w0 *= r0;
+        w1 *= r1;
+        w2 *= r2;
+        w3 *= r3;
+        r0 *= q;
+        r1 *= q;
+        r2 *= q;
+        r3 *= q;
+    }
+    if (j < n) {
+        cell_add(&pw[j], &pwz[j], &pwzz[j], &ph[j], w0, zs, zzs);
+    }
+    if (j + 1u < n) {
+        cell_add(&pw[j + 1u], &pwz[j + 1u], &pwzz[j + 1u], &ph[j + 1u], w1, zs, zzs);
+    }
+    if (j + 2u < n) {
+        cell_add(&pw[j + 2u], &pwz[j + 2u], &pwzz[j + 2u], &ph[j + 2u], w2, zs, zzs);
+    }
+}
+#if !defined(__GNUC__) || defined(HDA_SR_NO_VECTOR_EXT)
+#define row_accumulate row_accumulate_edge
+#endif
+
+void hda_sr_splat_prepare(hda_sr_splat_k_t *k, const hda_sensor_cfg_t *sensor, const hda_sr_cfg_t *cfg)
+{
+    k->hb = 0.5 * cfg->footprint_scale * 1.000001; /* cell centres on the edge count as inside */
+    k->k = 1.0 / (2.0 * sensor->beam_sigma_px * sensor->beam_sigma_px);
+    k->r2 = -log(cfg->min_weight) / k->k;
+    k->disc = (k->r2 < 2.0 * k->hb * k->hb) ? 1 : 0;
+}
+
+/* ceil(x) and floor(x) of a finite x with |x| < 2^31 (no libm call: no rounding instruction in SSE2). */
+static int32_t ceil_i(double x)
+{
+    int32_t n = (int32_t)x; /* toward zero */
+    return n + (((double)n < x) ? 1 : 0);
+}
+
+static int32_t floor_i(double x)
+{
+    int32_t n = (int32_t)x;
+    return n - (((double)n > x) ? 1 : 0);
+}
+
+/* x clamped to [lo, hi] (NaN to lo). */
+static double clampd(double x, double lo, double hi)
+{
+    if (!(x > lo)) {
+        return lo;
+    }
+    return (x < hi) ? x : hi;
+}
+
+/* Reference form for pixels whose steps leave the recurrences' range: exp() per cell. */
+static uint32_t splat_direct(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k,
+                             const hda_sr_footprint_t *fp, float w_frame, int32_t i0, int32_t i1, int32_t j0,
+                             int32_t j1)
+{
     const float z = (float)fp->pz, zz = (float)(fp->pz * fp->pz);
-    /* (a, b) increments per column (j) and per row (i) */
-    const double daj = fp->m[0][0] * g->cell, dbj = fp->m[1][0] * g->cell;
-    const double dai = fp->m[0][1] * g->cell, dbi = fp->m[1][1] * g->cell;
-    const double Sj = (daj * daj + dbj * dbj) * inv2s2; /* Q(j+1) - Q(j) = 2 (a daj + b dbj) inv2s2 + Sj */
-    const double Si = (dai * dai + dbi * dbi) * inv2s2;
-    const double Sij = 2.0 * (daj * dai + dbj * dbi) * inv2s2;
-    const float qj = (float)exp(-2.0 * Sj);
-    const float qi = (float)exp(-2.0 * Si);
-    const float cij = (float)exp(-Sij); /* change of the column ratio per row */
-    int32_t i0, i1, j0, j1, i, j;
-    double a0, b0;
-    float w_row, r_row, rc_row, a_row, b_row;
+    uint32_t added = 0u;
+    int32_t i, j;
+    for (i = i0; i <= i1; i++) {
+        const double dy = g->y0 + ((double)i + 0.5) * g->cell - fp->py;
+        const size_t row = (size_t)i * g->cols;
+        for (j = j0; j <= j1; j++) {
+            const double dx = g->x0 + ((double)j + 0.5) * g->cell - fp->px;
+            const double a = fp->m[0][0] * dx + fp->m[0][1] * dy;
+            const double b = fp->m[1][0] * dx + fp->m[1][1] * dy;
+            if (fabs(a) <= k->hb && fabs(b) <= k->hb && a * a + b * b <= k->r2) {
+                const size_t c = row + (size_t)j;
+                const float wgt = (float)(splat_exp(-k->k * (a * a + b * b)) * (double)w_frame);
+                sr->w[c] += wgt;
+                sr->wz[c] += wgt * z;
+                sr->wzz[c] += wgt * zz;
+                sr->hits[c] = (uint16_t)(sr->hits[c] + (sr->hits[c] < UINT16_MAX ? 1u : 0u));
+                added++;
+            }
+        }
+    }
+    return added;
+}
+
+/* The strip |p0 + s dps + t dpt| <= hb: t in [lo0 + s sl, lo0 + s sl + width] when it is not parallel
+ * to the rows; otherwise it bounds the rows, s in [*s_lo, *s_hi], and not t. */
+static void strip_init(double p0, double dps, double dpt, double hb, double *lo0, double *sl, double *width,
+                       int32_t *s_lo, int32_t *s_hi)
+{
+    if (fabs(dpt) >= SPLAT_MIN_SLOPE) {
+        const double inv = 1.0 / dpt;
+        const double t1 = (-hb - p0) * inv, t2 = (hb - p0) * inv;
+        *lo0 = (t1 < t2) ? t1 : t2;
+        *sl = -dps * inv;
+        *width = 2.0 * hb * fabs(inv);
+        return;
+    }
+    *lo0 = -SPLAT_FAR;
+    *sl = 0.0;
+    *width = 2.0 * SPLAT_FAR;
+    if (fabs(dps) >= SPLAT_MIN_SLOPE) {
+        const double inv = 1.0 / dps;
+        const double s1 = (-hb - p0) * inv, s2 = (hb - p0) * inv;
+        const double lo = (s1 < s2) ? s1 : s2, hi = (s1 < s2) ? s2 : s1;
+        if (lo > (double)*s_lo) {
+            *s_lo = ceil_i(clampd(lo, -1.0, (double)*s_hi + 1.0));
+        }
+        if (hi < (double)*s_hi) {
+            *s_hi = floor_i(clampd(hi, -1.0, (double)*s_hi + 1.0));
+        }
+    } else if (!(fabs(p0) <= hb)) {
+        *s_hi = *s_lo - 1; /* the pixel misses every cell centre */
+    }
+}
+
+uint32_t hda_sr_splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k, const hda_sr_footprint_t *fp,
+                      float w_frame)
+{
+    const double hb = k->hb, kk = k->k, cell = g->cell;
+    /* (a, b) increments per column (t) and per row (s) */
+    const double daj = fp->m[0][0] * cell, dbj = fp->m[1][0] * cell;
+    const double dai = fp->m[0][1] * cell, dbi = fp->m[1][1] * cell;
+    const double Sj = daj * daj + dbj * dbj, Si = dai * dai + dbi * dbi, Sij = dai * daj + dbi * dbj;
+    const size_t gcols = g->cols;
+    int32_t i0, i1, j0, j1, s, s_lo, s_hi, s_first = -1, tmax;
+    double a00, b00;
     uint32_t added = 0u;
 
-    i0 = (int32_t)ceil((fp->py - fp->ext_y - g->y0) / g->cell - 0.5);
-    i1 = (int32_t)floor((fp->py + fp->ext_y - g->y0) / g->cell - 0.5);
-    j0 = (int32_t)ceil((fp->px - fp->ext_x - g->x0) / g->cell - 0.5);
-    j1 = (int32_t)floor((fp->px + fp->ext_x - g->x0) / g->cell - 0.5);
+    /* bounding box of the square, clamped to the grid */
+    {
+        const double ci0 = (fp->py - fp->ext_y - g->y0) / cell - 0.5, ci1 = (fp->py + fp->ext_y - g->y0) / cell - 0.5;
+        const double cj0 = (fp->px - fp->ext_x - g->x0) / cell - 0.5, cj1 = (fp->px + fp->ext_x - g->x0) / cell - 0.5;
+        i0 = ceil_i(clampd(ci0, -1.0, (double)g->rows));
+        i1 = floor_i(clampd(ci1, -1.0, (double)g->rows));
+        j0 = ceil_i(clampd(cj0, -1.0, (double)g->cols));
+        j1 = floor_i(clampd(cj1, -1.0, (double)g->cols));
+    }
     if (i0 < 0) {
         i0 = 0;
     }
@@ -275,43 +650,129 @@ static uint32_t splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg
     if (i0 > i1 || j0 > j1) {
         return 0u;
     }
-    {
-        const double dx0 = g->x0 + ((double)j0 + 0.5) * g->cell - fp->px;
-        const double dy0 = g->y0 + ((double)i0 + 0.5) * g->cell - fp->py;
-        a0 = fp->m[0][0] * dx0 + fp->m[0][1] * dy0;
-        b0 = fp->m[1][0] * dx0 + fp->m[1][1] * dy0;
+    if (kk * (Sj + Si + 2.0 * fabs(Sij)) > SPLAT_MAX_STEP_EXPONENT) {
+        return splat_direct(sr, g, k, fp, w_frame, i0, i1, j0, j1);
     }
-    /* at (i0, j0): weight, its ratio to the next column, and to the next row */
-    w_row = (float)exp(-(a0 * a0 + b0 * b0) * inv2s2);
-    rc_row = (float)exp(-2.0 * (a0 * daj + b0 * dbj) * inv2s2 - Sj);
-    r_row = (float)exp(-2.0 * (a0 * dai + b0 * dbi) * inv2s2 - Si);
-    a_row = (float)a0;
-    b_row = (float)b0;
-    for (i = i0; i <= i1; i++) {
-        const size_t row = (size_t)i * g->cols;
-        float *pw = &sr->w[row], *pwz = &sr->wz[row], *pwzz = &sr->wzz[row];
-        uint16_t *ph = &sr->hits[row];
-        float wj = w_row, rj = rc_row, a = a_row, b = b_row;
-        for (j = j0; j <= j1; j++) {
-            if (fabsf(a) <= hb && fabsf(b) <= hb && wj >= minw) {
-                const float wgt = wj * w_frame;
-                pw[j] += wgt;
-                pwz[j] += wgt * z;
-                pwzz[j] += wgt * zz;
-                ph[j] = (uint16_t)(ph[j] + (ph[j] < UINT16_MAX ? 1u : 0u));
-                added++;
+    {
+        const double dx0 = g->x0 + ((double)j0 + 0.5) * cell - fp->px;
+        const double dy0 = g->y0 + ((double)i0 + 0.5) * cell - fp->py;
+        a00 = fp->m[0][0] * dx0 + fp->m[0][1] * dy0;
+        b00 = fp->m[1][0] * dx0 + fp->m[1][1] * dy0;
+    }
+    tmax = j1 - j0;
+    s_lo = 0;
+    s_hi = i1 - i0;
+
+    {
+        const double tmaxd = (double)tmax, tmax1 = tmaxd + 1.0, r2 = k->r2;
+        const int disc = k->disc;
+        const int room = (size_t)j0 + (size_t)tmax + 4u <= gcols; /* a last block never leaves the row */
+        double la, sla, wa, lb, slb, wb;
+        double qj = 0.0, qi = 0.0, cij = 0.0, w = 0.0, c = 0.0, r = 0.0;
+        lane_f4 K4 = LANES_SPLAT(0.0f), Q16 = LANES_SPLAT(0.0f);
+        const lane_f4 Z = LANES_SPLAT((float)fp->pz), ZZ = LANES_SPLAT((float)(fp->pz * fp->pz));
+        int32_t t_cur = 0, s_cur = 0;
+        size_t base;
+        strip_init(a00, dai, daj, hb, &la, &sla, &wa, &s_lo, &s_hi);
+        strip_init(b00, dbi, dbj, hb, &lb, &slb, &wb, &s_lo, &s_hi);
+        la += (double)s_lo * sla;
+        lb += (double)s_lo * slb;
+        base = (size_t)(i0 + s_lo) * gcols + (size_t)j0;
+        for (s = s_lo; s <= s_hi; s++, la += sla, lb += slb, base += gcols) {
+            /* the row's cells: t in [lo, hi] */
+            double lo = (la > lb) ? la : lb, hi = la + wa, hb2 = lb + wb;
+            int32_t ta, n;
+            hi = (hb2 < hi) ? hb2 : hi;
+            if (disc) {
+                /* (as + t daj)^2 + (bs + t dbj)^2 <= r2: Sj t^2 + 2 P t + C <= 0 (Sj > 0: m is regular) */
+                const double as = a00 + (double)s * dai, bs = b00 + (double)s * dbi;
+                const double P = as * daj + bs * dbj, C = as * as + bs * bs - r2;
+                const double D = P * P - Sj * C;
+                double sq, e;
+                if (!(D >= 0.0)) {
+                    continue;
+                }
+                sq = sqrt(D);
+                e = (-P - sq) / Sj;
+                lo = (e > lo) ? e : lo;
+                e = (-P + sq) / Sj;
+                hi = (e < hi) ? e : hi;
             }
-            wj *= rj;
-            rj *= qj;
-            a += (float)daj;
-            b += (float)dbj;
+            lo = (lo > 0.0) ? lo : 0.0;
+            lo = (lo < tmax1) ? lo : tmax1;
+            hi = (hi < tmaxd) ? hi : tmaxd;
+            hi = (hi > -1.0) ? hi : -1.0;
+            ta = (tmax + 1) - (int32_t)(tmax1 - lo);   /* ceil(lo) = N - floor(N - lo), lo in [0, tmax + 1] */
+            n = (int32_t)(hi + 1.0) - ta;              /* floor(hi) + 1 - ta, hi in [-1, tmax] */
+            if (n <= 0) {
+                continue;
+            }
+            /* cursor to (s, ta) */
+            if (s_first < 0) {
+                const double a = a00 + (double)s * dai + (double)ta * daj, b = b00 + (double)s * dbi + (double)ta * dbj;
+                double ex[6], ey[6];
+                ex[0] = -2.0 * kk * Sj;
+                ex[1] = -2.0 * kk * Si;
+                ex[2] = -2.0 * kk * Sij;
+                ex[3] = -kk * (a * a + b * b);
+                ex[4] = -kk * (2.0 * (a * daj + b * dbj) + Sj);
+                ex[5] = -kk * (2.0 * (a * dai + b * dbi) + Si);
+                splat_exp6(ex, ey);
+                qj = ey[0];
+                qi = ey[1];
+                cij = ey[2];
+                w = ey[3] * (double)w_frame;
+                c = ey[4];
+                r = ey[5];
+                {
+                    /* four-cell ratio of lane l: c^4 qj^(4 l + 6); qj^16 its change per block */
+                    const double p2 = qj * qj, p4 = p2 * p2, p6 = p4 * p2, p16 = (p4 * p4) * (p4 * p4);
+                    LANE(K4, 0) = (float)p6;
+                    LANE(K4, 1) = (float)(p6 * p4);
+                    LANE(K4, 2) = (float)(p6 * (p4 * p4));
+                    LANE(K4, 3) = (float)(p6 * (p4 * p4) * p4);
+                    Q16 = LANES_SPLAT((float)p16);
+                }
+                s_first = s;
+            } else {
+                int32_t m;
+                do {
+                    w *= r;
+                    r *= qi;
+                    c *= cij;
+                } while (++s_cur < s);
+                for (m = t_cur; m < ta; m++) {
+                    w *= c;
+                    c *= qj;
+                    r *= cij;
+                }
+                for (m = t_cur; m > ta; m--) {
+                    c /= qj;
+                    w /= c;
+                    r /= cij;
+                }
+            }
+            s_cur = s;
+            t_cur = ta;
+            {
+                /* lanes: weights of cells ta..ta+3, w c^l qj^(l(l-1)/2), and their four-cell ratios c^4 K4 */
+                const double wc = w * c, w2 = wc * c * qj, w3 = w2 * c * (qj * qj), c2 = c * c;
+                const size_t off = base + (size_t)ta;
+                lane_f4 W;
+                LANE(W, 0) = (float)w;
+                LANE(W, 1) = (float)wc;
+                LANE(W, 2) = (float)w2;
+                LANE(W, 3) = (float)w3;
+                if (room) {
+                    row_accumulate(&sr->w[off], &sr->wz[off], &sr->wzz[off], &sr->hits[off], (uint32_t)n, W,
+                                   LANES_MUL(LANES_SPLAT((float)(c2 * c2)), K4), Q16, Z, ZZ);
+                } else {
+                    row_accumulate_edge(&sr->w[off], &sr->wz[off], &sr->wzz[off], &sr->hits[off], (uint32_t)n, W,
+                                        LANES_MUL(LANES_SPLAT((float)(c2 * c2)), K4), Q16, Z, ZZ);
+                }
+            }
+            added += (uint32_t)n;
         }
-        /* next row: w(i+1, j0) = w(i, j0) r_row; the row ratio and column ratio evolve */
-        w_row *= r_row;
-        r_row *= qi;
-        rc_row *= cij;
-        a_row += (float)dai;
-        b_row += (float)dbi;
     }
     return added;
 }
@@ -325,27 +786,44 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
     const double cell2 = g->cell * g->cell;
-    const double inv2s2 = 1.0 / (2.0 * sensor->cfg.beam_sigma_px * sensor->cfg.beam_sigma_px);
-    footprint_t fp, fp_central;
+    const double rmin = sensor->cfg.range_min, rmax = sensor->cfg.range_max;
+    hda_sr_splat_k_t sk;
+    hda_sr_footprint_t fp, fp_central;
     double best_d2 = 1.0e300, w_frame = -1.0;
     uint32_t u, v;
+    int top = 0;
 
+    hda_sr_splat_prepare(&sk, &sensor->cfg, cfg);
     memset(&fp_central, 0, sizeof fp_central);
+    corner_row(sr, top, &sensor->cfg, &R, 0u);
     for (v = 0; v < rows; v++) {
+        corner_row(sr, 1 - top, &sensor->cfg, &R, v + 1u);
         for (u = 0; u < cols; u++) {
             const uint32_t k = v * cols + u;
             const double r = (double)frame->range[k];
             uint32_t kc_i, kc_j;
-            double d2;
+            double d2, e[4], det;
+            hda_vec3_t d;
             if (frame->flags != NULL && (frame->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
                 res->px_flagged++;
                 continue;
             }
-            if (!isfinite(r) || !(r > 0.0) || r < sensor->cfg.range_min || r > sensor->cfg.range_max) {
+            if (!(r > 0.0 && r >= rmin && r <= rmax)) { /* also NaN and infinities (rmax is finite) */
                 res->px_no_return++;
                 continue;
             }
-            if (!pixel_footprint(sensor, &R, pose, u, v, r, cfg->footprint_scale, &fp)) {
+            {
+                /* d = R ray, as hda_m3_apply */
+                const float *ray = sensor->ray[k];
+                const double x = (double)ray[0], y = (double)ray[1], z = (double)ray[2];
+                d.x = R.m[0][0] * x + R.m[0][1] * y + R.m[0][2] * z;
+                d.y = R.m[1][0] * x + R.m[1][1] * y + R.m[1][2] * z;
+                d.z = R.m[2][0] * x + R.m[2][1] * y + R.m[2][2] * z;
+            }
+            fp.px = pose->t.x + r * d.x;
+            fp.py = pose->t.y + r * d.y;
+            fp.pz = pose->t.z + r * d.z;
+            if (!pixel_edges(sr, top, 1 - top, u, fp.pz - pose->t.z, cfg->footprint_scale, e, &det, &fp)) {
                 res->px_off_dem++;
                 continue;
             }
@@ -358,6 +836,7 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
                 res->px_coarse++;
                 continue;
             }
+            footprint_matrix(e, det, &fp);
             if (hda_grid_cell_of(g, fp.px, fp.py, &kc_i, &kc_j) &&
                 is_outlier(sr, cfg, kc_i * g->cols + kc_j, fp.pz)) {
                 res->px_outlier++;
@@ -369,7 +848,7 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
                 w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
             }
             {
-                const uint32_t added = splat(sr, g, cfg, &fp, inv2s2, (float)w_frame);
+                const uint32_t added = hda_sr_splat(sr, g, &sk, &fp, (float)w_frame);
                 if (added == 0u) {
                     res->px_off_dem++;
                     continue;
@@ -384,6 +863,7 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
                 fp_central = fp;
             }
         }
+        top = 1 - top;
     }
     if (res->px_used == 0u) {
         return HDA_ERR_NO_DATA;

@@ -22,6 +22,33 @@ int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_
                        const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
                        hda_frame_result_t *res);
 
+/** Linearised ground footprint of one pixel (backproject.c). */
+typedef struct hda_sr_footprint {
+    double px, py, pz;   /**< ground point of the pixel centre, L */
+    double m[2][2];      /**< pixel coordinates of a ground offset: (a, b) = m (dx, dy) */
+    double ext_x, ext_y; /**< half extent of the back-projection square on the ground, m */
+} hda_sr_footprint_t;
+
+/** Per-map constants of the splat (hda_sr_splat_prepare). */
+typedef struct hda_sr_splat_k {
+    double hb;    /**< half side of the back-projection square, pixels, with the edge tolerance */
+    double k;     /**< 1 / (2 sigma_b^2), sigma_b the beam sigma in pixels */
+    double r2;    /**< a^2 + b^2 <= r2  <=>  beam weight >= min_weight */
+    int disc;     /**< 1 when the min_weight disc cuts the square (r2 < 2 hb^2) */
+} hda_sr_splat_k_t;
+
+/** Splat constants of a sensor and SR configuration. */
+void hda_sr_splat_prepare(hda_sr_splat_k_t *k, const hda_sensor_cfg_t *sensor, const hda_sr_cfg_t *cfg);
+
+/**
+ * Accumulate one pixel (footprint fp, frame weight w_frame) into every cell of g whose centre lies
+ * in its back-projection square |a|, |b| <= hb with beam weight w = exp(-k (a^2 + b^2)) >= min_weight:
+ * W += w_frame w, WZ += w_frame w z, WZZ += w_frame w z^2, hits += 1 (saturating). Returns the number
+ * of cells hit. docs/algorithms.md, Back-projection.
+ */
+uint32_t hda_sr_splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k, const hda_sr_footprint_t *fp,
+                      float w_frame);
+
 /** Current (live) mean elevation of cell k, NaN when it has no hit. */
 float hda_sr_cell_mean(const hda_sr_t *sr, uint32_t k);
 
