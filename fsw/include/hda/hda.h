@@ -106,11 +106,11 @@ typedef struct hda_reg_tmpl_geom {
 typedef struct hda_reg_work {
     float tmpl[2][HDA_REG_TMPL_TOTAL];        /**< front (in use) and back (being refreshed) templates */
     float bsum[HDA_REG_TMPL_CELLS];           /**< per block of the refresh: sum of the live cells' means */
-    uint16_t bn[HDA_REG_TMPL_CELLS];          /**< per block: live cells */
+    float bn[HDA_REG_TMPL_CELLS];             /**< per block: live cells (exact in float) */
     float colsum[HDA_DEM_MAX_COLS];           /**< box pass: column sums of bsum */
     float racc[HDA_DEM_MAX_COLS];             /**< block pass: per DEM column, sum of the live means of the block row's rows */
     float rn[HDA_DEM_MAX_COLS];               /**< block pass: per DEM column, live cells in them */
-    uint32_t coln[HDA_DEM_MAX_COLS];          /**< box pass: column sums of bn */
+    float coln[HDA_DEM_MAX_COLS];             /**< box pass: column sums of bn */
     uint32_t pix[HDA_REG_MAX_LEVELS][HDA_FPA_MAX_PIXELS]; /**< this frame's samples per level */
     uint8_t valid[HDA_FPA_MAX_PIXELS];        /**< this frame: 1 where the pixel carries a usable range */
     uint32_t npix[HDA_REG_MAX_LEVELS];

@@ -176,6 +176,22 @@ static void add_live_row(const float *restrict pw, const float *restrict pwz, co
     }
 }
 
+/* acc += add over n floats, in vectorisable chunks. */
+static void add_rows(float *restrict acc, const float *restrict add, uint32_t n)
+{
+    uint32_t j0 = 0u, q;
+    for (; j0 + HDA_REG_CHUNK <= n; j0 += HDA_REG_CHUNK) {
+        float *restrict d = acc + j0;
+        const float *restrict a = add + j0;
+        for (q = 0u; q < HDA_REG_CHUNK; q++) {
+            d[q] += a[q];
+        }
+    }
+    for (; j0 < n; j0++) {
+        acc[j0] += add[j0];
+    }
+}
+
 /* Stage 0, one DEM row: its live means summed per column over the block row's k DEM rows; at the
  * block row's last DEM row, the k columns of each block summed into the block. */
 static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t i)
@@ -195,7 +211,7 @@ static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_en
                  work->rn);
     if (i % k == k - 1u) {
         float *bs = work->bsum + (size_t)(i / k) * cols;
-        uint16_t *bn = work->bn + (size_t)(i / k) * cols;
+        float *bn = work->bn + (size_t)(i / k) * cols;
         uint32_t live = 0u;
         for (J = 0u; J < cols; J++) {
             const float *ra = work->racc + (size_t)J * k, *rc = work->rn + (size_t)J * k;
@@ -205,7 +221,7 @@ static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_en
                 c += rc[q];
             }
             bs[J] = s;
-            bn[J] = (uint16_t)c;
+            bn[J] = c;
             live += (uint32_t)c;
         }
         reg->live_acc += live;
@@ -222,33 +238,30 @@ static uint32_t box_row(const hda_reg_t *reg, hda_reg_work_t *work, uint32_t I)
     const uint32_t i0 = (I >= h) ? I - h : 0u, i1 = (I + h < rows) ? I + h : rows - 1u;
     const uint32_t side = (2u * h + 1u) * geo->block;
     const uint32_t full = side * side;
+    const float *cs = work->colsum, *cn = work->coln;
     float *out = &work->tmpl[b][(size_t)I * cols];
     double acc = 0.0;
     uint32_t n = 0u, J, ii;
     for (J = 0u; J < cols; J++) {
         work->colsum[J] = 0.0f;
-        work->coln[J] = 0u;
+        work->coln[J] = 0.0f;
     }
     for (ii = i0; ii <= i1; ii++) {
-        const float *bs = &work->bsum[(size_t)ii * cols];
-        const uint16_t *bn = &work->bn[(size_t)ii * cols];
-        for (J = 0u; J < cols; J++) {
-            work->colsum[J] += bs[J];
-            work->coln[J] += bn[J];
-        }
+        add_rows(work->colsum, &work->bsum[(size_t)ii * cols], cols);
+        add_rows(work->coln, &work->bn[(size_t)ii * cols], cols);
     }
     for (J = 0u; J < h && J < cols; J++) { /* blocks 0 .. h-1 enter before the first centre */
-        acc += (double)work->colsum[J];
-        n += work->coln[J];
+        acc += (double)cs[J];
+        n += (uint32_t)cn[J];
     }
     for (J = h; J < cols + h; J++) { /* window centred at J - h: block J enters, J - 2h - 1 leaves */
         if (J < cols) {
-            acc += (double)work->colsum[J];
-            n += work->coln[J];
+            acc += (double)cs[J];
+            n += (uint32_t)cn[J];
         }
         if (J >= 2u * h + 1u) {
-            acc -= (double)work->colsum[J - 2u * h - 1u];
-            n -= work->coln[J - 2u * h - 1u];
+            acc -= (double)cs[J - 2u * h - 1u];
+            n -= (uint32_t)cn[J - 2u * h - 1u];
         }
         out[J - h] = (4u * n >= 3u * full && n > 0u) ? (float)(acc / (double)n) : NAN;
     }
