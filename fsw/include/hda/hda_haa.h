@@ -80,16 +80,20 @@ typedef struct hda_haa_result {
 /* ------------------------------------------------------------------ workspace
  * Fixed memory of the HAA (docs/algorithms.md, "HAA"). The caller owns it;
  * its contents between calls are scratch. At the 1024 x 1024 default with a
- * 64-cell maximum radius it is about 30 MiB (hda_haa_work_size()). */
+ * 64-cell maximum radius it is about 16 MiB (hda_haa_work_size()). */
 
 /** Rows of the footprint span: 2 * max radius + 1. */
 #define HDA_HAA_SPAN (2 * (HDA_HAA_MAX_RADIUS_CELLS) + 1)
-/** Stride of a row prefix sum (one leading zero; padded against 4 KiB cache aliasing of the rows). */
+/** Stride of a ring row (one leading zero of the prefix sums; padding read by the last block). */
 #define HDA_HAA_PCOLS ((HDA_DEM_MAX_COLS) + 9)
-/** Row prefix sums of the validity moments kept for the footprint rows. */
+/** Row prefix sums of the validity moments kept for the footprint rows (bands with no data). */
 #define HDA_HAA_N_PREFIX 3
-/** Per-centre-row accumulators of the plane moments. */
-#define HDA_HAA_N_ACC 10
+/** Quantised fields per ring row: Z, J Z, Z^2 (modulo 2^32). */
+#define HDA_HAA_N_QFIELD 3
+/** Per-centre-row integer moments: Sz, Syz, sum J z, Szz (modulo 2^32). */
+#define HDA_HAA_N_QACC 4
+/** Per-centre-row geometric moments (bands with no data). */
+#define HDA_HAA_N_ACC 6
 
 typedef struct hda_haa_work {
     /* footprint shape of the current run */
@@ -99,29 +103,38 @@ typedef struct hda_haa_work {
     uint32_t t2_fp;               /**< largest di^2 + dj^2 inside the footprint */
     uint32_t t2_haz;              /**< the same for the hazard test (radius + margin) */
     double sxx_full, syy_full;    /**< sum dj^2, sum di^2 over the full footprint */
-    double zref;                  /**< mean of the finite DEM cells (subtracted) */
-    /* ring of the footprint rows: z' = z - zref (0 where no data), and the row
-     * prefix sums of valid, valid j, valid j^2 */
-    double zr[HDA_HAA_SPAN][HDA_HAA_PCOLS];
+    double zref;                  /**< mean of the finite DEM cells (subtracted in the exact sums) */
+    /* quantised heights Z = round((z - zq) / q), q = 2^-k (docs/algorithms.md) */
+    double zq;                    /**< reference of the quantised heights, m */
+    double q;                     /**< quantum, m */
+    double q_inv;                 /**< 1 / q */
+    uint32_t any_miss;            /**< the DEM has no-data cells */
+    uint32_t mode;                /**< 0: certified fast path; 1: every node exact (reference, tests) */
+    uint32_t n_exact_plane;       /**< nodes whose plane was computed exactly (diagnostic) */
+    uint32_t n_exact_rank;        /**< candidate scores computed exactly (diagnostic) */
+    /* ring of the footprint rows: quantised fields (unsigned, wrapping) and,
+     * for bands with no data, the row prefix sums of valid, valid j, valid j^2 */
+    uint32_t qz[HDA_HAA_SPAN][HDA_HAA_N_QFIELD][HDA_HAA_PCOLS];
     double pre[HDA_HAA_N_PREFIX][HDA_HAA_SPAN][HDA_HAA_PCOLS];
     /* moments of the centre row being processed, and its planes */
+    uint32_t qacc[HDA_HAA_N_QACC][HDA_DEM_MAX_COLS];
     double acc[HDA_HAA_N_ACC][HDA_DEM_MAX_COLS];
     double rc0[HDA_DEM_MAX_COLS], rc1[HDA_DEM_MAX_COLS], rc2[HDA_DEM_MAX_COLS];
-    uint8_t rvalid[HDA_DEM_MAX_COLS];
+    double rerr[HDA_DEM_MAX_COLS];       /**< bound of the plane error at the centre, m */
+    double rerr_b[HDA_DEM_MAX_COLS];     /**< the same anywhere within m cells of the centre */
+    uint8_t rvalid[HDA_DEM_MAX_COLS];    /**< bit 0 plane valid, bit 1 plane exact */
     uint32_t miss[HDA_DEM_MAX_ROWS];     /**< no-data cells per DEM row */
     /* per node */
-    float grad[HDA_DEM_MAX_CELLS];       /**< |gradient| of the node's plane, m/m */
-    float rough[HDA_DEM_MAX_CELLS];      /**< RMS residual about the node's plane, m */
-    float zc[HDA_DEM_MAX_CELLS];         /**< plane height at the node minus zref, m */
-    double score[HDA_DEM_MAX_CELLS];     /**< candidate score */
+    float lb_rough[HDA_DEM_MAX_CELLS];   /**< lower bound of the roughness (flat nodes), m; then of the score */
+    float lb_grad[HDA_DEM_MAX_CELLS];    /**< lower bound of |gradient| (flat nodes), m/m */
     uint16_t dcol[HDA_DEM_MAX_CELLS];    /**< distance transform: rows to the nearest hazard */
     uint8_t flag[HDA_DEM_MAX_CELLS];     /**< HAA-internal node flags */
-    /* distance transform row envelope, ranking */
-    int32_t env_s[HDA_DEM_MAX_COLS], env_t[HDA_DEM_MAX_COLS];
+    /* coverage, ranking */
     int32_t dist2[HDA_DEM_MAX_COLS];     /**< coverage reach of a lattice row */
     int32_t cover_hw[HDA_DEM_MAX_ROWS + 1]; /**< coverage half-width per column distance */
     double row_best[HDA_DEM_MAX_ROWS];
     int32_t row_best_j[HDA_DEM_MAX_ROWS];
+    uint8_t row_eval[HDA_DEM_MAX_ROWS];  /**< the row holds candidates evaluated in the current pick */
 } hda_haa_work_t;
 
 /** Defaults: 1.5 m radius, 0.30 m, 10 deg, c_req 1, step 1, no margin, ... */

@@ -172,14 +172,14 @@ int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const 
     w->sxx_full = sxx;
     w->syy_full = syy;
     /* steps 2-3 */
-    st = haa_planes(w, g, dem, hits, p, class_map);
+    st = haa_planes(w, g, dem, hits, p, ax, ay, class_map);
     if (st != HDA_OK) {
         return st;
     }
     /* step 4 */
     res->n_safe = haa_cover(w, g, p, class_map, safe_map);
     /* step 5 */
-    haa_rank(w, g, hits, p, safe_map, ax, ay, res);
+    haa_rank(w, g, dem, hits, p, safe_map, ax, ay, res);
     /* counts: histogram of the class values (< 32), two tables alternating */
     n = (size_t)g->rows * g->cols;
     {

@@ -3,10 +3,13 @@
  * @brief Internal interface between the HAA modules (fsw/src/haa/).
  *
  *   haa.c        parameters, aim point, orchestration of the five steps
- *   planes.c     footprint shape; plane moments by ring-buffered row prefix
- *                sums; reference planes, feature heights, classification map
+ *   planes.c     footprint shape; plane moments of quantised heights by
+ *                sliding integer sums over a ring of rows; certified reference
+ *                planes (exact double fallback), feature heights,
+ *                classification map, lower bounds of roughness and slope
  *   footprint.c  hazard coverage by exact Euclidean distance transform; safe map
- *   rank.c       margin, divert, score, greedy top-K with minimum separation
+ *   rank.c       margin, divert, score lower bounds, greedy top-K with
+ *                minimum separation (exact scores only where a bound cannot decide)
  *
  * Criteria: docs/algorithms.md ("HAA"), design brief section 4.
  */
@@ -24,6 +27,7 @@
 #define HAA_F_FLAT 0x04u  /**< FIT, PLANE and slope within tolerance */
 #define HAA_F_CAND 0x08u  /**< safe, on the lattice, within the divert limit */
 #define HAA_F_EXCL 0x10u  /**< closer than 2 r to an already chosen site */
+#define HAA_F_EVAL 0x20u  /**< its exact score was computed in the current pick */
 
 /** Slack of the footprint test (d^2 s^2 <= r^2 + HAA_FP_EPS), m^2. */
 #define HAA_FP_EPS 1.0e-9
@@ -42,16 +46,30 @@ int haa_shape(double radius, double cell, int32_t *half, uint32_t *m, uint32_t *
 /** Largest integer k with k s s <= r^2 + HAA_FP_EPS (r >= 0, s > 0, r/s bounded). */
 uint32_t haa_t2(double radius, double cell);
 
-/** Step 2-3: planes of every fitting node, the classification map, node flags. */
+/** Exact plane of one node: the moments summed directly in double over the
+ * footprint (z' = z - zref), the plane solved as in the reference. */
+typedef struct haa_node {
+    double c[3];  /**< plane z' = c0 dj + c1 di + c2, m, cell units */
+    double g2;    /**< squared gradient, (m/m)^2 */
+    double ssr;   /**< sum of squared residuals, clamped at 0, m^2 */
+    double s1;    /**< data cells */
+    int ok;       /**< plane valid */
+} haa_node_t;
+
+void haa_node_exact(const hda_haa_work_t *w, const hda_grid_t *g, const float *dem, uint32_t i, uint32_t j,
+                    haa_node_t *nd);
+
+/** Step 2-3: planes of every fitting node, the classification map, node flags, and for the
+ * flat nodes within the divert circle of (aim_x, aim_y) bounds of roughness and slope. */
 int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
-               const hda_haa_params_t *p, uint8_t *class_map);
+               const hda_haa_params_t *p, double aim_x, double aim_y, uint8_t *class_map);
 
 /** Step 4: the safe-centre map (hazard coverage of the step lattice); returns the safe count. */
 uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
                    uint8_t *safe_map);
 
 /** Step 5: scores and the top-K sites into res (n_sites, sites, n_candidates). */
-void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const uint16_t *hits, const hda_haa_params_t *p,
-              const uint8_t *safe_map, double aim_x, double aim_y, hda_haa_result_t *res);
+void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+              const hda_haa_params_t *p, const uint8_t *safe_map, double aim_x, double aim_y, hda_haa_result_t *res);
 
 #endif /* HDA_HAA_INTERNAL_H */

@@ -1,13 +1,30 @@
 /* HAA steps 2-3: footprint shape, plane moments over the circular window,
  * reference planes, feature heights, classification map.
  *
- * Moments are taken about the centre node in cell-index units (x = dj, y = di),
- * of z' = z - zref (zref = mean of the finite cells; 0 where no data). The
- * 2m + 1 footprint rows live in a ring (one new DEM row per centre row).
- * Along a centre row the z moments Sz, Syz, Sxz, Szz slide (add_rows_fast):
- * a centre costs O(2m + 1), not O(disk area). When the band of rows holds
- * no-data cells the geometric moments come from row prefix sums P of
- * valid, valid j, valid j^2 over each disk row span [j - w, j + w]:
+ * Moments are taken about the centre node in cell-index units (x = dj, y = di).
+ * The z moments are those of quantised heights Z = round((z - zq) / q), q a
+ * power of two chosen from the DEM's range so that every footprint sum fits
+ * 31 bits: integers, summed exactly in any order with wrapping unsigned
+ * arithmetic (4 lanes per 128-bit vector). The 2m + 1 footprint rows live in a
+ * ring (one new DEM row per centre row) holding Z, J Z and Z^2 (J the column,
+ * all modulo 2^32). Along a centre row the moments slide (add_rows_q): from
+ * centre j - 1 to j each disk row gains the cell j + w and loses j - 1 - w, so
+ * a centre costs O(2m + 1):
+ *   Sz  = sum Z,  Syz = sum di Z,  Sxz = sum J Z - j Sz,  Szz = sum Z^2.
+ * Syz needs no multiplication: over the symmetric row pairs di = -f, +f taken
+ * from f = m down to 1, T += E_f and Syz += T give sum f E_f.
+ * From them a plane of the quantised DEM, with a bound of its distance to the
+ * plane of the DEM itself (|z - zq - q Z| <= q / 2 per cell): every decision
+ * (slope, feature height) that the bound cannot settle is taken on the exact
+ * plane (haa_node_exact: double sums of z - zref over the footprint, the
+ * formulas of the reference). The results are those of the exact planes.
+ * Szz modulo 2^32 gives a lower bound of the roughness (exact when the
+ * quantised residual sum is below 2^32 q^2), which with a bound of the slope
+ * lets the ranking compute exact scores only where the bounds cannot decide.
+ *
+ * When the band of rows holds no-data cells the geometric moments come from
+ * row prefix sums P of valid, valid j, valid j^2 over each disk row span
+ * [j - w, j + w]:
  *   S1 = sum dP_v, Sy = sum di dP_v, Syy = sum di^2 dP_v,
  *   Sx = sum dP_vj - j S1, Sxx = sum dP_vjj - 2 j sum dP_vj + j^2 S1,
  *   Sxy = sum di dP_vj - j Sy
@@ -19,11 +36,24 @@
 #include "haa/haa_internal.h"
 
 enum { P_V = 0, P_VJ = 1, P_VJJ = 2 };
-enum { A_Z = 0, A_YZ = 1, A_ZJ = 2, A_ZZ = 3, A_V = 4, A_YV = 5, A_YYV = 6, A_VJ = 7, A_VJJ = 8, A_YVJ = 9 };
+enum { A_V = 0, A_YV = 1, A_YYV = 2, A_VJ = 3, A_VJJ = 4, A_YVJ = 5 };
+enum { F_Z = 0, F_JZ = 1, F_ZZ = 2 };
+enum { Q_Z = 0, Q_YZ = 1, Q_JZ = 2, Q_ZZ = 3 };
 
-#if HDA_HAA_N_PREFIX != 3 || HDA_HAA_N_ACC != 10
-#error "planes.c expects 3 prefix rows and 10 accumulators"
+#if HDA_HAA_N_PREFIX != 3 || HDA_HAA_N_ACC != 6 || HDA_HAA_N_QFIELD != 3 || HDA_HAA_N_QACC != 4
+#error "planes.c expects 3 prefix rows, 6 geometric and 4 integer accumulators, 3 quantised fields"
 #endif
+
+/** rvalid bits */
+#define RV_OK 0x01u
+#define RV_EXACT 0x02u
+
+/** Slack of the certified decisions: covers the double rounding of the
+ * approximate and of the exact computations (both far below it). */
+#define HAA_SLACK_H 1.0e-9 /* m */
+#define HAA_SLACK_G 1.0e-9 /* m/m */
+/** 2^32 */
+#define HAA_TWO32 4294967296.0
 
 int haa_shape(double radius, double cell, int32_t *half, uint32_t *m, uint32_t *n)
 {
@@ -90,11 +120,10 @@ uint32_t haa_t2(double radius, double cell)
     return k;
 }
 
-/* Row r of the DEM into ring slot `slot`: z' (0 where no data, zero padded)
- * and the prefix sums (leading zero, padded) of the validity moments. */
+/* Row of the DEM into ring slot `slot`: the prefix sums (leading zero,
+ * padded) of the validity moments (only when the DEM has no-data cells). */
 static void prefix_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint32_t slot)
 {
-    double *restrict zr = w->zr[slot];
     double *restrict pv = w->pre[P_V][slot];
     double *restrict pvj = w->pre[P_VJ][slot];
     double *restrict pvjj = w->pre[P_VJJ][slot];
@@ -102,22 +131,15 @@ static void prefix_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint
     uint32_t j;
     pv[0] = pvj[0] = pvjj[0] = 0.0;
     for (j = 0u; j < cols; j++) {
-        float zf = zrow[j];
-        if (isfinite(zf)) {
+        if (isfinite(zrow[j])) {
             double fj = (double)j;
-            zr[j] = (double)zf - w->zref;
             sv += 1.0;
             svj += fj;
             svjj += fj * fj;
-        } else {
-            zr[j] = 0.0;
         }
         pv[j + 1u] = sv;
         pvj[j + 1u] = svj;
         pvjj[j + 1u] = svjj;
-    }
-    for (j = cols; j < (uint32_t)HDA_HAA_PCOLS; j++) { /* padding read by the last block */
-        zr[j] = 0.0;
     }
     for (j = cols + 1u; j < (uint32_t)HDA_HAA_PCOLS; j++) {
         pv[j] = sv;
@@ -126,173 +148,244 @@ static void prefix_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint
     }
 }
 
-/* Centres per block of the geometric moments (fixed trip count: packed
- * arithmetic at -O2). */
-#define HAA_JB 4u
-
-/* Centres per block of the sliding z moments. */
-#define HAA_ZB 4u
-
-/* The per-row terms of the centres j .. j + HAA_ZB - 1 summed over the disk
- * rows: rows rp[k] (di = -f) and rq[k] (di = +f, NULL for the centre row
- * k = m), half-width hwk[k], f = fk[k], w = fwk[k]. Per lane t:
- *   dp = a - b, sp = a + b (row -f), dq, sq (row +f)
- *   d1 += dp + dq;  d2 += f (dq - dp);  d3 += dp sp + dq sq;
- *   d4 += w (sp + sq) + (b_p + b_q).
- * With GCC/Clang the lanes are vectors of two doubles (the generic vector
- * extension: SSE2 / NEON / scalar pairs, whatever the target); otherwise
- * plain C. Both compute every lane with the same IEEE operations in the same
- * order (-ffp-contract=off), so the results are identical. */
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
-typedef double haa_v2 __attribute__((vector_size(16)));
-typedef double haa_v2u __attribute__((vector_size(16), aligned(8))); /* unaligned loads */
-#define HAA_LD(p) (*(const haa_v2u *)(const void *)(p))
-#endif
-
-/* Row pointers and constants of the disk rows for one centre row: pair k
- * (k < m) is row k (di = -f) and row 2m - k (di = +f), k = m the centre row;
- * pa, pb point at a and b of the first centre j0 + 1 of the slide. */
-typedef struct haa_rows {
-    const double *pa[HDA_HAA_MAX_RADIUS_CELLS + 1], *pb[HDA_HAA_MAX_RADIUS_CELLS + 1];
-    const double *qa[HDA_HAA_MAX_RADIUS_CELLS + 1], *qb[HDA_HAA_MAX_RADIUS_CELLS + 1];
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
-    haa_v2 fv[HDA_HAA_MAX_RADIUS_CELLS + 1], fwv[HDA_HAA_MAX_RADIUS_CELLS + 1];
-#endif
-    double fk[HDA_HAA_MAX_RADIUS_CELLS + 1], fwk[HDA_HAA_MAX_RADIUS_CELLS + 1];
-} haa_rows_t;
-
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
-static void moment_block(const haa_rows_t *r, uint32_t m, size_t o, double *d1, double *d2, double *d3, double *d4)
+/* Nearest integer of |x| < 2^51 (ties to even, default rounding mode): no
+ * library call, exact. */
+static double round_nearest(double x)
 {
-    haa_v2 x1a = {0.0, 0.0}, x1b = x1a, x2a = x1a, x2b = x1a, x3a = x1a, x3b = x1a, x4a = x1a, x4b = x1a;
-    uint32_t k;
-    for (k = 0u; k < m; k++) {
-        const double *a = r->pa[k] + o, *b = r->pb[k] + o, *c = r->qa[k] + o, *e = r->qb[k] + o;
-        haa_v2 pa0 = HAA_LD(a), pb0 = HAA_LD(b), qa0 = HAA_LD(c), qb0 = HAA_LD(e);
-        haa_v2 dp = pa0 - pb0, sp = pa0 + pb0, dq = qa0 - qb0, sq = qa0 + qb0;
-        x1a += dp + dq;
-        x2a += r->fv[k] * (dq - dp);
-        x3a += dp * sp + dq * sq;
-        x4a += r->fwv[k] * (sp + sq) + (pb0 + qb0);
-        pa0 = HAA_LD(a + 2);
-        pb0 = HAA_LD(b + 2);
-        qa0 = HAA_LD(c + 2);
-        qb0 = HAA_LD(e + 2);
-        dp = pa0 - pb0;
-        sp = pa0 + pb0;
-        dq = qa0 - qb0;
-        sq = qa0 + qb0;
-        x1b += dp + dq;
-        x2b += r->fv[k] * (dq - dp);
-        x3b += dp * sp + dq * sq;
-        x4b += r->fwv[k] * (sp + sq) + (pb0 + qb0);
-    }
-    { /* the centre row, di = 0 */
-        haa_v2 zero = {0.0, 0.0};
-        const double *a = r->pa[m] + o, *b = r->pb[m] + o;
-        haa_v2 pa0 = HAA_LD(a), pb0 = HAA_LD(b), pa1 = HAA_LD(a + 2), pb1 = HAA_LD(b + 2);
-        haa_v2 dp = pa0 - pb0, sp = pa0 + pb0;
-        x1a += dp + zero;
-        x3a += dp * sp + zero;
-        x4a += r->fwv[m] * (sp + zero) + (pb0 + zero);
-        dp = pa1 - pb1;
-        sp = pa1 + pb1;
-        x1b += dp + zero;
-        x3b += dp * sp + zero;
-        x4b += r->fwv[m] * (sp + zero) + (pb1 + zero);
-    }
-    d1[0] = x1a[0]; d1[1] = x1a[1]; d1[2] = x1b[0]; d1[3] = x1b[1];
-    d2[0] = x2a[0]; d2[1] = x2a[1]; d2[2] = x2b[0]; d2[3] = x2b[1];
-    d3[0] = x3a[0]; d3[1] = x3a[1]; d3[2] = x3b[0]; d3[3] = x3b[1];
-    d4[0] = x4a[0]; d4[1] = x4a[1]; d4[2] = x4b[0]; d4[3] = x4b[1];
+    const double big = 6755399441055744.0; /* 1.5 * 2^52 */
+    return (x + big) - big;
 }
-#else
-static void moment_block(const haa_rows_t *r, uint32_t m, size_t o, double *d1, double *d2, double *d3, double *d4)
+
+/* Two's complement value of a 32-bit pattern. */
+static int32_t s32(uint32_t u)
 {
-    uint32_t k, t;
-    for (t = 0u; t < HAA_ZB; t++) {
-        d1[t] = d2[t] = d3[t] = d4[t] = 0.0;
+    return (u <= 0x7fffffffu) ? (int32_t)u : (int32_t)(u - 0x80000000u) - 0x7fffffff - 1;
+}
+
+/* x rounded down to float (x >= 0; 0 when x <= 0 or tiny). */
+static float f_down(double x)
+{
+    if (!(x > 1.0e-30)) {
+        return 0.0f;
     }
-    for (k = 0u; k <= m; k++) {
-        const double *pa = r->pa[k] + o, *pb = r->pb[k] + o, *qa = r->qa[k] + o, *qb = r->qb[k] + o;
-        double f = r->fk[k], fw = r->fwk[k];
-        for (t = 0u; t < HAA_ZB; t++) {
-            double qat = (k < m) ? qa[t] : 0.0, qbt = (k < m) ? qb[t] : 0.0;
-            double dp = pa[t] - pb[t], sp = pa[t] + pb[t], dq = qat - qbt, sq = qat + qbt;
-            d1[t] += dp + dq;
-            d2[t] += f * (dq - dp);
-            d3[t] += dp * sp + dq * sq;
-            d4[t] += fw * (sp + sq) + (pb[t] + qbt);
+    return (float)(x * (1.0 - 2.384185791015625e-7)); /* 1 - 2^-22: below x after rounding */
+}
+
+/* Quantum q = 2^-k and reference zq of the heights: the largest k for which
+ * every footprint sum of Z, di Z, dj Z fits 31 bits, |Z| <= (zmax - zmin) / 2 q + 1,
+ * and the residual sum of a footprint of roughness up to rmax stays below
+ * 2^31 q^2, so that Szz modulo 2^32 gives it exactly (rmax = h_tol / 2: the
+ * cells of a safe footprint lie within h_tol of their own planes; safe
+ * footprints of the scenarios are below 0.46 h_tol; a rougher one only gets a
+ * weaker bound). */
+static void choose_quant(hda_haa_work_t *w, double zmin, double zmax, double rmax)
+{
+    double wsx = 0.0, wsy = 0.0, wmax, half = 0.5 * (zmax - zmin), mid = 0.5 * (zmin + zmax);
+    uint32_t k;
+    int32_t e;
+    for (k = 0u; k <= 2u * w->m; k++) {
+        double hw = (double)w->half[k], di = fabs((double)k - (double)w->m);
+        wsx += hw * (hw + 1.0);
+        wsy += di * (2.0 * hw + 1.0);
+    }
+    wmax = (double)w->n_fp;
+    wmax = (wsx > wmax) ? wsx : wmax;
+    wmax = (wsy > wmax) ? wsy : wmax;
+    for (e = 40; e > -60; e--) {
+        double s = ldexp(1.0, e);
+        if ((half * s + 1.0) * wmax <= 2147483647.0 && (double)w->n_fp * (rmax * s) * (rmax * s) <= 2147483648.0) {
+            break;
         }
     }
+    w->q_inv = ldexp(1.0, e);
+    w->q = ldexp(1.0, -e);
+    w->zq = (fabs(mid * w->q_inv) < 2.0e15) ? round_nearest(mid * w->q_inv) * w->q : mid;
+}
+
+/* Row of the DEM into ring slot `slot`: Z, J Z, Z^2 (modulo 2^32; 0 where no
+ * data; zero padded). */
+static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint32_t slot, uint32_t miss)
+{
+    uint32_t *restrict z = w->qz[slot][F_Z];
+    uint32_t *restrict jz = w->qz[slot][F_JZ];
+    uint32_t *restrict zz = w->qz[slot][F_ZZ];
+    double zq = w->zq, s = w->q_inv;
+    uint32_t j;
+    if (miss == 0u) {
+        for (j = 0u; j < cols; j++) {
+            uint32_t u = (uint32_t)(int32_t)round_nearest(((double)zrow[j] - zq) * s);
+            z[j] = u;
+            jz[j] = u * j;
+            zz[j] = u * u;
+        }
+    } else {
+        for (j = 0u; j < cols; j++) {
+            float zf = zrow[j];
+            uint32_t u = isfinite(zf) ? (uint32_t)(int32_t)round_nearest(((double)zf - zq) * s) : 0u;
+            z[j] = u;
+            jz[j] = u * j;
+            zz[j] = u * u;
+        }
+    }
+    for (j = cols; j < (uint32_t)HDA_HAA_PCOLS; j++) { /* padding read by the last block */
+        z[j] = 0u;
+        jz[j] = 0u;
+        zz[j] = 0u;
+    }
+}
+
+/* Centres per block of the sliding moments (two vectors of four lanes). */
+#define HAA_QB 8u
+
+/* Row pointers of the disk rows for one centre row: pair k (k < m) is row k
+ * (di = -f) and row 2m - k (di = +f), f = m - k, k = m the centre row; pa, pb
+ * point at the gained and lost cells of the first centre j0 + 1 of the slide.
+ * The fields J Z and Z^2 of a row follow Z at HDA_HAA_PCOLS and 2 HDA_HAA_PCOLS. */
+typedef struct haa_qrows {
+    const uint32_t *pa[HDA_HAA_MAX_RADIUS_CELLS + 1], *pb[HDA_HAA_MAX_RADIUS_CELLS + 1];
+    const uint32_t *qa[HDA_HAA_MAX_RADIUS_CELLS + 1], *qb[HDA_HAA_MAX_RADIUS_CELLS + 1];
+} haa_qrows_t;
+
+#define FS ((size_t)HDA_HAA_PCOLS)
+
+/* The per-row terms of the centres o .. o + 7 of the slide summed over the
+ * disk rows. Per lane, pair f (rows -f, +f; gained a, lost b):
+ *   dp = a_p - b_p, dq = a_q - b_q;  dz += dp + dq;  T += dq - dp;  dyz += T;
+ *   djz += (JZ a_p - JZ b_p) + (JZ a_q - JZ b_q);  dzz: the same with Z^2.
+ * With GCC/Clang the lanes are vectors of four uint32 (the generic vector
+ * extension: SSE2 / NEON / scalar, whatever the target); otherwise plain C.
+ * Integer arithmetic: both give the same bits. */
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+typedef uint32_t haa_u4 __attribute__((vector_size(16)));
+typedef uint32_t haa_u4u __attribute__((vector_size(16), aligned(4))); /* unaligned loads */
+#define HAA_LD(p) (*(const haa_u4u *)(const void *)(p))
+#define HAA_ST(p, v) (*(haa_u4u *)(void *)(p) = (v))
+
+static void qmoment_block(const haa_qrows_t *r, uint32_t m, size_t o, uint32_t d[HDA_HAA_N_QACC][HAA_QB])
+{
+    haa_u4 z0 = {0u, 0u, 0u, 0u}, z1 = z0, t0 = z0, t1 = z0, y0 = z0, y1 = z0, x0 = z0, x1 = z0, s0 = z0, s1 = z0;
+    uint32_t k;
+    for (k = 0u; k < m; k++) {
+        const uint32_t *a = r->pa[k] + o, *b = r->pb[k] + o, *c = r->qa[k] + o, *e = r->qb[k] + o;
+        haa_u4 dp = HAA_LD(a) - HAA_LD(b), dq = HAA_LD(c) - HAA_LD(e);
+        z0 += dp + dq;
+        t0 += dq - dp;
+        y0 += t0;
+        x0 += (HAA_LD(a + FS) - HAA_LD(b + FS)) + (HAA_LD(c + FS) - HAA_LD(e + FS));
+        s0 += (HAA_LD(a + 2u * FS) - HAA_LD(b + 2u * FS)) + (HAA_LD(c + 2u * FS) - HAA_LD(e + 2u * FS));
+        dp = HAA_LD(a + 4) - HAA_LD(b + 4);
+        dq = HAA_LD(c + 4) - HAA_LD(e + 4);
+        z1 += dp + dq;
+        t1 += dq - dp;
+        y1 += t1;
+        x1 += (HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4)) + (HAA_LD(c + FS + 4) - HAA_LD(e + FS + 4));
+        s1 += (HAA_LD(a + 2u * FS + 4) - HAA_LD(b + 2u * FS + 4)) + (HAA_LD(c + 2u * FS + 4) - HAA_LD(e + 2u * FS + 4));
+    }
+    { /* the centre row, di = 0 */
+        const uint32_t *a = r->pa[m] + o, *b = r->pb[m] + o;
+        z0 += HAA_LD(a) - HAA_LD(b);
+        z1 += HAA_LD(a + 4) - HAA_LD(b + 4);
+        x0 += HAA_LD(a + FS) - HAA_LD(b + FS);
+        x1 += HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4);
+        s0 += HAA_LD(a + 2u * FS) - HAA_LD(b + 2u * FS);
+        s1 += HAA_LD(a + 2u * FS + 4) - HAA_LD(b + 2u * FS + 4);
+    }
+    HAA_ST(&d[Q_Z][0], z0);
+    HAA_ST(&d[Q_Z][4], z1);
+    HAA_ST(&d[Q_YZ][0], y0);
+    HAA_ST(&d[Q_YZ][4], y1);
+    HAA_ST(&d[Q_JZ][0], x0);
+    HAA_ST(&d[Q_JZ][4], x1);
+    HAA_ST(&d[Q_ZZ][0], s0);
+    HAA_ST(&d[Q_ZZ][4], s1);
+}
+#else
+static void qmoment_block(const haa_qrows_t *r, uint32_t m, size_t o, uint32_t d[HDA_HAA_N_QACC][HAA_QB])
+{
+    uint32_t k, t;
+    for (t = 0u; t < HAA_QB; t++) {
+        uint32_t dz = 0u, tt = 0u, dy = 0u, dx = 0u, ds = 0u;
+        for (k = 0u; k < m; k++) {
+            const uint32_t *a = r->pa[k] + o + t, *b = r->pb[k] + o + t, *c = r->qa[k] + o + t, *e = r->qb[k] + o + t;
+            uint32_t dp = a[0] - b[0], dq = c[0] - e[0];
+            dz += dp + dq;
+            tt += dq - dp;
+            dy += tt;
+            dx += (a[FS] - b[FS]) + (c[FS] - e[FS]);
+            ds += (a[2u * FS] - b[2u * FS]) + (c[2u * FS] - e[2u * FS]);
+        }
+        {
+            const uint32_t *a = r->pa[m] + o + t, *b = r->pb[m] + o + t;
+            dz += a[0] - b[0];
+            dx += a[FS] - b[FS];
+            ds += a[2u * FS] - b[2u * FS];
+        }
+        d[Q_Z][t] = dz;
+        d[Q_YZ][t] = dy;
+        d[Q_JZ][t] = dx;
+        d[Q_ZZ][t] = ds;
+    }
 }
 #endif
 
-/* z moments of the centres j0..j1 of one centre row, sliding along the row.
- * At j0 they are summed directly; from j - 1 to j each disk row (offset di,
- * half-width w) gains a = z'(j + w) and loses b = z'(j - 1 - w):
- *   Sz  += a - b            Syz += di (a - b)         Szz += a^2 - b^2
- *   Sxz  = Sxz - Sz(j - 1) + w a + (w + 1) b   (x = dj measured from the new centre)
- * The disk rows are taken in symmetric pairs di = -f, +f (same half-width),
- * then di = 0. The per-row terms of two consecutive centres are summed over
- * the disk rows first (two independent lanes: one packed register per
- * moment, no spills), then chained along the row. */
-static void add_rows_fast(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
+/* Integer moments of the centres j0..j1 of one centre row: summed directly at
+ * j0, then sliding (per block of HAA_QB centres, then chained along the row). */
+static void add_rows_q(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
 {
-    haa_rows_t rows_k; /* about 5 KiB of stack at the 64-cell maximum radius */
-    haa_rows_t *r = &rows_k;
+    haa_qrows_t rows_k; /* about 2 KiB of stack at the 64-cell maximum radius */
+    haa_qrows_t *r = &rows_k;
     uint32_t m = w->m, k;
-    double sz = 0.0, syz = 0.0, sxz = 0.0, szz = 0.0;
+    uint32_t sz = 0u, syz = 0u, sjz = 0u, szz = 0u;
     size_t j;
     int32_t dj;
     for (k = 0u; k < span; k++) {
         int32_t hw = w->half[k];
-        double fdi = (double)k - (double)m;
-        const double *zr = w->zr[slot[k]];
+        uint32_t di = (uint32_t)((int32_t)k - (int32_t)m); /* modulo 2^32 */
+        const uint32_t *zr = w->qz[slot[k]][F_Z] + j0;
+        uint32_t rz = 0u, rjz = 0u, rzz = 0u;
         for (dj = -hw; dj <= hw; dj++) {
-            double z = zr[(size_t)((int32_t)j0 + dj)];
-            sz += z;
-            syz += fdi * z;
-            sxz += (double)dj * z;
-            szz += z * z;
+            rz += zr[dj];
+            rjz += zr[(ptrdiff_t)dj + (ptrdiff_t)FS];
+            rzz += zr[(ptrdiff_t)dj + 2 * (ptrdiff_t)FS];
         }
+        sz += rz;
+        syz += di * rz;
+        sjz += rjz;
+        szz += rzz;
     }
-    w->acc[A_Z][j0] = sz;
-    w->acc[A_YZ][j0] = syz;
-    w->acc[A_ZJ][j0] = sxz;
-    w->acc[A_ZZ][j0] = szz;
+    w->qacc[Q_Z][j0] = sz;
+    w->qacc[Q_YZ][j0] = syz;
+    w->qacc[Q_JZ][j0] = sjz;
+    w->qacc[Q_ZZ][j0] = szz;
     for (k = 0u; k <= m; k++) { /* row k: di = -f, row span - 1 - k: di = +f */
         size_t hw = (size_t)w->half[k];
-        const double *zp = w->zr[slot[k]], *zq = w->zr[slot[span - 1u - k]];
+        const uint32_t *zp = w->qz[slot[k]][F_Z], *zqr = w->qz[slot[span - 1u - k]][F_Z];
         r->pa[k] = zp + ((size_t)j0 + 1u + hw);
         r->pb[k] = zp + ((size_t)j0 - hw);
-        r->qa[k] = zq + ((size_t)j0 + 1u + hw);
-        r->qb[k] = zq + ((size_t)j0 - hw);
-        r->fk[k] = (double)m - (double)k;
-        r->fwk[k] = (double)hw;
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
-        r->fv[k][0] = r->fv[k][1] = r->fk[k];
-        r->fwv[k][0] = r->fwv[k][1] = r->fwk[k];
-#endif
+        r->qa[k] = zqr + ((size_t)j0 + 1u + hw);
+        r->qb[k] = zqr + ((size_t)j0 - hw);
     }
-    for (j = (size_t)j0 + 1u; j <= (size_t)j1; j += HAA_ZB) {
-        double d1[HAA_ZB], d2[HAA_ZB], d3[HAA_ZB], d4[HAA_ZB];
+    for (j = (size_t)j0 + 1u; j <= (size_t)j1; j += HAA_QB) {
+        uint32_t d[HDA_HAA_N_QACC][HAA_QB];
         uint32_t t;
-        moment_block(r, m, j - (size_t)j0 - 1u, d1, d2, d3, d4);
-        for (t = 0u; t < HAA_ZB && j + t <= (size_t)j1; t++) {
-            sxz = sxz - sz + d4[t];
-            sz += d1[t];
-            syz += d2[t];
-            szz += d3[t];
-            w->acc[A_Z][j + t] = sz;
-            w->acc[A_YZ][j + t] = syz;
-            w->acc[A_ZJ][j + t] = sxz;
-            w->acc[A_ZZ][j + t] = szz;
+        qmoment_block(r, m, j - (size_t)j0 - 1u, d);
+        for (t = 0u; t < HAA_QB && j + t <= (size_t)j1; t++) {
+            sz += d[Q_Z][t];
+            syz += d[Q_YZ][t];
+            sjz += d[Q_JZ][t];
+            szz += d[Q_ZZ][t];
+            w->qacc[Q_Z][j + t] = sz;
+            w->qacc[Q_YZ][j + t] = syz;
+            w->qacc[Q_JZ][j + t] = sjz;
+            w->qacc[Q_ZZ][j + t] = szz;
         }
     }
 }
 
-/* The same for the geometric moments (bands with no-data cells). */
+/* Centres per block of the geometric moments (fixed trip count). */
+#define HAA_JB 4u
+
+/* The geometric moments (bands with no-data cells). */
 static void add_rows_geom(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
 {
     uint32_t m = w->m;
@@ -335,9 +428,10 @@ static void add_rows_geom(hda_haa_work_t *w, const uint32_t *slot, uint32_t span
  *   [Sxx Sxy Sx] [c0]   [Sxz]
  *   [Sxy Syy Sy] [c1] = [Syz]
  *   [Sx  Sy  S1] [c2]   [Sz ]
- * (Cramer). Valid when S1 >= 3 and |det| > 1e-9 max(S1,1)^3 (m^2+1)^2. */
+ * (Cramer). Valid when S1 >= 3 and |det| > 1e-9 max(S1,1)^3 (m^2+1)^2. When
+ * inv is not NULL it receives the inverse's entries 00, 11, 22, 01, 02, 12. */
 static int solve_plane(double sxx, double sxy, double sx, double syy, double sy, double s1, double sxz, double syz,
-                       double sz, double mscale, double c[3])
+                       double sz, double mscale, double c[3], double *inv)
 {
     double a00 = syy * s1 - sy * sy;
     double a01 = sx * sy - sxy * s1;
@@ -353,94 +447,258 @@ static int solve_plane(double sxx, double sxy, double sx, double syy, double sy,
     c[0] = (a00 * sxz + a01 * syz + a02 * sz) / det;
     c[1] = (a01 * sxz + a11 * syz + a12 * sz) / det;
     c[2] = (a02 * sxz + a12 * syz + a22 * sz) / det;
+    if (inv != NULL) {
+        inv[0] = a00 / det;
+        inv[1] = a11 / det;
+        inv[2] = a22 / det;
+        inv[3] = a01 / det;
+        inv[4] = a02 / det;
+        inv[5] = a12 / det;
+    }
     return 1;
 }
 
-/* Planes of the centre row i from the accumulators: row arrays rc0..rc2,
- * rvalid and the node arrays grad, rough, zc, flag. */
-static void row_planes(hda_haa_work_t *w, const hda_grid_t *g, uint32_t i, int with_geom, double tan2)
+void haa_node_exact(const hda_haa_work_t *w, const hda_grid_t *g, const float *dem, uint32_t i, uint32_t j,
+                    haa_node_t *nd)
+{
+    uint32_t m = w->m, cols = g->cols, k;
+    double s1 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, sz = 0.0, sxz = 0.0, syz = 0.0, szz = 0.0;
+    double fm = (double)m, n = (double)w->n_fp, zref = w->zref, ssr;
+    double mscale = (fm * fm + 1.0) * (fm * fm + 1.0);
+    for (k = 0u; k <= 2u * m; k++) {
+        int32_t hw = w->half[k], dj;
+        double di = (double)k - fm;
+        const float *zr = dem + (size_t)(i - m + k) * cols + j;
+        double rz = 0.0, rxz = 0.0, rzz = 0.0, rn = 0.0, rx = 0.0, rxx = 0.0;
+        for (dj = -hw; dj <= hw; dj++) {
+            float zf = zr[dj];
+            if (isfinite(zf)) {
+                double z = (double)zf - zref, x = (double)dj;
+                rz += z;
+                rxz += x * z;
+                rzz += z * z;
+                rn += 1.0;
+                rx += x;
+                rxx += x * x;
+            }
+        }
+        sz += rz;
+        syz += di * rz;
+        sxz += rxz;
+        szz += rzz;
+        s1 += rn;
+        sy += di * rn;
+        syy += di * di * rn;
+        sx += rx;
+        sxx += rxx;
+        sxy += di * rx;
+    }
+    nd->s1 = s1;
+    if (s1 != n) {
+        nd->ok = solve_plane(sxx, sxy, sx, syy, sy, s1, sxz, syz, sz, mscale, nd->c, NULL);
+    } else {
+        double c0[3];
+        nd->ok = solve_plane(w->sxx_full, 0.0, 0.0, w->syy_full, 0.0, n, 0.0, 0.0, 0.0, mscale, c0, NULL);
+        nd->c[0] = sxz * (1.0 / w->sxx_full);
+        nd->c[1] = syz * (1.0 / w->syy_full);
+        nd->c[2] = sz * (1.0 / n);
+    }
+    nd->g2 = 0.0;
+    nd->ssr = 0.0;
+    if (nd->ok) {
+        nd->g2 = (nd->c[0] * nd->c[0] + nd->c[1] * nd->c[1]) * (1.0 / (g->cell * g->cell));
+        ssr = szz - nd->c[0] * sxz - nd->c[1] * syz - nd->c[2] * sz;
+        nd->ssr = (ssr > 0.0) ? ssr : 0.0;
+    }
+}
+
+/* Constants of the planes of one run. */
+typedef struct haa_pc {
+    double tan2, tan_tol, inv_cell2, inv_cell, mscale, n;
+    double inv_sxx, inv_syy, inv_n;
+    int full_ok;
+    double e_int, e_b, eg, lo2, hi2; /* full-disk bounds */
+} haa_pc_t;
+
+static void plane_consts(const hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, haa_pc_t *k)
+{
+    double fm = (double)w->m, c[3], n = (double)w->n_fp, hq = 0.5 * w->q, lo;
+    k->tan_tol = tan(p->slope_tol_rad);
+    k->tan2 = k->tan_tol * k->tan_tol;
+    k->inv_cell2 = 1.0 / (g->cell * g->cell);
+    k->inv_cell = 1.0 / g->cell;
+    k->mscale = (fm * fm + 1.0) * (fm * fm + 1.0);
+    k->n = n;
+    k->full_ok = solve_plane(w->sxx_full, 0.0, 0.0, w->syy_full, 0.0, n, 0.0, 0.0, 0.0, k->mscale, c, NULL);
+    k->inv_sxx = 1.0 / w->sxx_full;
+    k->inv_syy = 1.0 / w->syy_full;
+    k->inv_n = 1.0 / n;
+    /* |dc| <= q/2 sqrt(S1 (M^-1)_kk) (Cauchy-Schwarz, |e| <= q/2 per cell) */
+    k->e_int = hq + HAA_SLACK_H;
+    k->e_b = hq * sqrt(1.0 + n * fm * fm * (k->inv_sxx + k->inv_syy)) + HAA_SLACK_H;
+    k->eg = hq * sqrt(n * (k->inv_sxx + k->inv_syy)) * k->inv_cell + HAA_SLACK_G;
+    lo = k->tan_tol - k->eg;
+    k->lo2 = (lo > 0.0) ? lo * lo : -1.0;
+    k->hi2 = (k->tan_tol + k->eg) * (k->tan_tol + k->eg);
+}
+
+/* Lower bound of the roughness of a node from its integer moments (q units):
+ * R = c . rhs (within delta of its exact value), Szz modulo 2^32. The exact
+ * Szz is the smallest Szz + k 2^32 >= R - delta (k >= 0) when the quantised
+ * residual sum Szz - R is below 2^32 - 2 delta, and at least that otherwise;
+ * the roughness of the DEM is within q / 2 of the quantised one. */
+static double rough_lb(double szz_mod, double r, double inv_s1, double q)
+{
+    double delta = 1.0e-9 * fabs(r) + 16.0, y = szz_mod - (r - delta), kk, ssr, rq;
+    kk = (double)(int64_t)(y * (1.0 / HAA_TWO32)); /* |y| < 2^53: truncation */
+    kk = (kk * HAA_TWO32 > y) ? kk - 1.0 : kk;      /* floor */
+    ssr = y - kk * HAA_TWO32 - 2.0 * delta;         /* (y mod 2^32) - 2 delta */
+    if (!(ssr > 0.0)) {
+        return 0.0;
+    }
+    rq = sqrt(ssr * inv_s1) * q - 0.5 * q - HAA_SLACK_H;
+    return (rq > 0.0) ? rq * (1.0 - 2.384185791015625e-7) : 0.0;
+}
+
+/* The exact plane of node (i, j) into the row arrays; returns its flags. */
+static uint8_t row_exact(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, uint32_t i, uint32_t j,
+                         const haa_pc_t *k)
+{
+    haa_node_t nd;
+    size_t idx = (size_t)i * g->cols + j;
+    uint8_t fl = HAA_F_FIT;
+    haa_node_exact(w, g, dem, i, j, &nd);
+    w->n_exact_plane++;
+    w->rvalid[j] = 0u;
+    w->lb_rough[idx] = 0.0f;
+    w->lb_grad[idx] = 0.0f;
+    if (nd.ok) {
+        w->rc0[j] = nd.c[0];
+        w->rc1[j] = nd.c[1];
+        w->rc2[j] = nd.c[2];
+        w->rerr[j] = 0.0;
+        w->rerr_b[j] = 0.0;
+        w->rvalid[j] = RV_OK | RV_EXACT;
+        w->lb_grad[idx] = (float)sqrt(nd.g2);           /* the values the score uses */
+        w->lb_rough[idx] = (float)sqrt(nd.ssr / nd.s1);
+        fl |= HAA_F_PLANE;
+        if (nd.g2 <= k->tan2) {
+            fl |= HAA_F_FLAT;
+        }
+    }
+    return fl;
+}
+
+/* Planes of the centre row i from the integer moments: row arrays rc0..rc2,
+ * rerr, rerr_b, rvalid and the node arrays flag, lb_rough, lb_grad. */
+static void row_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, uint32_t i, int with_geom,
+                       const haa_pc_t *k)
 {
     uint32_t m = w->m, cols = g->cols, j;
-    double n = (double)w->n_fp;
-    double fm = (double)m;
-    double mscale = (fm * fm + 1.0) * (fm * fm + 1.0);
-    double inv_cell2 = 1.0 / (g->cell * g->cell);
-    double c[3] = {0.0, 0.0, 0.0};
-    int full_ok;
-    double inv_sxx, inv_syy, inv_n;
-    full_ok = solve_plane(w->sxx_full, 0.0, 0.0, w->syy_full, 0.0, n, 0.0, 0.0, 0.0, mscale, c);
-    inv_sxx = 1.0 / w->sxx_full;
-    inv_syy = 1.0 / w->syy_full;
-    inv_n = 1.0 / n;
+    double n = k->n, q = w->q, hq = 0.5 * w->q;
     for (j = m; j + m < cols; j++) {
         size_t idx = (size_t)i * cols + j;
-        double fj = (double)j;
-        double sz = w->acc[A_Z][j];
-        double syz = w->acc[A_YZ][j];
-        double sxz = w->acc[A_ZJ][j];
-        double szz = w->acc[A_ZZ][j];
-        double s1 = n, ssr, g2;
-        int ok;
+        uint32_t szu = w->qacc[Q_Z][j];
+        double sz = (double)s32(szu);
+        double syz = (double)s32(w->qacc[Q_YZ][j]);
+        double sxz = (double)s32(w->qacc[Q_JZ][j] - (uint32_t)j * szu);
+        double s1 = n, c[3], g2, eg = k->eg, lo2 = k->lo2, hi2 = k->hi2;
+        int ok, flat;
         uint8_t fl = HAA_F_FIT;
+        if (w->mode != 0u) {
+            w->flag[idx] = row_exact(w, g, dem, i, j, k);
+            continue;
+        }
         if (with_geom && w->acc[A_V][j] != n) {
-            double sy, syy, sx, sxx, sxy, svj = w->acc[A_VJ][j];
+            double sy, syy, sx, sxx, sxy, svj = w->acc[A_VJ][j], fj = (double)j, inv[6];
             s1 = w->acc[A_V][j];
             sy = w->acc[A_YV][j];
             syy = w->acc[A_YYV][j];
             sx = svj - fj * s1;
             sxx = w->acc[A_VJJ][j] - 2.0 * fj * svj + fj * fj * s1;
             sxy = w->acc[A_YVJ][j] - fj * sy;
-            ok = solve_plane(sxx, sxy, sx, syy, sy, s1, sxz, syz, sz, mscale, c);
+            ok = solve_plane(sxx, sxy, sx, syy, sy, s1, sxz, syz, sz, k->mscale, c, inv);
+            if (ok) {
+                double fm = (double)m, lo;
+                double vb = fabs(inv[2]) + (fabs(inv[0]) + fabs(inv[1]) + 2.0 * fabs(inv[3])) * fm * fm +
+                            2.0 * (fabs(inv[4]) + fabs(inv[5])) * fm;
+                w->rerr[j] = hq * sqrt(s1 * fabs(inv[2])) + HAA_SLACK_H;
+                w->rerr_b[j] = hq * sqrt(s1 * vb) + HAA_SLACK_H;
+                eg = hq * sqrt(s1 * (fabs(inv[0]) + fabs(inv[1]))) * k->inv_cell + HAA_SLACK_G;
+                lo = k->tan_tol - eg;
+                lo2 = (lo > 0.0) ? lo * lo : -1.0;
+                hi2 = (k->tan_tol + eg) * (k->tan_tol + eg);
+            }
         } else {
-            ok = full_ok;
-            c[0] = sxz * inv_sxx;
-            c[1] = syz * inv_syy;
-            c[2] = sz * inv_n;
+            ok = k->full_ok;
+            c[0] = sxz * k->inv_sxx;
+            c[1] = syz * k->inv_syy;
+            c[2] = sz * k->inv_n;
+            w->rerr[j] = k->e_int;
+            w->rerr_b[j] = k->e_b;
         }
-        if (ok) {
-            g2 = (c[0] * c[0] + c[1] * c[1]) * inv_cell2;
-            ssr = szz - c[0] * sxz - c[1] * syz - c[2] * sz;
-            if (!(ssr > 0.0)) {
-                ssr = 0.0;
-            }
-            w->rc0[j] = c[0];
-            w->rc1[j] = c[1];
-            w->rc2[j] = c[2];
-            w->rvalid[j] = 1u;
-            w->grad[idx] = (float)sqrt(g2);
-            w->rough[idx] = (float)sqrt(ssr / s1);
-            w->zc[idx] = (float)c[2];
-            fl |= HAA_F_PLANE;
-            if (g2 <= tan2) {
-                fl |= HAA_F_FLAT;
-            }
-        } else {
+        if (!ok) {
             w->rvalid[j] = 0u;
-            w->grad[idx] = 0.0f;
-            w->rough[idx] = 0.0f;
-            w->zc[idx] = 0.0f;
+            w->flag[idx] = fl;
+            continue;
+        }
+        g2 = (c[0] * c[0] + c[1] * c[1]) * (q * q) * k->inv_cell2;
+        if (g2 <= lo2) {
+            flat = 1;
+        } else if (g2 > hi2) {
+            flat = 0;
+        } else { /* too close to the tolerance for the bound: exact */
+            w->flag[idx] = row_exact(w, g, dem, i, j, k);
+            continue;
+        }
+        w->rc0[j] = c[0] * q;
+        w->rc1[j] = c[1] * q;
+        w->rc2[j] = c[2] * q;
+        w->rvalid[j] = RV_OK;
+        fl |= HAA_F_PLANE;
+        if (flat) {
+            double gl = (sqrt(g2) - eg) * (1.0 - 2.384185791015625e-7);
+            double r = c[0] * sxz + c[1] * syz + c[2] * sz;
+            fl |= HAA_F_FLAT;
+            w->lb_grad[idx] = f_down(gl);
+            w->lb_rough[idx] = f_down(rough_lb((double)w->qacc[Q_ZZ][j], r, 1.0 / s1, q));
         }
         w->flag[idx] = fl;
     }
 }
 
-/* Classification of DEM row ii with the planes of centre row ci. */
-static void row_classes(const hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
-                        const hda_haa_params_t *p, uint32_t ii, uint32_t ci, uint8_t *class_map)
+/* Classification of DEM row ii with the planes of centre row ci. A height
+ * within the plane's error bound of a tolerance is decided on the exact plane. */
+static void row_classes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+                        const hda_haa_params_t *p, uint32_t ii, uint32_t ci, uint32_t j0, uint32_t j1,
+                        const haa_pc_t *k, uint8_t *class_map)
 {
     uint32_t m = w->m, cols = g->cols, rows = g->rows, j;
     int row_fits = (ii >= m) && (ii + m < rows);
-    double htol = p->h_tol_m;
+    double htol = p->h_tol_m, zq = w->zq, zref = w->zref;
     double fdi = (double)ii - (double)ci;
-    for (j = 0u; j < cols; j++) {
+    for (j = j0; j < j1; j++) {
         size_t idx = (size_t)ii * cols + j;
         uint32_t cj = (j < m) ? m : ((j + m >= cols) ? cols - 1u - m : j);
         float zf = dem[idx];
         uint8_t c = HDA_CLASS_CLEAR;
         if (isfinite(zf)) {
-            if (w->rvalid[cj]) {
-                double h = ((double)zf - w->zref) -
-                           (w->rc0[cj] * ((double)j - (double)cj) + w->rc1[cj] * fdi + w->rc2[cj]);
+            uint8_t rv = w->rvalid[cj];
+            if ((rv & RV_OK) != 0u) {
+                double dx = (double)j - (double)cj, h;
+                if ((rv & RV_EXACT) == 0u) {
+                    double e = (j == cj && ii == ci) ? w->rerr[cj] : w->rerr_b[cj];
+                    h = ((double)zf - zq) - (w->rc0[cj] * dx + w->rc1[cj] * fdi + w->rc2[cj]);
+                    if (!(fabs(fabs(h) - htol) > e)) { /* undecided: the exact plane of the node */
+                        size_t cidx = (size_t)ci * cols + cj;
+                        uint8_t fl = row_exact(w, g, dem, ci, cj, k);
+                        w->flag[cidx] = (uint8_t)((w->flag[cidx] & (uint8_t)~(HAA_F_PLANE | HAA_F_FLAT)) | fl);
+                        rv = w->rvalid[cj];
+                    }
+                }
+                if ((rv & RV_EXACT) != 0u) {
+                    h = ((double)zf - zref) - (w->rc0[cj] * dx + w->rc1[cj] * fdi + w->rc2[cj]);
+                }
                 if (h > htol) {
                     c |= HDA_CLASS_ROCK;
                 } else if (h < -htol) {
@@ -466,28 +724,103 @@ static void row_classes(const hda_haa_work_t *w, const hda_grid_t *g, const floa
     }
 }
 
+/* Centre row i inside the DEM with data in its whole band: planes of the
+ * nodes and classes of the cells (i, j), m <= j < cols - m, in one pass (the
+ * reference plane of an interior cell is its own node's: h = z - c2). The
+ * border nodes j = m and cols - 1 - m keep their planes in the row arrays for
+ * the border cells. Bounds of roughness and slope for the flat nodes of
+ * [jd0, jd1] (the divert circle). */
+static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+                      const hda_haa_params_t *p, uint32_t i, uint32_t jd0, uint32_t jd1, const haa_pc_t *k,
+                      uint8_t *class_map)
+{
+    uint32_t m = w->m, cols = g->cols, j, jb = cols - 1u - m;
+    size_t o = (size_t)i * cols;
+    const float *zr = dem + o;
+    const uint16_t *hr = (hits != NULL) ? hits + o : NULL;
+    uint8_t *cr = class_map + o, *fr = w->flag + o;
+    float *lbr = w->lb_rough + o, *lbg = w->lb_grad + o;
+    const uint32_t *az = w->qacc[Q_Z], *ay = w->qacc[Q_YZ], *ax = w->qacc[Q_JZ], *as = w->qacc[Q_ZZ];
+    double q = w->q, zq = w->zq, zref = w->zref, htol = p->h_tol_m, e = k->e_int;
+    double k2 = q * k->inv_n, k0 = q * k->inv_sxx, k1 = q * k->inv_syy;
+    double cell2 = g->cell * g->cell, lo2c = k->lo2 * cell2, hi2c = k->hi2 * cell2;
+    double eg = k->eg, inv_cell = k->inv_cell, inv_n = k->inv_n, inv_sxx = k->inv_sxx, inv_syy = k->inv_syy;
+    uint32_t creq = p->c_req;
+    for (j = m; j <= jb; j++) {
+        uint32_t szu = az[j];
+        double sz = (double)s32(szu);
+        double syz = (double)s32(ay[j]);
+        double sxz = (double)s32(ax[j] - (uint32_t)j * szu);
+        double c0 = sxz * k0, c1 = syz * k1, c2 = sz * k2, gc2 = c0 * c0 + c1 * c1;
+        double h = ((double)zr[j] - zq) - c2;
+        uint8_t c = HDA_CLASS_CLEAR, fl;
+        int flat;
+        if (fabs(fabs(h) - htol) > e && (gc2 <= lo2c || gc2 > hi2c)) { /* decided by the bounds */
+            flat = (gc2 <= lo2c);
+            fl = flat ? (uint8_t)(HAA_F_FIT | HAA_F_PLANE | HAA_F_FLAT) : (uint8_t)(HAA_F_FIT | HAA_F_PLANE);
+            if (j == m || j == jb) {
+                w->rc0[j] = c0;
+                w->rc1[j] = c1;
+                w->rc2[j] = c2;
+                w->rerr[j] = e;
+                w->rerr_b[j] = k->e_b;
+                w->rvalid[j] = RV_OK;
+            }
+            if (flat && j >= jd0 && j <= jd1) {
+                double r = sxz * sxz * inv_sxx + syz * syz * inv_syy + sz * sz * inv_n;
+                lbg[j] = f_down((sqrt(gc2) * inv_cell - eg) * (1.0 - 2.384185791015625e-7));
+                lbr[j] = f_down(rough_lb((double)as[j], r, inv_n, q));
+            }
+        } else { /* the exact plane */
+            fl = row_exact(w, g, dem, i, j, k);
+            flat = ((fl & HAA_F_FLAT) != 0u);
+            h = ((double)zr[j] - zref) - w->rc2[j];
+        }
+        c = (h > htol) ? HDA_CLASS_ROCK : ((h < -htol) ? HDA_CLASS_HOLE : HDA_CLASS_CLEAR);
+        if (hr != NULL && (uint32_t)hr[j] < creq) {
+            c |= HDA_CLASS_LOWCONF;
+        }
+        if (!flat) {
+            c |= HDA_CLASS_SLOPE;
+        }
+        cr[j] = c;
+        fr[j] = fl;
+    }
+}
+
 int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
-               const hda_haa_params_t *p, uint8_t *class_map)
+               const hda_haa_params_t *p, double aim_x, double aim_y, uint8_t *class_map)
 {
     uint32_t rows = g->rows, cols = g->cols, m = w->m, span = 2u * m + 1u;
     uint32_t i, j, k, ii;
     size_t n = (size_t)rows * cols;
-    double sum = 0.0, cnt = 0.0, tan_tol = tan(p->slope_tol_rad), tan2 = tan_tol * tan_tol;
-    uint32_t band_miss = 0u;
+    double sum = 0.0, cnt = 0.0;
+    float zmin = 0.0f, zmax = 0.0f;
+    int have = 0;
+    uint32_t band_miss = 0u, any_miss = 0u;
     uint32_t slot[HDA_HAA_SPAN];
-    /* mean of the finite cells; no-data count per row */
+    haa_pc_t pc;
+    /* mean and range of the finite cells; no-data count per row */
     for (i = 0u; i < rows; i++) {
         const float *zr = dem + (size_t)i * cols;
         uint32_t miss = 0u;
         double rs = 0.0;
         for (j = 0u; j < cols; j++) {
-            if (isfinite(zr[j])) {
-                rs += (double)zr[j];
+            float zf = zr[j];
+            if (isfinite(zf)) {
+                rs += (double)zf;
+                if (!have) {
+                    zmin = zmax = zf;
+                    have = 1;
+                }
+                zmin = (zf < zmin) ? zf : zmin;
+                zmax = (zf > zmax) ? zf : zmax;
             } else {
                 miss++;
             }
         }
         w->miss[i] = miss;
+        any_miss += miss;
         sum += rs;
         cnt += (double)(cols - miss);
     }
@@ -495,34 +828,70 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
         return HDA_ERR_DEM_EMPTY;
     }
     w->zref = sum / cnt;
+    w->any_miss = (any_miss != 0u) ? 1u : 0u;
+    w->n_exact_plane = 0u;
+    choose_quant(w, (double)zmin, (double)zmax, 0.5 * p->h_tol_m);
+    plane_consts(w, g, p, &pc);
     memset(w->flag, 0, n);
     for (k = 0u; k + 1u < span; k++) {
-        prefix_row(w, dem + (size_t)k * cols, cols, k);
+        if (w->mode == 0u) {
+            quant_row(w, dem + (size_t)k * cols, cols, k, w->miss[k]);
+        }
+        if (w->any_miss) {
+            prefix_row(w, dem + (size_t)k * cols, cols, k);
+        }
         band_miss += w->miss[k];
     }
     for (i = m; i + m < rows; i++) {
         uint32_t rnew = i + m;
         int geom;
-        prefix_row(w, dem + (size_t)rnew * cols, cols, rnew % span);
+        if (w->mode == 0u) {
+            quant_row(w, dem + (size_t)rnew * cols, cols, rnew % span, w->miss[rnew]);
+        }
+        if (w->any_miss) {
+            prefix_row(w, dem + (size_t)rnew * cols, cols, rnew % span);
+        }
         band_miss += w->miss[rnew];
         geom = (band_miss != 0u);
         for (k = 0u; k < span; k++) {
             slot[k] = (i - m + k) % span;
         }
-        add_rows_fast(w, slot, span, m, cols - 1u - m);
-        if (geom) {
-            add_rows_geom(w, slot, span, m, cols - 1u - m);
-        }
-        row_planes(w, g, i, geom, tan2);
-        if (i == m) {
-            for (ii = 0u; ii < m; ii++) {
-                row_classes(w, g, dem, hits, p, ii, m, class_map);
+        if (w->mode == 0u) {
+            add_rows_q(w, slot, span, m, cols - 1u - m);
+            if (geom) {
+                add_rows_geom(w, slot, span, m, cols - 1u - m);
             }
         }
-        row_classes(w, g, dem, hits, p, i, i, class_map);
-        if (i + m + 1u == rows) {
-            for (ii = i + 1u; ii < rows; ii++) {
-                row_classes(w, g, dem, hits, p, ii, i, class_map);
+        {
+            /* columns within the divert circle (its radius widened by a cell, its ends by a node) */
+            double y = g->y0 + ((double)i + 0.5) * g->cell - aim_y, rw = p->divert_max_m + g->cell, r2 = rw * rw - y * y;
+            uint32_t jd0 = 1u, jd1 = 0u;
+            if (r2 >= 0.0) {
+                double half = sqrt(r2), x0 = (aim_x - half - g->x0) / g->cell - 1.5, x1 = (aim_x + half - g->x0) / g->cell + 0.5;
+                jd0 = (x0 <= 0.0) ? 0u : ((x0 >= (double)cols) ? cols : (uint32_t)x0);
+                jd1 = (x1 < 0.0) ? 0u : ((x1 >= (double)cols) ? cols : (uint32_t)x1 + 1u);
+                if (jd1 < jd0) {
+                    jd0 = 1u;
+                    jd1 = 0u;
+                }
+            }
+            if (geom || !pc.full_ok || w->mode != 0u || i == m || i + m + 1u == rows) {
+                row_planes(w, g, dem, i, geom, &pc);
+                if (i == m) {
+                    for (ii = 0u; ii < m; ii++) {
+                        row_classes(w, g, dem, hits, p, ii, m, 0u, cols, &pc, class_map);
+                    }
+                }
+                row_classes(w, g, dem, hits, p, i, i, 0u, cols, &pc, class_map);
+                if (i + m + 1u == rows) {
+                    for (ii = i + 1u; ii < rows; ii++) {
+                        row_classes(w, g, dem, hits, p, ii, i, 0u, cols, &pc, class_map);
+                    }
+                }
+            } else {
+                row_fused(w, g, dem, hits, p, i, jd0, jd1, &pc, class_map);
+                row_classes(w, g, dem, hits, p, i, i, 0u, m, &pc, class_map);
+                row_classes(w, g, dem, hits, p, i, i, cols - m, cols, &pc, class_map);
             }
         }
         band_miss -= w->miss[i - m];

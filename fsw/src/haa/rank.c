@@ -6,28 +6,37 @@
  * margin = safe nodes among the 8 lattice neighbours (step apart).
  * Selection is greedy in (score, row, col) order: a candidate is taken when it
  * lies at least 2 r from every site already taken, i.e. (di^2 + dj^2) s^2 >=
- * 4 r^2 - 1e-9. Kept per lattice row: the best remaining candidate; after a
- * pick only the rows within 2 r are rescanned, so K picks cost
- * O(lattice + K (4 r / s) cols). */
+ * 4 r^2 - 1e-9.
+ *
+ * Scores are computed exactly (haa_node_exact: the plane and residuals summed
+ * directly) only where needed. Every candidate first gets a lower bound of its
+ * score: the same expression (monotone in each term) with the lower bounds of
+ * roughness and slope from planes.c. A pick takes the candidate of least bound,
+ * computes its exact score, and repeats until the best exact score found is
+ * below every remaining bound; the exact score, rounded down, then serves as
+ * the node's bound in later picks. Kept per lattice row: the least remaining
+ * bound; after a pick only the rows within 2 r are rescanned. */
 #include <math.h>
 #include <stddef.h>
 
 #include "haa/haa_internal.h"
 
+#define HAA_BOUND_MASK (HAA_F_CAND | HAA_F_EXCL | HAA_F_EVAL)
+
 static void row_rescan(hda_haa_work_t *w, uint32_t i, uint32_t cols, uint32_t m, uint32_t step)
 {
     const uint8_t *fl = w->flag + (size_t)i * cols;
-    const double *sc = w->score + (size_t)i * cols;
-    double best = 0.0;
+    const float *sc = w->lb_rough + (size_t)i * cols;
+    float best = 0.0f;
     int32_t bj = -1;
     uint32_t j;
     for (j = m; j + m < cols; j += step) {
-        if ((fl[j] & (HAA_F_CAND | HAA_F_EXCL)) == HAA_F_CAND && (bj < 0 || sc[j] < best)) {
+        if ((fl[j] & HAA_BOUND_MASK) == HAA_F_CAND && (bj < 0 || sc[j] < best)) {
             best = sc[j];
             bj = (int32_t)j;
         }
     }
-    w->row_best[i] = best;
+    w->row_best[i] = (double)best;
     w->row_best_j[i] = bj;
 }
 
@@ -50,56 +59,118 @@ static double site_confidence(const hda_haa_work_t *w, const hda_grid_t *g, cons
     return s / (double)w->n_fp;
 }
 
-void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const uint16_t *hits, const hda_haa_params_t *p,
-              const uint8_t *safe_map, double aim_x, double aim_y, hda_haa_result_t *res)
+/* Safe nodes among the 8 lattice neighbours of (i, j). */
+static uint32_t margin_of(const hda_grid_t *g, const uint8_t *safe_map, uint32_t i, uint32_t j, uint32_t step)
+{
+    uint32_t rows = g->rows, cols = g->cols, mg = 0u;
+    size_t idx = (size_t)i * cols + j;
+    int32_t a, b;
+    if (i >= step && j >= step && i + step < rows && j + step < cols) { /* all 8 neighbours on the grid */
+        const uint8_t *su = safe_map + (idx - (size_t)step * cols), *sd = safe_map + (idx + (size_t)step * cols);
+        const uint8_t *sm = safe_map + idx;
+        return (uint32_t)(su[-(ptrdiff_t)step] == HDA_SAFE_YES) + (uint32_t)(su[0] == HDA_SAFE_YES) +
+               (uint32_t)(su[step] == HDA_SAFE_YES) + (uint32_t)(sm[-(ptrdiff_t)step] == HDA_SAFE_YES) +
+               (uint32_t)(sm[step] == HDA_SAFE_YES) + (uint32_t)(sd[-(ptrdiff_t)step] == HDA_SAFE_YES) +
+               (uint32_t)(sd[0] == HDA_SAFE_YES) + (uint32_t)(sd[step] == HDA_SAFE_YES);
+    }
+    for (a = -1; a <= 1; a++) {
+        for (b = -1; b <= 1; b++) {
+            int64_t ni = (int64_t)i + (int64_t)a * (int64_t)step;
+            int64_t nj = (int64_t)j + (int64_t)b * (int64_t)step;
+            if ((a != 0 || b != 0) && ni >= 0 && nj >= 0 && ni < (int64_t)rows && nj < (int64_t)cols &&
+                safe_map[(size_t)ni * cols + (size_t)nj] == HDA_SAFE_YES) {
+                mg++;
+            }
+        }
+    }
+    return mg;
+}
+
+/* Distance of node (i, j) from the aim point. */
+static double divert_of(const hda_grid_t *g, uint32_t i, uint32_t j, double aim_x, double aim_y)
+{
+    double x = g->x0 + ((double)j + 0.5) * g->cell; /* hda_grid_centre, inline */
+    double y = g->y0 + ((double)i + 0.5) * g->cell;
+    double dx = x - aim_x, dy = y - aim_y;
+    return sqrt(dx * dx + dy * dy);
+}
+
+/* The score expression; monotone non-decreasing in rough and slope. */
+static double score_of(const hda_haa_params_t *p, double rough, double slope, uint32_t mg, double divert)
+{
+    return p->w_rough * rough / p->h_tol_m + p->w_slope * slope / p->slope_tol_rad +
+           p->w_margin * (1.0 - (double)mg / 8.0) + p->w_divert * divert / p->divert_max_m;
+}
+
+/* A lower bound of atan(x'), x' >= x >= 0, at or below libm's atan(x'):
+ * x - x^3/3 + x^5/5 - x^7/7 (an alternating series' partial sum ending on a
+ * negative term) for x <= 1, pi/2 - (u - u^3/3 + u^5/5) with u = 1/x above. */
+static double atan_lb(double x)
+{
+    double v;
+    if (!(x > 0.0)) {
+        return 0.0;
+    }
+    if (x <= 1.0) {
+        double x2 = x * x;
+        v = x * (1.0 - x2 * (1.0 / 3.0 - x2 * (0.2 - x2 * (1.0 / 7.0))));
+    } else {
+        double u = 1.0 / x, u2 = u * u;
+        v = 1.5707963267948966 - u * (1.0 - u2 * (1.0 / 3.0 - u2 * 0.2));
+    }
+    v *= 1.0 - 1.0e-14;
+    return (v > 0.0) ? v : 0.0;
+}
+
+/* x rounded down to float (x >= 0). */
+static float f_down_score(double x)
+{
+    if (!(x > 1.0e-30)) {
+        return 0.0f;
+    }
+    return (float)(x * (1.0 - 2.384185791015625e-7)); /* 1 - 2^-22: below x after rounding */
+}
+
+/* Exact score of candidate (i, j) and its plane values. */
+static double exact_score(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const hda_haa_params_t *p,
+                          const uint8_t *safe_map, uint32_t i, uint32_t j, double aim_x, double aim_y, float *grad_f,
+                          float *rough_f, float *zc_f)
+{
+    haa_node_t nd;
+    haa_node_exact(w, g, dem, i, j, &nd);
+    w->n_exact_rank++;
+    *grad_f = (float)sqrt(nd.g2);
+    *rough_f = (nd.s1 > 0.0) ? (float)sqrt(nd.ssr / nd.s1) : 0.0f;
+    *zc_f = (float)nd.c[2];
+    return score_of(p, (double)*rough_f, atan((double)*grad_f), margin_of(g, safe_map, i, j, p->step),
+                    divert_of(g, i, j, aim_x, aim_y));
+}
+
+void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+              const hda_haa_params_t *p, const uint8_t *safe_map, double aim_x, double aim_y, hda_haa_result_t *res)
 {
     uint32_t rows = g->rows, cols = g->cols, m = w->m, step = p->step;
     uint32_t i, j, k, ncand = 0u;
     double cell = g->cell;
     double excl_lim = 4.0 * p->radius_m * p->radius_m - HAA_FP_EPS;
     uint32_t excl_r = (uint32_t)ceil(2.0 * p->radius_m / cell) + 1u;
-    /* scores */
+    w->n_exact_rank = 0u;
+    /* score lower bounds, into lb_rough */
     for (i = m; i + m < rows; i += step) {
+        w->row_eval[i] = 0u;
         for (j = m; j + m < cols; j += step) {
             size_t idx = (size_t)i * cols + j;
-            double x, y, dx, dy, divert, slope, sc;
-            uint32_t mg = 0u;
-            int32_t a, b;
-            w->flag[idx] = (uint8_t)(w->flag[idx] & (uint8_t)~(HAA_F_CAND | HAA_F_EXCL));
+            double divert;
+            w->flag[idx] = (uint8_t)(w->flag[idx] & (uint8_t)~(HAA_F_CAND | HAA_F_EXCL | HAA_F_EVAL));
             if (safe_map[idx] != HDA_SAFE_YES) {
                 continue;
             }
-            x = g->x0 + ((double)j + 0.5) * cell; /* hda_grid_centre, inline */
-            y = g->y0 + ((double)i + 0.5) * cell;
-            dx = x - aim_x;
-            dy = y - aim_y;
-            divert = sqrt(dx * dx + dy * dy);
+            divert = divert_of(g, i, j, aim_x, aim_y);
             if (!(divert <= p->divert_max_m)) {
                 continue;
             }
-            if (i >= step && j >= step && i + step < rows && j + step < cols) { /* all 8 neighbours on the grid */
-                const uint8_t *su = safe_map + (idx - (size_t)step * cols), *sd = safe_map + (idx + (size_t)step * cols);
-                const uint8_t *sm = safe_map + idx;
-                mg = (uint32_t)(su[-(ptrdiff_t)step] == HDA_SAFE_YES) + (uint32_t)(su[0] == HDA_SAFE_YES) +
-                     (uint32_t)(su[step] == HDA_SAFE_YES) + (uint32_t)(sm[-(ptrdiff_t)step] == HDA_SAFE_YES) +
-                     (uint32_t)(sm[step] == HDA_SAFE_YES) + (uint32_t)(sd[-(ptrdiff_t)step] == HDA_SAFE_YES) +
-                     (uint32_t)(sd[0] == HDA_SAFE_YES) + (uint32_t)(sd[step] == HDA_SAFE_YES);
-            } else {
-                for (a = -1; a <= 1; a++) {
-                    for (b = -1; b <= 1; b++) {
-                        int64_t ni = (int64_t)i + (int64_t)a * (int64_t)step;
-                        int64_t nj = (int64_t)j + (int64_t)b * (int64_t)step;
-                        if ((a != 0 || b != 0) && ni >= 0 && nj >= 0 && ni < (int64_t)rows && nj < (int64_t)cols &&
-                            safe_map[(size_t)ni * cols + (size_t)nj] == HDA_SAFE_YES) {
-                            mg++;
-                        }
-                    }
-                }
-            }
-            slope = atan((double)w->grad[idx]);
-            sc = p->w_rough * (double)w->rough[idx] / p->h_tol_m + p->w_slope * slope / p->slope_tol_rad +
-                 p->w_margin * (1.0 - (double)mg / 8.0) + p->w_divert * divert / p->divert_max_m;
-            w->score[idx] = sc;
+            w->lb_rough[idx] = f_down_score(score_of(p, (double)w->lb_rough[idx], atan_lb((double)w->lb_grad[idx]),
+                                                     margin_of(g, safe_map, i, j, step), divert));
             w->flag[idx] |= HAA_F_CAND;
             ncand++;
         }
@@ -112,42 +183,62 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const uint16_t *hits, cons
     for (k = 0u; k < p->n_sites && k < (uint32_t)HDA_MAX_SITES; k++) {
         int32_t bi = -1, bj = -1;
         double best = 0.0;
-        uint32_t i0, i1;
+        float best_grad = 0.0f, best_rough = 0.0f, best_zc = 0.0f;
+        uint32_t i0, i1, it;
         hda_haa_site_t *s;
-        size_t idx;
+        /* least bound; exact scores until the best is below every bound left */
+        for (it = 0u; it <= ncand; it++) {
+            int32_t li = -1, lj;
+            double lb = 0.0, sc;
+            float gf, rf, zf;
+            size_t idx;
+            for (i = m; i + m < rows; i += step) {
+                if (w->row_best_j[i] >= 0 && (li < 0 || w->row_best[i] < lb)) {
+                    lb = w->row_best[i];
+                    li = (int32_t)i;
+                }
+            }
+            if (li < 0 || (bi >= 0 && best < lb)) {
+                break;
+            }
+            lj = w->row_best_j[li];
+            idx = (size_t)li * cols + (size_t)lj;
+            sc = exact_score(w, g, dem, p, safe_map, (uint32_t)li, (uint32_t)lj, aim_x, aim_y, &gf, &rf, &zf);
+            w->flag[idx] |= HAA_F_EVAL;
+            w->lb_rough[idx] = f_down_score(sc);
+            w->row_eval[li] = 1u;
+            row_rescan(w, (uint32_t)li, cols, m, step);
+            if (bi < 0 || sc < best || (sc == best && idx < (size_t)bi * cols + (size_t)bj)) {
+                best = sc;
+                bi = li;
+                bj = lj;
+                best_grad = gf;
+                best_rough = rf;
+                best_zc = zf;
+            }
+        }
+        /* the nodes evaluated in this pick return to their rows, bounded by their exact scores */
         for (i = m; i + m < rows; i += step) {
-            if (w->row_best_j[i] >= 0 && (bi < 0 || w->row_best[i] < best)) {
-                best = w->row_best[i];
-                bi = (int32_t)i;
-                bj = w->row_best_j[i];
+            if (w->row_eval[i] != 0u) {
+                uint8_t *fl = w->flag + (size_t)i * cols;
+                for (j = m; j + m < cols; j += step) {
+                    fl[j] = (uint8_t)(fl[j] & (uint8_t)~HAA_F_EVAL);
+                }
+                w->row_eval[i] = 0u;
+                row_rescan(w, i, cols, m, step);
             }
         }
         if (bi < 0) {
             break;
         }
-        idx = (size_t)bi * cols + (size_t)bj;
         s = &res->sites[k];
         hda_grid_centre(g, (uint32_t)bi, (uint32_t)bj, &s->x, &s->y);
-        s->z = (double)w->zc[idx] + w->zref;
+        s->z = (double)best_zc + w->zref;
         s->row = (uint32_t)bi;
         s->col = (uint32_t)bj;
-        s->slope_rad = atan((double)w->grad[idx]);
-        s->roughness_m = (double)w->rough[idx];
-        {
-            uint32_t mg = 0u;
-            int32_t a, b;
-            for (a = -1; a <= 1; a++) {
-                for (b = -1; b <= 1; b++) {
-                    int64_t ni = (int64_t)bi + (int64_t)a * (int64_t)step;
-                    int64_t nj = (int64_t)bj + (int64_t)b * (int64_t)step;
-                    if ((a != 0 || b != 0) && ni >= 0 && nj >= 0 && ni < (int64_t)rows && nj < (int64_t)cols &&
-                        safe_map[(size_t)ni * cols + (size_t)nj] == HDA_SAFE_YES) {
-                        mg++;
-                    }
-                }
-            }
-            s->margin = mg;
-        }
+        s->slope_rad = atan((double)best_grad);
+        s->roughness_m = (double)best_rough;
+        s->margin = margin_of(g, safe_map, (uint32_t)bi, (uint32_t)bj, step);
         s->confidence = site_confidence(w, g, hits, (uint32_t)bi, (uint32_t)bj);
         {
             double dx = s->x - aim_x, dy = s->y - aim_y;
