@@ -38,7 +38,7 @@
 enum { P_V = 0, P_VJ = 1, P_VJJ = 2 };
 enum { A_V = 0, A_YV = 1, A_YYV = 2, A_VJ = 3, A_VJJ = 4, A_YVJ = 5 };
 enum { F_Z = 0, F_JZ = 1, F_ZZ = 2 };
-enum { Q_Z = 0, Q_YZ = 1, Q_JZ = 2, Q_ZZ = 3 };
+enum { Q_Z = 0, Q_YZ = 1, Q_JZ = 2, Q_ZZ = 3 }; /* Q_JZ holds Sxz = sum J Z - j Sz once chained */
 
 #if HDA_HAA_N_PREFIX != 3 || HDA_HAA_N_ACC != 6 || HDA_HAA_N_QFIELD != 3 || HDA_HAA_N_QACC != 4
 #error "planes.c expects 3 prefix rows, 6 geometric and 4 integer accumulators, 3 quantised fields"
@@ -162,17 +162,8 @@ static int32_t s32(uint32_t u)
     return (u <= 0x7fffffffu) ? (int32_t)u : (int32_t)(u - 0x80000000u) - 0x7fffffff - 1;
 }
 
-/* x rounded down to float (x >= 0; 0 when x <= 0 or tiny). */
-static float f_down(double x)
-{
-    if (!(x > 1.0e-30)) {
-        return 0.0f;
-    }
-    return (float)(x * (1.0 - 2.384185791015625e-7)); /* 1 - 2^-22: below x after rounding */
-}
-
 /* Quantum q = 2^-k and reference zq of the heights: the largest k for which
- * every footprint sum of Z, di Z, dj Z fits 31 bits, |Z| <= (zmax - zmin) / 2 q + 1,
+ * every footprint sum of Z, di Z, dj Z (and n Z - Sz) fits 31 bits, |Z| <= (zmax - zmin) / 2 q + 1,
  * and the residual sum of a footprint of roughness up to rmax stays below
  * 2^31 q^2, so that Szz modulo 2^32 gives it exactly (rmax = h_tol / 2: the
  * cells of a safe footprint lie within h_tol of their own planes; safe
@@ -188,7 +179,7 @@ static void choose_quant(hda_haa_work_t *w, double zmin, double zmax, double rma
         wsx += hw * (hw + 1.0);
         wsy += di * (2.0 * hw + 1.0);
     }
-    wmax = (double)w->n_fp;
+    wmax = 2.0 * (double)w->n_fp; /* also |n Z - Sz| < 2^31 */
     wmax = (wsx > wmax) ? wsx : wmax;
     wmax = (wsy > wmax) ? wsy : wmax;
     for (e = 40; e > -60; e--) {
@@ -355,7 +346,7 @@ static void add_rows_q(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, u
     }
     w->qacc[Q_Z][j0] = sz;
     w->qacc[Q_YZ][j0] = syz;
-    w->qacc[Q_JZ][j0] = sjz;
+    w->qacc[Q_JZ][j0] = sjz - j0 * sz; /* Sxz */
     w->qacc[Q_ZZ][j0] = szz;
     for (k = 0u; k <= m; k++) { /* row k: di = -f, row span - 1 - k: di = +f */
         size_t hw = (size_t)w->half[k];
@@ -376,7 +367,7 @@ static void add_rows_q(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, u
             szz += d[Q_ZZ][t];
             w->qacc[Q_Z][j + t] = sz;
             w->qacc[Q_YZ][j + t] = syz;
-            w->qacc[Q_JZ][j + t] = sjz;
+            w->qacc[Q_JZ][j + t] = sjz - (uint32_t)(j + t) * sz; /* Sxz */
             w->qacc[Q_ZZ][j + t] = szz;
         }
     }
@@ -518,6 +509,11 @@ typedef struct haa_pc {
     double inv_sxx, inv_syy, inv_n;
     int full_ok;
     double e_int, e_b, eg, lo2, hi2; /* full-disk bounds */
+    /* certified tests of the fused rows: T = n Z - Sz (|n h / q - T| <= n) and
+     * S2 = Sxz^2 + Syz^2 in float (relative error below 4 2^-24) */
+    int fused_ok;         /* full-disk plane valid and Sxx == Syy */
+    int32_t t_hi, t_lo;   /* |T| > t_hi: beyond the tolerance; |T| <= t_lo: within */
+    float s2_lo, s2_hi;   /* S2 <= s2_lo: flat; S2 > s2_hi: steep */
 } haa_pc_t;
 
 static void plane_consts(const hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, haa_pc_t *k)
@@ -540,24 +536,42 @@ static void plane_consts(const hda_haa_work_t *w, const hda_grid_t *g, const hda
     lo = k->tan_tol - k->eg;
     k->lo2 = (lo > 0.0) ? lo * lo : -1.0;
     k->hi2 = (k->tan_tol + k->eg) * (k->tan_tol + k->eg);
+    k->fused_ok = k->full_ok && (w->sxx_full == w->syy_full);
+    {
+        double a = n * p->h_tol_m * w->q_inv, sl = n * HAA_SLACK_H * w->q_inv + 2.0;
+        double th = floor(a + n + sl), tl = ceil(a - n - sl) - 1.0;
+        double k0 = w->q * k->inv_sxx, l2, h2; /* c0 = Sxz k0 (m per cell), g2 = k0^2 S2 / cell^2 */
+        k->t_hi = (th >= 2147483647.0) ? 2147483647 : (int32_t)th;
+        k->t_lo = (tl >= 2147483647.0) ? 2147483647 : ((tl < -1.0) ? -1 : (int32_t)tl);
+        l2 = k->lo2 * g->cell * g->cell / (k0 * k0);
+        h2 = k->hi2 * g->cell * g->cell / (k0 * k0);
+        k->s2_lo = (l2 > 0.0) ? (float)(l2 * (1.0 - 1.0e-6)) : -1.0f;
+        k->s2_hi = (h2 < 1.0e30) ? (float)(h2 * (1.0 + 1.0e-6)) : 1.0e30f;
+    }
 }
 
-/* Lower bound of the roughness of a node from its integer moments (q units):
- * R = c . rhs (within delta of its exact value), Szz modulo 2^32. The exact
- * Szz is the smallest Szz + k 2^32 >= R - delta (k >= 0) when the quantised
- * residual sum Szz - R is below 2^32 - 2 delta, and at least that otherwise;
- * the roughness of the DEM is within q / 2 of the quantised one. */
-static double rough_lb(double szz_mod, double r, double inv_s1, double q)
+/* Lower bound of the roughness of a node from its integer moments (q units).
+ * R = c . rhs is computed within dr of its exact value; the quantised residual
+ * sum is Szz - R. With Ri = floor(R - dr - 1) (so that Szz - Ri > 0), the
+ * integer Szz - Ri is known modulo 2^32 as u: it is u when the residual sum is
+ * below 2^32 - 2 dr - 2 and larger otherwise, so Szz - R >= u - 2 dr - 2. The
+ * roughness of the DEM is within q / 2 (+ slack) of the quantised one; the
+ * result is scaled by 1 - 2^-21 to stay below the exact float after both
+ * roundings. */
+static inline double rough_lb(uint32_t szz, double r, double dr, double inv_s1, double q)
 {
-    double delta = 1.0e-9 * fabs(r) + 16.0, y = szz_mod - (r - delta), kk, ssr, rq;
-    kk = (double)(int64_t)(y * (1.0 / HAA_TWO32)); /* |y| < 2^53: truncation */
-    kk = (kk * HAA_TWO32 > y) ? kk - 1.0 : kk;      /* floor */
-    ssr = y - kk * HAA_TWO32 - 2.0 * delta;         /* (y mod 2^32) - 2 delta */
-    if (!(ssr > 0.0)) {
-        return 0.0;
-    }
-    rq = sqrt(ssr * inv_s1) * q - 0.5 * q - HAA_SLACK_H;
-    return (rq > 0.0) ? rq * (1.0 - 2.384185791015625e-7) : 0.0;
+    uint32_t u = szz - (uint32_t)(uint64_t)(int64_t)(r - (dr + 1.0)); /* modulo 2^32 */
+    double ssr = (double)u - (2.0 * dr + 2.0), rq;
+    ssr = (ssr > 0.0) ? ssr : 0.0;
+    rq = sqrt(ssr * inv_s1) * q - (0.5 * q + HAA_SLACK_H);
+    return ((rq > 0.0) ? rq : 0.0) * (1.0 - 4.76837158203125e-7);
+}
+
+/* Bound of the rounding of R: R <= 3 n Zmax^2 <= 3 2^62 / n (Cauchy-Schwarz,
+ * Zmax <= 2^31 / n), computed with a relative error below 1e-15. */
+static double rough_dr(const hda_haa_work_t *w)
+{
+    return 1.0e-14 * 1.4e19 / (double)w->n_fp + 16.0;
 }
 
 /* The exact plane of node (i, j) into the row arrays; returns its flags. */
@@ -572,6 +586,7 @@ static uint8_t row_exact(hda_haa_work_t *w, const hda_grid_t *g, const float *de
     w->rvalid[j] = 0u;
     w->lb_rough[idx] = 0.0f;
     w->lb_grad[idx] = 0.0f;
+    fl |= HAA_F_EXACT;
     if (nd.ok) {
         w->rc0[j] = nd.c[0];
         w->rc1[j] = nd.c[1];
@@ -601,7 +616,7 @@ static void row_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem,
         uint32_t szu = w->qacc[Q_Z][j];
         double sz = (double)s32(szu);
         double syz = (double)s32(w->qacc[Q_YZ][j]);
-        double sxz = (double)s32(w->qacc[Q_JZ][j] - (uint32_t)j * szu);
+        double sxz = (double)s32(w->qacc[Q_JZ][j]);
         double s1 = n, c[3], g2, eg = k->eg, lo2 = k->lo2, hi2 = k->hi2;
         int ok, flat;
         uint8_t fl = HAA_F_FIT;
@@ -657,11 +672,11 @@ static void row_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem,
         w->rvalid[j] = RV_OK;
         fl |= HAA_F_PLANE;
         if (flat) {
-            double gl = (sqrt(g2) - eg) * (1.0 - 2.384185791015625e-7);
+            double gl = sqrt(g2) - eg;
             double r = c[0] * sxz + c[1] * syz + c[2] * sz;
             fl |= HAA_F_FLAT;
-            w->lb_grad[idx] = f_down(gl);
-            w->lb_rough[idx] = f_down(rough_lb((double)w->qacc[Q_ZZ][j], r, 1.0 / s1, q));
+            w->lb_grad[idx] = (float)(((gl > 0.0) ? gl : 0.0) * (1.0 - 4.76837158203125e-7));
+            w->lb_rough[idx] = (float)rough_lb(w->qacc[Q_ZZ][j], r, 1.0e-6 * fabs(r) + rough_dr(w), 1.0 / s1, q); /* solve rounding */
         }
         w->flag[idx] = fl;
     }
@@ -724,67 +739,156 @@ static void row_classes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem
     }
 }
 
+/* Bounds of roughness and slope of the flat nodes (not exact) of centre row i
+ * in [j0, j1], full-data band (Sxx = Syy). */
+static void row_bounds(hda_haa_work_t *w, const hda_grid_t *g, uint32_t i, uint32_t j0, uint32_t j1,
+                       const haa_pc_t *k)
+{
+    size_t o = (size_t)i * g->cols;
+    const uint8_t *fr = w->flag + o;
+    float *lbr = w->lb_rough + o, *lbg = w->lb_grad + o;
+    const uint32_t *az = w->qacc[Q_Z], *ay = w->qacc[Q_YZ], *ax = w->qacc[Q_JZ], *as = w->qacc[Q_ZZ];
+    double q = w->q, dr = rough_dr(w), inv_sxx = k->inv_sxx, inv_n = k->inv_n, eg = k->eg;
+    double kg = q * inv_sxx * k->inv_cell, fdown = 1.0 - 4.76837158203125e-7;
+    uint32_t j;
+    for (j = j0; j <= j1; j++) {
+        double sz, syz, sxz, s2, r, gl;
+        if ((fr[j] & (HAA_F_FLAT | HAA_F_EXACT)) != HAA_F_FLAT) {
+            continue;
+        }
+        sz = (double)s32(az[j]);
+        syz = (double)s32(ay[j]);
+        sxz = (double)s32(ax[j]);
+        s2 = sxz * sxz + syz * syz;
+        r = s2 * inv_sxx + sz * sz * inv_n; /* R = c . rhs, q^2 units */
+        gl = sqrt(s2) * kg - eg;
+        lbr[j] = (float)rough_lb(as[j], r, dr, inv_n, q);
+        lbg[j] = (float)(((gl > 0.0) ? gl : 0.0) * fdown);
+    }
+}
+
+/* Node (i, j) of a fused row, one at a time: the certified tests, else the
+ * exact plane; class and flag of the node and its cell. Returns 1 when the
+ * node is flat by the bounds (it then needs its bounds of roughness and slope). */
+static int fused_node(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+                      const hda_haa_params_t *p, uint32_t i, uint32_t j, const int32_t *zrq, const haa_pc_t *k,
+                      uint8_t *class_map)
+{
+    size_t idx = (size_t)i * g->cols + j;
+    int32_t t = (int32_t)((uint32_t)zrq[j] * w->n_fp - w->qacc[Q_Z][j]);
+    int32_t at = (t < 0) ? -t : t;
+    float fx = (float)s32(w->qacc[Q_JZ][j]), fy = (float)s32(w->qacc[Q_YZ][j]);
+    float s2 = fx * fx + fy * fy;
+    int flat = (s2 <= k->s2_lo), steep = (s2 > k->s2_hi), rock, hole;
+    uint8_t fl;
+    if ((at > k->t_lo && at <= k->t_hi) || !(flat || steep)) { /* the exact plane */
+        double h, htol = p->h_tol_m;
+        fl = row_exact(w, g, dem, i, j, k);
+        flat = ((fl & HAA_F_FLAT) != 0u);
+        h = ((double)dem[idx] - w->zref) - w->rc2[j];
+        rock = (h > htol);
+        hole = (h < -htol);
+        class_map[idx] = (uint8_t)((rock ? HDA_CLASS_ROCK : 0u) | (hole ? HDA_CLASS_HOLE : 0u) |
+                                   ((hits != NULL && (uint32_t)hits[idx] < p->c_req) ? HDA_CLASS_LOWCONF : 0u) |
+                                   (flat ? 0u : HDA_CLASS_SLOPE));
+        w->flag[idx] = fl;
+        return 0;
+    } else {
+        fl = (uint8_t)(HAA_F_FIT | HAA_F_PLANE | (flat ? HAA_F_FLAT : 0u));
+        rock = (t > k->t_hi);
+        hole = (t < -k->t_hi);
+    }
+    class_map[idx] = (uint8_t)((rock ? HDA_CLASS_ROCK : 0u) | (hole ? HDA_CLASS_HOLE : 0u) |
+                               ((hits != NULL && (uint32_t)hits[idx] < p->c_req) ? HDA_CLASS_LOWCONF : 0u) |
+                               (flat ? 0u : HDA_CLASS_SLOPE));
+    w->flag[idx] = fl;
+    return flat;
+}
+
 /* Centre row i inside the DEM with data in its whole band: planes of the
  * nodes and classes of the cells (i, j), m <= j < cols - m, in one pass (the
- * reference plane of an interior cell is its own node's: h = z - c2). The
- * border nodes j = m and cols - 1 - m keep their planes in the row arrays for
- * the border cells. Bounds of roughness and slope for the flat nodes of
- * [jd0, jd1] (the divert circle). */
+ * reference plane of an interior cell is its own node's). The tests are
+ * certified in integers (heights: T = n Z - Sz, Z the cell's quantised
+ * height) and floats (slope), four nodes at a time; a node they cannot decide
+ * gets its exact plane. The border nodes j = m and cols - 1 - m keep their
+ * planes in the row arrays for the border cells. Bounds of roughness and slope
+ * for the flat nodes of [jd0, jd1] (the divert circle). */
 static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
                       const hda_haa_params_t *p, uint32_t i, uint32_t jd0, uint32_t jd1, const haa_pc_t *k,
                       uint8_t *class_map)
 {
-    uint32_t m = w->m, cols = g->cols, j, jb = cols - 1u - m;
+    uint32_t m = w->m, cols = g->cols, j, jb = cols - 1u - m, b;
     size_t o = (size_t)i * cols;
-    const float *zr = dem + o;
-    const uint16_t *hr = (hits != NULL) ? hits + o : NULL;
-    uint8_t *cr = class_map + o, *fr = w->flag + o;
-    float *lbr = w->lb_rough + o, *lbg = w->lb_grad + o;
-    const uint32_t *az = w->qacc[Q_Z], *ay = w->qacc[Q_YZ], *ax = w->qacc[Q_JZ], *as = w->qacc[Q_ZZ];
-    double q = w->q, zq = w->zq, zref = w->zref, htol = p->h_tol_m, e = k->e_int;
-    double k2 = q * k->inv_n, k0 = q * k->inv_sxx, k1 = q * k->inv_syy;
-    double cell2 = g->cell * g->cell, lo2c = k->lo2 * cell2, hi2c = k->hi2 * cell2;
-    double eg = k->eg, inv_cell = k->inv_cell, inv_n = k->inv_n, inv_sxx = k->inv_sxx, inv_syy = k->inv_syy;
-    uint32_t creq = p->c_req;
-    for (j = m; j <= jb; j++) {
-        uint32_t szu = az[j];
-        double sz = (double)s32(szu);
-        double syz = (double)s32(ay[j]);
-        double sxz = (double)s32(ax[j] - (uint32_t)j * szu);
-        double c0 = sxz * k0, c1 = syz * k1, c2 = sz * k2, gc2 = c0 * c0 + c1 * c1;
-        double h = ((double)zr[j] - zq) - c2;
-        uint8_t c = HDA_CLASS_CLEAR, fl;
-        int flat;
-        if (fabs(fabs(h) - htol) > e && (gc2 <= lo2c || gc2 > hi2c)) { /* decided by the bounds */
-            flat = (gc2 <= lo2c);
-            fl = flat ? (uint8_t)(HAA_F_FIT | HAA_F_PLANE | HAA_F_FLAT) : (uint8_t)(HAA_F_FIT | HAA_F_PLANE);
-            if (j == m || j == jb) {
-                w->rc0[j] = c0;
-                w->rc1[j] = c1;
-                w->rc2[j] = c2;
-                w->rerr[j] = e;
-                w->rerr_b[j] = k->e_b;
-                w->rvalid[j] = RV_OK;
+    const int32_t *zrq = (const int32_t *)(const void *)w->qz[i % (2u * m + 1u)][F_Z];
+    for (b = 0u; b < 2u; b++) { /* border nodes: approximate planes for the border cells */
+        j = (b == 0u) ? m : jb;
+        w->rc0[j] = (double)s32(w->qacc[Q_JZ][j]) * (w->q * k->inv_sxx);
+        w->rc1[j] = (double)s32(w->qacc[Q_YZ][j]) * (w->q * k->inv_syy);
+        w->rc2[j] = (double)s32(w->qacc[Q_Z][j]) * (w->q * k->inv_n);
+        w->rerr[j] = k->e_int;
+        w->rerr_b[j] = k->e_b;
+        w->rvalid[j] = RV_OK;
+    }
+    j = m;
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+    {
+        typedef int32_t haa_i4 __attribute__((vector_size(16)));
+        typedef int32_t haa_i4u __attribute__((vector_size(16), aligned(4)));
+        typedef float haa_f4 __attribute__((vector_size(16)));
+        typedef uint16_t haa_h4u __attribute__((vector_size(8), aligned(2)));
+        typedef uint16_t haa_h8 __attribute__((vector_size(16)));
+        const int32_t *az = (const int32_t *)(const void *)w->qacc[Q_Z];
+        const int32_t *ay = (const int32_t *)(const void *)w->qacc[Q_YZ];
+        const int32_t *ax = (const int32_t *)(const void *)w->qacc[Q_JZ];
+        const uint16_t *hr = (hits != NULL) ? hits + o : NULL;
+        int32_t nn = (int32_t)w->n_fp, th = k->t_hi, tl = k->t_lo, cq = (hits != NULL) ? (int32_t)p->c_req : 0;
+        haa_i4 vn = {nn, nn, nn, nn}, vth = {th, th, th, th}, vnth = {-th, -th, -th, -th}, vtl = {tl, tl, tl, tl};
+        haa_i4 vcq = {cq, cq, cq, cq}, one = {1, 1, 1, 1}, two = {2, 2, 2, 2}, four = {4, 4, 4, 4}, eight = {8, 8, 8, 8};
+        haa_i4 three = {3, 3, 3, 3}, zero = {0, 0, 0, 0};
+        haa_f4 vlo = {k->s2_lo, k->s2_lo, k->s2_lo, k->s2_lo}, vhi = {k->s2_hi, k->s2_hi, k->s2_hi, k->s2_hi};
+        for (; j + 3u <= jb; j += 4u) {
+            haa_i4 sz = *(const haa_i4u *)(const void *)(az + j);
+            haa_i4 t = *(const haa_i4u *)(const void *)(zrq + j) * vn - sz;
+            haa_i4 sg = t >> 31, at = (t ^ sg) - sg;
+            haa_f4 fx = __builtin_convertvector(*(const haa_i4u *)(const void *)(ax + j), haa_f4);
+            haa_f4 fy = __builtin_convertvector(*(const haa_i4u *)(const void *)(ay + j), haa_f4);
+            haa_f4 s2 = fx * fx + fy * fy;
+            haa_i4 flat = (haa_i4)(s2 <= vlo), steep = (haa_i4)(s2 > vhi);
+            haa_i4 unc = ((at > vtl) & (at <= vth)) | ~(flat | steep);
+            haa_i4 low = zero, cls, fl;
+            uint32_t tt;
+            if (hr != NULL) {
+                low = (haa_i4)(__builtin_convertvector(*(const haa_h4u *)(const void *)(hr + j), haa_i4) < vcq);
             }
-            if (flat && j >= jd0 && j <= jd1) {
-                double r = sxz * sxz * inv_sxx + syz * syz * inv_syy + sz * sz * inv_n;
-                lbg[j] = f_down((sqrt(gc2) * inv_cell - eg) * (1.0 - 2.384185791015625e-7));
-                lbr[j] = f_down(rough_lb((double)as[j], r, inv_n, q));
+            cls = ((haa_i4)(t > vth) & one) | ((haa_i4)(t < vnth) & two) | (~flat & four) | (low & eight);
+            fl = (flat & four) | three;
+            { /* lane t's low byte is 16-bit element 2 t (pextrw on SSE2) */
+                haa_h8 c8 = (haa_h8)cls, f8 = (haa_h8)fl;
+                uint8_t *cp = class_map + o + j, *fp = w->flag + o + j;
+                cp[0] = (uint8_t)c8[0];
+                cp[1] = (uint8_t)c8[2];
+                cp[2] = (uint8_t)c8[4];
+                cp[3] = (uint8_t)c8[6];
+                fp[0] = (uint8_t)f8[0];
+                fp[1] = (uint8_t)f8[2];
+                fp[2] = (uint8_t)f8[4];
+                fp[3] = (uint8_t)f8[6];
             }
-        } else { /* the exact plane */
-            fl = row_exact(w, g, dem, i, j, k);
-            flat = ((fl & HAA_F_FLAT) != 0u);
-            h = ((double)zr[j] - zref) - w->rc2[j];
+            if ((unc[0] | unc[1] | unc[2] | unc[3]) != 0) {
+                for (tt = 0u; tt < 4u; tt++) {
+                    if (unc[tt] != 0) {
+                        (void)fused_node(w, g, dem, hits, p, i, j + tt, zrq, k, class_map);
+                    }
+                }
+            }
         }
-        c = (h > htol) ? HDA_CLASS_ROCK : ((h < -htol) ? HDA_CLASS_HOLE : HDA_CLASS_CLEAR);
-        if (hr != NULL && (uint32_t)hr[j] < creq) {
-            c |= HDA_CLASS_LOWCONF;
-        }
-        if (!flat) {
-            c |= HDA_CLASS_SLOPE;
-        }
-        cr[j] = c;
-        fr[j] = fl;
+    }
+#endif
+    for (; j <= jb; j++) {
+        (void)fused_node(w, g, dem, hits, p, i, j, zrq, k, class_map);
+    }
+    if (jd0 <= jd1) {
+        row_bounds(w, g, i, (jd0 > m) ? jd0 : m, (jd1 < jb) ? jd1 : jb, k);
     }
 }
 
@@ -875,7 +979,7 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
                     jd1 = 0u;
                 }
             }
-            if (geom || !pc.full_ok || w->mode != 0u || i == m || i + m + 1u == rows) {
+            if (geom || !pc.fused_ok || w->mode != 0u || i == m || i + m + 1u == rows) {
                 row_planes(w, g, dem, i, geom, &pc);
                 if (i == m) {
                     for (ii = 0u; ii < m; ii++) {
