@@ -88,7 +88,7 @@ typedef struct hda_haa_result {
 #define HDA_HAA_PCOLS ((HDA_DEM_MAX_COLS) + 9)
 /** Row prefix sums of the validity moments kept for the footprint rows (bands with no data). */
 #define HDA_HAA_N_PREFIX 3
-/** Quantised fields per ring row: Z, J Z, Z^2 (modulo 2^32). */
+/** Quantised fields per ring row: prefix sums of Z, J Z, Z^2 (modulo 2^32). */
 #define HDA_HAA_N_QFIELD 3
 /** Per-centre-row integer moments: Sz, Syz, sum J z, Szz (modulo 2^32). */
 #define HDA_HAA_N_QACC 4
@@ -117,7 +117,7 @@ typedef struct hda_haa_work {
     uint32_t qz[HDA_HAA_SPAN][HDA_HAA_N_QFIELD][HDA_HAA_PCOLS];
     double pre[HDA_HAA_N_PREFIX][HDA_HAA_SPAN][HDA_HAA_PCOLS];
     /* moments of the centre row being processed, and its planes */
-    uint32_t qacc[HDA_HAA_N_QACC][HDA_DEM_MAX_COLS];
+    uint32_t qacc[HDA_HAA_N_QACC][HDA_HAA_PCOLS];
     double acc[HDA_HAA_N_ACC][HDA_DEM_MAX_COLS];
     double rc0[HDA_DEM_MAX_COLS], rc1[HDA_DEM_MAX_COLS], rc2[HDA_DEM_MAX_COLS];
     double rerr[HDA_DEM_MAX_COLS];       /**< bound of the plane error at the centre, m */

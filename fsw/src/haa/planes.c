@@ -193,45 +193,40 @@ static void choose_quant(hda_haa_work_t *w, double zmin, double zmax, double rma
     w->zq = (fabs(mid * w->q_inv) < 2.0e15) ? round_nearest(mid * w->q_inv) * w->q : mid;
 }
 
-/* Row of the DEM into ring slot `slot`: Z, J Z, Z^2 (modulo 2^32; 0 where no
- * data; zero padded). */
+/* Row of the DEM into ring slot `slot`: the row prefix sums (leading zero,
+ * continued past the row) of Z, J Z, Z^2, all modulo 2^32 (Z = 0 where no data). */
 static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint32_t slot, uint32_t miss)
 {
-    uint32_t *restrict z = w->qz[slot][F_Z];
-    uint32_t *restrict jz = w->qz[slot][F_JZ];
-    uint32_t *restrict zz = w->qz[slot][F_ZZ];
+    uint32_t *restrict pz = w->qz[slot][F_Z];
+    uint32_t *restrict pjz = w->qz[slot][F_JZ];
+    uint32_t *restrict pzz = w->qz[slot][F_ZZ];
     double zq = w->zq, s = w->q_inv;
-    uint32_t j;
-    if (miss == 0u) {
-        for (j = 0u; j < cols; j++) {
-            uint32_t u = (uint32_t)(int32_t)round_nearest(((double)zrow[j] - zq) * s);
-            z[j] = u;
-            jz[j] = u * j;
-            zz[j] = u * u;
-        }
-    } else {
-        for (j = 0u; j < cols; j++) {
-            float zf = zrow[j];
-            uint32_t u = isfinite(zf) ? (uint32_t)(int32_t)round_nearest(((double)zf - zq) * s) : 0u;
-            z[j] = u;
-            jz[j] = u * j;
-            zz[j] = u * u;
-        }
+    uint32_t j, a = 0u, b = 0u, c = 0u;
+    pz[0] = pjz[0] = pzz[0] = 0u;
+    for (j = 0u; j < cols; j++) {
+        float zf = zrow[j];
+        uint32_t u = (miss == 0u || isfinite(zf)) ? (uint32_t)(int32_t)round_nearest(((double)zf - zq) * s) : 0u;
+        a += u;
+        b += u * j;
+        c += u * u;
+        pz[j + 1u] = a;
+        pjz[j + 1u] = b;
+        pzz[j + 1u] = c;
     }
-    for (j = cols; j < (uint32_t)HDA_HAA_PCOLS; j++) { /* padding read by the last block */
-        z[j] = 0u;
-        jz[j] = 0u;
-        zz[j] = 0u;
+    for (j = cols + 1u; j < (uint32_t)HDA_HAA_PCOLS; j++) { /* read by the last block */
+        pz[j] = a;
+        pjz[j] = b;
+        pzz[j] = c;
     }
 }
 
-/* Centres per block of the sliding moments (two vectors of four lanes). */
+/* Centres per block of the moments (two vectors of four lanes). */
 #define HAA_QB 8u
 
 /* Row pointers of the disk rows for one centre row: pair k (k < m) is row k
  * (di = -f) and row 2m - k (di = +f), f = m - k, k = m the centre row; pa, pb
- * point at the gained and lost cells of the first centre j0 + 1 of the slide.
- * The fields J Z and Z^2 of a row follow Z at HDA_HAA_PCOLS and 2 HDA_HAA_PCOLS. */
+ * point at P(j + w + 1) and P(j - w) of the first centre j0 (P the prefix sums
+ * of Z; those of J Z and Z^2 follow at HDA_HAA_PCOLS and 2 HDA_HAA_PCOLS). */
 typedef struct haa_qrows {
     const uint32_t *pa[HDA_HAA_MAX_RADIUS_CELLS + 1], *pb[HDA_HAA_MAX_RADIUS_CELLS + 1];
     const uint32_t *qa[HDA_HAA_MAX_RADIUS_CELLS + 1], *qb[HDA_HAA_MAX_RADIUS_CELLS + 1];
@@ -239,22 +234,23 @@ typedef struct haa_qrows {
 
 #define FS ((size_t)HDA_HAA_PCOLS)
 
-/* The per-row terms of the centres o .. o + 7 of the slide summed over the
- * disk rows. Per lane, pair f (rows -f, +f; gained a, lost b):
- *   dp = a_p - b_p, dq = a_q - b_q;  dz += dp + dq;  T += dq - dp;  dyz += T;
- *   djz += (JZ a_p - JZ b_p) + (JZ a_q - JZ b_q);  dzz: the same with Z^2.
- * With GCC/Clang the lanes are vectors of four uint32 (the generic vector
- * extension: SSE2 / NEON / scalar, whatever the target); otherwise plain C.
- * Integer arithmetic: both give the same bits. */
+/* Moments of the centres j0 + o .. j0 + o + 7 into w->qacc: per lane, pair f
+ * (rows -f, +f; row segment sums dp, dq from the prefix sums):
+ *   Sz += dp + dq;  T += dq - dp;  Syz += T  (so Syz = sum f (dq - dp));
+ *   sum J Z, and with zz also Szz: the segment sums of their rows.
+ * Then Sxz = sum J Z - j Sz. With GCC/Clang the lanes are vectors of four
+ * uint32 (the generic vector extension: SSE2 / NEON / scalar); otherwise plain
+ * C. Integers modulo 2^32: both give the same bits. */
 #if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
 typedef uint32_t haa_u4 __attribute__((vector_size(16)));
 typedef uint32_t haa_u4u __attribute__((vector_size(16), aligned(4))); /* unaligned loads */
 #define HAA_LD(p) (*(const haa_u4u *)(const void *)(p))
 #define HAA_ST(p, v) (*(haa_u4u *)(void *)(p) = (v))
 
-static void qmoment_block(const haa_qrows_t *r, uint32_t m, size_t o, uint32_t d[HDA_HAA_N_QACC][HAA_QB])
+static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, size_t o, uint32_t j, int zz)
 {
-    haa_u4 z0 = {0u, 0u, 0u, 0u}, z1 = z0, t0 = z0, t1 = z0, y0 = z0, y1 = z0, x0 = z0, x1 = z0, s0 = z0, s1 = z0;
+    haa_u4 z0 = {0u, 0u, 0u, 0u}, z1 = z0, t0 = z0, t1 = z0, y0 = z0, y1 = z0, x0 = z0, x1 = z0;
+    haa_u4 jv = {j, j + 1u, j + 2u, j + 3u}, four = {4u, 4u, 4u, 4u};
     uint32_t k;
     for (k = 0u; k < m; k++) {
         const uint32_t *a = r->pa[k] + o, *b = r->pb[k] + o, *c = r->qa[k] + o, *e = r->qb[k] + o;
@@ -263,14 +259,12 @@ static void qmoment_block(const haa_qrows_t *r, uint32_t m, size_t o, uint32_t d
         t0 += dq - dp;
         y0 += t0;
         x0 += (HAA_LD(a + FS) - HAA_LD(b + FS)) + (HAA_LD(c + FS) - HAA_LD(e + FS));
-        s0 += (HAA_LD(a + 2u * FS) - HAA_LD(b + 2u * FS)) + (HAA_LD(c + 2u * FS) - HAA_LD(e + 2u * FS));
         dp = HAA_LD(a + 4) - HAA_LD(b + 4);
         dq = HAA_LD(c + 4) - HAA_LD(e + 4);
         z1 += dp + dq;
         t1 += dq - dp;
         y1 += t1;
         x1 += (HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4)) + (HAA_LD(c + FS + 4) - HAA_LD(e + FS + 4));
-        s1 += (HAA_LD(a + 2u * FS + 4) - HAA_LD(b + 2u * FS + 4)) + (HAA_LD(c + 2u * FS + 4) - HAA_LD(e + 2u * FS + 4));
     }
     { /* the centre row, di = 0 */
         const uint32_t *a = r->pa[m] + o, *b = r->pb[m] + o;
@@ -278,20 +272,32 @@ static void qmoment_block(const haa_qrows_t *r, uint32_t m, size_t o, uint32_t d
         z1 += HAA_LD(a + 4) - HAA_LD(b + 4);
         x0 += HAA_LD(a + FS) - HAA_LD(b + FS);
         x1 += HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4);
-        s0 += HAA_LD(a + 2u * FS) - HAA_LD(b + 2u * FS);
-        s1 += HAA_LD(a + 2u * FS + 4) - HAA_LD(b + 2u * FS + 4);
     }
-    HAA_ST(&d[Q_Z][0], z0);
-    HAA_ST(&d[Q_Z][4], z1);
-    HAA_ST(&d[Q_YZ][0], y0);
-    HAA_ST(&d[Q_YZ][4], y1);
-    HAA_ST(&d[Q_JZ][0], x0);
-    HAA_ST(&d[Q_JZ][4], x1);
-    HAA_ST(&d[Q_ZZ][0], s0);
-    HAA_ST(&d[Q_ZZ][4], s1);
+    HAA_ST(&w->qacc[Q_Z][j], z0);
+    HAA_ST(&w->qacc[Q_Z][j + 4u], z1);
+    HAA_ST(&w->qacc[Q_YZ][j], y0);
+    HAA_ST(&w->qacc[Q_YZ][j + 4u], y1);
+    HAA_ST(&w->qacc[Q_JZ][j], x0 - jv * z0);
+    HAA_ST(&w->qacc[Q_JZ][j + 4u], x1 - (jv + four) * z1);
+    if (zz) {
+        haa_u4 s0 = {0u, 0u, 0u, 0u}, s1 = s0;
+        for (k = 0u; k < m; k++) {
+            const uint32_t *a = r->pa[k] + o + 2u * FS, *b = r->pb[k] + o + 2u * FS;
+            const uint32_t *c = r->qa[k] + o + 2u * FS, *e = r->qb[k] + o + 2u * FS;
+            s0 += (HAA_LD(a) - HAA_LD(b)) + (HAA_LD(c) - HAA_LD(e));
+            s1 += (HAA_LD(a + 4) - HAA_LD(b + 4)) + (HAA_LD(c + 4) - HAA_LD(e + 4));
+        }
+        {
+            const uint32_t *a = r->pa[m] + o + 2u * FS, *b = r->pb[m] + o + 2u * FS;
+            s0 += HAA_LD(a) - HAA_LD(b);
+            s1 += HAA_LD(a + 4) - HAA_LD(b + 4);
+        }
+        HAA_ST(&w->qacc[Q_ZZ][j], s0);
+        HAA_ST(&w->qacc[Q_ZZ][j + 4u], s1);
+    }
 }
 #else
-static void qmoment_block(const haa_qrows_t *r, uint32_t m, size_t o, uint32_t d[HDA_HAA_N_QACC][HAA_QB])
+static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, size_t o, uint32_t j, int zz)
 {
     uint32_t k, t;
     for (t = 0u; t < HAA_QB; t++) {
@@ -311,43 +317,24 @@ static void qmoment_block(const haa_qrows_t *r, uint32_t m, size_t o, uint32_t d
             dx += a[FS] - b[FS];
             ds += a[2u * FS] - b[2u * FS];
         }
-        d[Q_Z][t] = dz;
-        d[Q_YZ][t] = dy;
-        d[Q_JZ][t] = dx;
-        d[Q_ZZ][t] = ds;
+        w->qacc[Q_Z][j + t] = dz;
+        w->qacc[Q_YZ][j + t] = dy;
+        w->qacc[Q_JZ][j + t] = dx - (j + t) * dz;
+        if (zz) {
+            w->qacc[Q_ZZ][j + t] = ds;
+        }
     }
 }
 #endif
 
-/* Integer moments of the centres j0..j1 of one centre row: summed directly at
- * j0, then sliding (per block of HAA_QB centres, then chained along the row). */
-static void add_rows_q(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
+/* Integer moments of the centres j0..j1 of one centre row (Szz only for
+ * the blocks meeting [jz0, jz1]). */
+static void add_rows_q(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1,
+                       uint32_t jz0, uint32_t jz1)
 {
     haa_qrows_t rows_k; /* about 2 KiB of stack at the 64-cell maximum radius */
     haa_qrows_t *r = &rows_k;
-    uint32_t m = w->m, k;
-    uint32_t sz = 0u, syz = 0u, sjz = 0u, szz = 0u;
-    size_t j;
-    int32_t dj;
-    for (k = 0u; k < span; k++) {
-        int32_t hw = w->half[k];
-        uint32_t di = (uint32_t)((int32_t)k - (int32_t)m); /* modulo 2^32 */
-        const uint32_t *zr = w->qz[slot[k]][F_Z] + j0;
-        uint32_t rz = 0u, rjz = 0u, rzz = 0u;
-        for (dj = -hw; dj <= hw; dj++) {
-            rz += zr[dj];
-            rjz += zr[(ptrdiff_t)dj + (ptrdiff_t)FS];
-            rzz += zr[(ptrdiff_t)dj + 2 * (ptrdiff_t)FS];
-        }
-        sz += rz;
-        syz += di * rz;
-        sjz += rjz;
-        szz += rzz;
-    }
-    w->qacc[Q_Z][j0] = sz;
-    w->qacc[Q_YZ][j0] = syz;
-    w->qacc[Q_JZ][j0] = sjz - j0 * sz; /* Sxz */
-    w->qacc[Q_ZZ][j0] = szz;
+    uint32_t m = w->m, k, j;
     for (k = 0u; k <= m; k++) { /* row k: di = -f, row span - 1 - k: di = +f */
         size_t hw = (size_t)w->half[k];
         const uint32_t *zp = w->qz[slot[k]][F_Z], *zqr = w->qz[slot[span - 1u - k]][F_Z];
@@ -356,20 +343,8 @@ static void add_rows_q(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, u
         r->qa[k] = zqr + ((size_t)j0 + 1u + hw);
         r->qb[k] = zqr + ((size_t)j0 - hw);
     }
-    for (j = (size_t)j0 + 1u; j <= (size_t)j1; j += HAA_QB) {
-        uint32_t d[HDA_HAA_N_QACC][HAA_QB];
-        uint32_t t;
-        qmoment_block(r, m, j - (size_t)j0 - 1u, d);
-        for (t = 0u; t < HAA_QB && j + t <= (size_t)j1; t++) {
-            sz += d[Q_Z][t];
-            syz += d[Q_YZ][t];
-            sjz += d[Q_JZ][t];
-            szz += d[Q_ZZ][t];
-            w->qacc[Q_Z][j + t] = sz;
-            w->qacc[Q_YZ][j + t] = syz;
-            w->qacc[Q_JZ][j + t] = sjz - (uint32_t)(j + t) * sz; /* Sxz */
-            w->qacc[Q_ZZ][j + t] = szz;
-        }
+    for (j = j0; j <= j1; j += HAA_QB) {
+        qmoment_block(w, r, m, (size_t)(j - j0), j, (j + HAA_QB - 1u >= jz0 && j <= jz1) ? 1 : 0);
     }
 }
 
@@ -771,11 +746,11 @@ static void row_bounds(hda_haa_work_t *w, const hda_grid_t *g, uint32_t i, uint3
  * exact plane; class and flag of the node and its cell. Returns 1 when the
  * node is flat by the bounds (it then needs its bounds of roughness and slope). */
 static int fused_node(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
-                      const hda_haa_params_t *p, uint32_t i, uint32_t j, const int32_t *zrq, const haa_pc_t *k,
+                      const hda_haa_params_t *p, uint32_t i, uint32_t j, const uint32_t *zrq, const haa_pc_t *k,
                       uint8_t *class_map)
 {
     size_t idx = (size_t)i * g->cols + j;
-    int32_t t = (int32_t)((uint32_t)zrq[j] * w->n_fp - w->qacc[Q_Z][j]);
+    int32_t t = s32((zrq[j + 1u] - zrq[j]) * w->n_fp - w->qacc[Q_Z][j]);
     int32_t at = (t < 0) ? -t : t;
     float fx = (float)s32(w->qacc[Q_JZ][j]), fy = (float)s32(w->qacc[Q_YZ][j]);
     float s2 = fx * fx + fy * fy;
@@ -819,7 +794,7 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
 {
     uint32_t m = w->m, cols = g->cols, j, jb = cols - 1u - m, b;
     size_t o = (size_t)i * cols;
-    const int32_t *zrq = (const int32_t *)(const void *)w->qz[i % (2u * m + 1u)][F_Z];
+    const uint32_t *zrq = w->qz[i % (2u * m + 1u)][F_Z]; /* prefix sums of Z of row i */
     for (b = 0u; b < 2u; b++) { /* border nodes: approximate planes for the border cells */
         j = (b == 0u) ? m : jb;
         w->rc0[j] = (double)s32(w->qacc[Q_JZ][j]) * (w->q * k->inv_sxx);
@@ -837,18 +812,18 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
         typedef float haa_f4 __attribute__((vector_size(16)));
         typedef uint16_t haa_h4u __attribute__((vector_size(8), aligned(2)));
         typedef uint16_t haa_h8 __attribute__((vector_size(16)));
-        const int32_t *az = (const int32_t *)(const void *)w->qacc[Q_Z];
+        const uint32_t *az = w->qacc[Q_Z];
         const int32_t *ay = (const int32_t *)(const void *)w->qacc[Q_YZ];
         const int32_t *ax = (const int32_t *)(const void *)w->qacc[Q_JZ];
         const uint16_t *hr = (hits != NULL) ? hits + o : NULL;
         int32_t nn = (int32_t)w->n_fp, th = k->t_hi, tl = k->t_lo, cq = (hits != NULL) ? (int32_t)p->c_req : 0;
-        haa_i4 vn = {nn, nn, nn, nn}, vth = {th, th, th, th}, vnth = {-th, -th, -th, -th}, vtl = {tl, tl, tl, tl};
+        haa_u4 vnu = {(uint32_t)nn, (uint32_t)nn, (uint32_t)nn, (uint32_t)nn};
+        haa_i4 vth = {th, th, th, th}, vnth = {-th, -th, -th, -th}, vtl = {tl, tl, tl, tl};
         haa_i4 vcq = {cq, cq, cq, cq}, one = {1, 1, 1, 1}, two = {2, 2, 2, 2}, four = {4, 4, 4, 4}, eight = {8, 8, 8, 8};
         haa_i4 three = {3, 3, 3, 3}, zero = {0, 0, 0, 0};
         haa_f4 vlo = {k->s2_lo, k->s2_lo, k->s2_lo, k->s2_lo}, vhi = {k->s2_hi, k->s2_hi, k->s2_hi, k->s2_hi};
         for (; j + 3u <= jb; j += 4u) {
-            haa_i4 sz = *(const haa_i4u *)(const void *)(az + j);
-            haa_i4 t = *(const haa_i4u *)(const void *)(zrq + j) * vn - sz;
+            haa_i4 t = (haa_i4)((HAA_LD(zrq + j + 1) - HAA_LD(zrq + j)) * vnu - HAA_LD(az + j)); /* modulo 2^32, |T| < 2^31 */
             haa_i4 sg = t >> 31, at = (t ^ sg) - sg;
             haa_f4 fx = __builtin_convertvector(*(const haa_i4u *)(const void *)(ax + j), haa_f4);
             haa_f4 fy = __builtin_convertvector(*(const haa_i4u *)(const void *)(ay + j), haa_f4);
@@ -960,16 +935,11 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
         for (k = 0u; k < span; k++) {
             slot[k] = (i - m + k) % span;
         }
-        if (w->mode == 0u) {
-            add_rows_q(w, slot, span, m, cols - 1u - m);
-            if (geom) {
-                add_rows_geom(w, slot, span, m, cols - 1u - m);
-            }
-        }
         {
             /* columns within the divert circle (its radius widened by a cell, its ends by a node) */
             double y = g->y0 + ((double)i + 0.5) * g->cell - aim_y, rw = p->divert_max_m + g->cell, r2 = rw * rw - y * y;
             uint32_t jd0 = 1u, jd1 = 0u;
+            int generic = geom || !pc.fused_ok || w->mode != 0u || i == m || i + m + 1u == rows;
             if (r2 >= 0.0) {
                 double half = sqrt(r2), x0 = (aim_x - half - g->x0) / g->cell - 1.5, x1 = (aim_x + half - g->x0) / g->cell + 0.5;
                 jd0 = (x0 <= 0.0) ? 0u : ((x0 >= (double)cols) ? cols : (uint32_t)x0);
@@ -979,7 +949,13 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
                     jd1 = 0u;
                 }
             }
-            if (geom || !pc.fused_ok || w->mode != 0u || i == m || i + m + 1u == rows) {
+            if (w->mode == 0u) {
+                add_rows_q(w, slot, span, m, cols - 1u - m, generic ? 0u : jd0, generic ? cols : jd1);
+                if (geom) {
+                    add_rows_geom(w, slot, span, m, cols - 1u - m);
+                }
+            }
+            if (generic) {
                 row_planes(w, g, dem, i, geom, &pc);
                 if (i == m) {
                     for (ii = 0u; ii < m; ii++) {
