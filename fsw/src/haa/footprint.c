@@ -14,12 +14,25 @@
  * Hazards outside the grid do not exist, so a margin footprint is clipped to
  * the grid.
  *
- * Integer ranges: g <= rows + cols <= 16384, so every value below fits int32. */
+ * Integer ranges: g <= rows + cols <= 16384, so every value below fits int32;
+ * g is capped at gmax + 1 (no hazard within gmax rows: covers nothing). */
 #include <string.h>
 
 #include "haa/haa_internal.h"
 
 #define HAZ_BITS (HDA_CLASS_ROCK | HDA_CLASS_HOLE | HDA_CLASS_LOWCONF)
+
+#if HDA_SAFE_YES != 1u || HDA_SAFE_NO != 0u
+#error "footprint.c writes the safe decision as 0 / 1"
+#endif
+
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+typedef int16_t hv8 __attribute__((vector_size(16)));
+typedef int16_t hv8u __attribute__((vector_size(16), aligned(2)));
+typedef uint8_t bv8u __attribute__((vector_size(8), aligned(1)));
+#define HV_LD(p) ((hv8)(*(const hv8u *)(const void *)(p)))
+#define HV_ST(p, v) (*(hv8u *)(void *)(p) = (v))
+#endif
 
 uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
                    uint8_t *safe_map)
@@ -34,32 +47,6 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
     int32_t t2 = (int32_t)w->t2_haz;
     uint16_t *dc = w->dcol;
     memset(safe_map, HDA_SAFE_NA, n);
-    /* column pass: rows to the nearest hazard above (south), then below */
-    for (j = 0u; j < cols; j++) {
-        dc[j] = ((class_map[j] & HAZ_BITS) != 0u) ? (uint16_t)0u : inf;
-    }
-    for (i = 1u; i < rows; i++) {
-        const uint8_t *cr = class_map + (size_t)i * cols;
-        uint16_t *d = dc + (size_t)i * cols;
-        const uint16_t *dp = d - cols;
-        for (j = 0u; j < cols; j++) {
-            uint16_t v = (uint16_t)(dp[j] + 1u);
-            if (v > inf) {
-                v = inf;
-            }
-            d[j] = ((cr[j] & HAZ_BITS) != 0u) ? (uint16_t)0u : v;
-        }
-    }
-    for (i = rows - 1u; i-- > 0u;) {
-        uint16_t *d = dc + (size_t)i * cols;
-        const uint16_t *dn = d + cols;
-        for (j = 0u; j < cols; j++) {
-            uint16_t v = (uint16_t)(dn[j] + 1u);
-            if (v < d[j]) {
-                d[j] = v;
-            }
-        }
-    }
     /* half-widths of the coverage disk: a hazard at column distance g covers
      * the columns u - hwt[g] .. u + hwt[g] of the row, hwt[g] the largest h with
      * h^2 + g^2 <= t2; g > gmax covers nothing (hwt = -(cols + 1)) */
@@ -84,6 +71,58 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
         }
         hwt[gmax + 1] = -(int32_t)cols - 1;
     }
+    inf = (uint16_t)(gmax + 1); /* distances are capped: beyond gmax rows a hazard covers nothing */
+    /* column pass: rows to the nearest hazard above (south), then below;
+     * 8 columns at a time where the vector extension exists (same integers) */
+    for (j = 0u; j < cols; j++) {
+        dc[j] = ((class_map[j] & HAZ_BITS) != 0u) ? (uint16_t)0u : inf;
+    }
+    for (i = 1u; i < rows; i++) {
+        const uint8_t *cr = class_map + (size_t)i * cols;
+        uint16_t *d = dc + (size_t)i * cols;
+        const uint16_t *dp = d - cols;
+        j = 0u;
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+        {
+            int16_t si = (int16_t)inf; /* <= 16384 */
+            hv8 vinf = {si, si, si, si, si, si, si, si}, one = {1, 1, 1, 1, 1, 1, 1, 1}, hb = {HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS}, zero = {0, 0, 0, 0, 0, 0, 0, 0};
+            for (; j + 8u <= cols; j += 8u) {
+                hv8 v = HV_LD(dp + j) + one;
+                hv8 c = __builtin_convertvector(*(const bv8u *)(const void *)(cr + j), hv8);
+                hv8 big = (hv8)(v > vinf), haz = (hv8)((c & hb) != zero);
+                v = (v & ~big) | (vinf & big);
+                HV_ST(d + j, v & ~haz);
+            }
+        }
+#endif
+        for (; j < cols; j++) {
+            uint16_t v = (uint16_t)(dp[j] + 1u);
+            if (v > inf) {
+                v = inf;
+            }
+            d[j] = ((cr[j] & HAZ_BITS) != 0u) ? (uint16_t)0u : v;
+        }
+    }
+    for (i = rows - 1u; i-- > 0u;) {
+        uint16_t *d = dc + (size_t)i * cols;
+        const uint16_t *dn = d + cols;
+        j = 0u;
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+        {
+            hv8 one = {1, 1, 1, 1, 1, 1, 1, 1};
+            for (; j + 8u <= cols; j += 8u) {
+                hv8 v = HV_LD(dn + j) + one, x = HV_LD(d + j), lt = (hv8)(v < x);
+                HV_ST(d + j, (v & lt) | (x & ~lt));
+            }
+        }
+#endif
+        for (; j < cols; j++) {
+            uint16_t v = (uint16_t)(dn[j] + 1u);
+            if (v < d[j]) {
+                d[j] = v;
+            }
+        }
+    }
     /* lattice rows: a node is covered when some column u of its row has
      * |j - u| <= hwt[g(u)]: running max of u + hwt (left to right) and min
      * of u - hwt (right to left); exactly the squared Euclidean distance test
@@ -107,26 +146,30 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
             }
             continue;
         }
-        for (u = 0; u < (int32_t)cols; u++) {
-            int32_t gi = (int32_t)gr[u];
-            int32_t e;
-            gi = (gi > gmax) ? gmax + 1 : gi;
-            e = u + hwt[gi];
+        for (u = 0; u + (int32_t)m < (int32_t)cols; u++) { /* left to right: running max of u + hw */
+            int32_t e = u + hwt[gr[u]];
             hi = (e > hi) ? e : hi;
             reach[u] = hi;
         }
-        for (u = (int32_t)cols - 1; u >= 0; u--) {
-            int32_t gi = (int32_t)gr[u];
-            int32_t e;
-            gi = (gi > gmax) ? gmax + 1 : gi;
-            e = u - hwt[gi];
-            lo = (e < lo) ? e : lo;
-            reach[u] = (reach[u] >= u || lo <= u) ? 1 : 0;
-        }
-        for (j = m; j + m < cols; j += step) {
-            int ok = ((fl[j] & HAA_F_FLAT) != 0u) && (reach[j] == 0);
-            sr[j] = ok ? (uint8_t)HDA_SAFE_YES : (uint8_t)HDA_SAFE_NO;
-            n_safe += ok ? 1u : 0u;
+        /* right to left: running min of u - hw, and the decision at the lattice nodes */
+        {
+            int32_t jl = (int32_t)(m + ((cols - 1u - 2u * m) / step) * step); /* last lattice column */
+            int32_t next;
+            for (u = (int32_t)cols - 1; u > jl; u--) {
+                int32_t e = u - hwt[gr[u]];
+                lo = (e < lo) ? e : lo;
+            }
+            next = jl;
+            for (u = jl; u >= (int32_t)m; u--) {
+                int32_t e = u - hwt[gr[u]];
+                lo = (e < lo) ? e : lo;
+                if (u == next) {
+                    uint32_t ok = (uint32_t)((fl[u] & HAA_F_FLAT) != 0u) & (uint32_t)(reach[u] < u) & (uint32_t)(lo > u);
+                    sr[u] = (uint8_t)ok; /* HDA_SAFE_YES = 1, HDA_SAFE_NO = 0 */
+                    n_safe += ok;
+                    next -= (int32_t)step;
+                }
+            }
         }
     }
     return n_safe;

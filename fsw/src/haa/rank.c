@@ -60,7 +60,7 @@ static double site_confidence(const hda_haa_work_t *w, const hda_grid_t *g, cons
 }
 
 /* Safe nodes among the 8 lattice neighbours of (i, j). */
-static uint32_t margin_of(const hda_grid_t *g, const uint8_t *safe_map, uint32_t i, uint32_t j, uint32_t step)
+static inline uint32_t margin_of(const hda_grid_t *g, const uint8_t *safe_map, uint32_t i, uint32_t j, uint32_t step)
 {
     uint32_t rows = g->rows, cols = g->cols, mg = 0u;
     size_t idx = (size_t)i * cols + j;
@@ -155,31 +155,59 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
     double excl_lim = 4.0 * p->radius_m * p->radius_m - HAA_FP_EPS;
     uint32_t excl_r = (uint32_t)ceil(2.0 * p->radius_m / cell) + 1u;
     w->n_exact_rank = 0u;
-    /* score lower bounds, into lb_rough */
+    /* score lower bounds, into lb_rough, and the least bound of every lattice
+     * row; only the columns of the divert circle (widened by a node; the flags
+     * CAND, EXCL, EVAL are clear after planes.c) */
     for (i = m; i + m < rows; i += step) {
+        double yy = g->y0 + ((double)i + 0.5) * cell - aim_y, rw = p->divert_max_m + cell, r2 = rw * rw - yy * yy;
+        uint8_t *fl = w->flag + (size_t)i * cols;
+        const uint8_t *sr = safe_map + (size_t)i * cols;
+        float *lb = w->lb_rough + (size_t)i * cols, best = 0.0f;
+        const float *lg = w->lb_grad + (size_t)i * cols;
+        int32_t bj = -1;
         w->row_eval[i] = 0u;
-        for (j = m; j + m < cols; j += step) {
-            size_t idx = (size_t)i * cols + j;
-            double divert;
-            w->flag[idx] = (uint8_t)(w->flag[idx] & (uint8_t)~(HAA_F_CAND | HAA_F_EXCL | HAA_F_EVAL));
-            if (safe_map[idx] != HDA_SAFE_YES) {
-                continue;
+        if (r2 >= 0.0) {
+            double half = sqrt(r2), x0 = (aim_x - half - g->x0) / cell - 1.5, x1 = (aim_x + half - g->x0) / cell + 0.5;
+            uint32_t ja = (x0 <= (double)m) ? m : ((x0 >= (double)cols) ? cols : (uint32_t)x0);
+            uint32_t jb = (x1 >= (double)(cols - 1u - m)) ? cols - 1u - m : ((x1 < 0.0) ? 0u : (uint32_t)x1 + 1u);
+            int fast = (i >= step && i + step < rows); /* rows of all 8 neighbours on the grid */
+            const uint8_t *su = sr - (size_t)step * cols, *sd = sr + (size_t)step * cols;
+            jb = (jb > cols - 1u - m) ? cols - 1u - m : jb;
+            ja = m + ((ja - m + step - 1u) / step) * step; /* first lattice column >= ja */
+            for (j = ja; j <= jb; j += step) {
+                double divert;
+                float v;
+                uint32_t mg;
+                if (sr[j] != HDA_SAFE_YES) {
+                    continue;
+                }
+                divert = divert_of(g, i, j, aim_x, aim_y);
+                if (!(divert <= p->divert_max_m)) {
+                    continue;
+                }
+                if (fast && j >= step && j + step < cols) {
+                    mg = (uint32_t)(su[j - step] == HDA_SAFE_YES) + (uint32_t)(su[j] == HDA_SAFE_YES) +
+                         (uint32_t)(su[j + step] == HDA_SAFE_YES) + (uint32_t)(sr[j - step] == HDA_SAFE_YES) +
+                         (uint32_t)(sr[j + step] == HDA_SAFE_YES) + (uint32_t)(sd[j - step] == HDA_SAFE_YES) +
+                         (uint32_t)(sd[j] == HDA_SAFE_YES) + (uint32_t)(sd[j + step] == HDA_SAFE_YES);
+                } else {
+                    mg = margin_of(g, safe_map, i, j, step);
+                }
+                v = f_down_score(score_of(p, (double)lb[j], atan_lb((double)lg[j]), mg, divert));
+                lb[j] = v;
+                fl[j] |= HAA_F_CAND;
+                ncand++;
+                if (bj < 0 || v < best) {
+                    best = v;
+                    bj = (int32_t)j;
+                }
             }
-            divert = divert_of(g, i, j, aim_x, aim_y);
-            if (!(divert <= p->divert_max_m)) {
-                continue;
-            }
-            w->lb_rough[idx] = f_down_score(score_of(p, (double)w->lb_rough[idx], atan_lb((double)w->lb_grad[idx]),
-                                                     margin_of(g, safe_map, i, j, step), divert));
-            w->flag[idx] |= HAA_F_CAND;
-            ncand++;
         }
+        w->row_best[i] = (double)best;
+        w->row_best_j[i] = bj;
     }
     res->n_candidates = ncand;
     res->n_sites = 0u;
-    for (i = m; i + m < rows; i += step) {
-        row_rescan(w, i, cols, m, step);
-    }
     for (k = 0u; k < p->n_sites && k < (uint32_t)HDA_MAX_SITES; k++) {
         int32_t bi = -1, bj = -1;
         double best = 0.0;
