@@ -223,19 +223,21 @@ static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint3
 /* Centres per block of the moments (two vectors of four lanes). */
 #define HAA_QB 8u
 
-/* Row pointers of the disk rows for one centre row: pair k (k < m) is row k
- * (di = -f) and row 2m - k (di = +f), f = m - k, k = m the centre row; pa, pb
- * point at P(j + w + 1) and P(j - w) of the first centre j0 (P the prefix sums
- * of Z; those of J Z and Z^2 follow at HDA_HAA_PCOLS and 2 HDA_HAA_PCOLS). */
+/* Offsets (uint32 units from qz[0][0]) of the disk rows for one centre row:
+ * pair k (k < m) is row k (di = -f) and row 2m - k (di = +f), f = m - k,
+ * k = m the centre row; pa, pb address P(j + w + 1) and P(j - w) of the first
+ * centre j0 (P the prefix sums of Z; those of J Z and Z^2 follow at
+ * HDA_HAA_PCOLS and 2 HDA_HAA_PCOLS). */
 typedef struct haa_qrows {
-    const uint32_t *pa[HDA_HAA_MAX_RADIUS_CELLS + 1], *pb[HDA_HAA_MAX_RADIUS_CELLS + 1];
-    const uint32_t *qa[HDA_HAA_MAX_RADIUS_CELLS + 1], *qb[HDA_HAA_MAX_RADIUS_CELLS + 1];
+    ptrdiff_t pa[HDA_HAA_MAX_RADIUS_CELLS + 1], pb[HDA_HAA_MAX_RADIUS_CELLS + 1];
+    ptrdiff_t qa[HDA_HAA_MAX_RADIUS_CELLS + 1], qb[HDA_HAA_MAX_RADIUS_CELLS + 1];
 } haa_qrows_t;
 
 #define FS ((size_t)HDA_HAA_PCOLS)
 
-/* Moments of the centres j0 + o .. j0 + o + 7 into w->qacc: per lane, pair f
- * (rows -f, +f; row segment sums dp, dq from the prefix sums):
+/* Moments of the centres j .. j + 7 into w->qacc (base = qz + the block's
+ * column offset): per lane, pair f (rows -f, +f; row segment sums dp, dq from
+ * the prefix sums):
  *   Sz += dp + dq;  T += dq - dp;  Syz += T  (so Syz = sum f (dq - dp));
  *   sum J Z, and with zz also Szz: the segment sums of their rows.
  * Then Sxz = sum J Z - j Sz. With GCC/Clang the lanes are vectors of four
@@ -247,27 +249,55 @@ typedef uint32_t haa_u4u __attribute__((vector_size(16), aligned(4))); /* unalig
 #define HAA_LD(p) (*(const haa_u4u *)(const void *)(p))
 #define HAA_ST(p, v) (*(haa_u4u *)(void *)(p) = (v))
 
-static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, size_t o, uint32_t j, int zz)
+static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, const uint32_t *base, uint32_t j,
+                          int zz)
 {
     haa_u4 z0 = {0u, 0u, 0u, 0u}, z1 = z0, t0 = z0, t1 = z0, y0 = z0, y1 = z0, x0 = z0, x1 = z0;
     haa_u4 jv = {j, j + 1u, j + 2u, j + 3u}, four = {4u, 4u, 4u, 4u};
     uint32_t k;
-    for (k = 0u; k < m; k++) {
-        const uint32_t *a = r->pa[k] + o, *b = r->pb[k] + o, *c = r->qa[k] + o, *e = r->qb[k] + o;
-        haa_u4 dp = HAA_LD(a) - HAA_LD(b), dq = HAA_LD(c) - HAA_LD(e);
-        z0 += dp + dq;
-        t0 += dq - dp;
-        y0 += t0;
-        x0 += (HAA_LD(a + FS) - HAA_LD(b + FS)) + (HAA_LD(c + FS) - HAA_LD(e + FS));
-        dp = HAA_LD(a + 4) - HAA_LD(b + 4);
-        dq = HAA_LD(c + 4) - HAA_LD(e + 4);
-        z1 += dp + dq;
-        t1 += dq - dp;
-        y1 += t1;
-        x1 += (HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4)) + (HAA_LD(c + FS + 4) - HAA_LD(e + FS + 4));
+    if (zz) {
+        haa_u4 s0 = z0, s1 = z0;
+        for (k = 0u; k < m; k++) {
+            const uint32_t *a = base + r->pa[k], *b = base + r->pb[k], *c = base + r->qa[k], *e = base + r->qb[k];
+            haa_u4 dp = HAA_LD(a) - HAA_LD(b), dq = HAA_LD(c) - HAA_LD(e);
+            z0 += dp + dq;
+            t0 += dq - dp;
+            y0 += t0;
+            x0 += (HAA_LD(a + FS) - HAA_LD(b + FS)) + (HAA_LD(c + FS) - HAA_LD(e + FS));
+            s0 += (HAA_LD(a + 2u * FS) - HAA_LD(b + 2u * FS)) + (HAA_LD(c + 2u * FS) - HAA_LD(e + 2u * FS));
+            dp = HAA_LD(a + 4) - HAA_LD(b + 4);
+            dq = HAA_LD(c + 4) - HAA_LD(e + 4);
+            z1 += dp + dq;
+            t1 += dq - dp;
+            y1 += t1;
+            x1 += (HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4)) + (HAA_LD(c + FS + 4) - HAA_LD(e + FS + 4));
+            s1 += (HAA_LD(a + 2u * FS + 4) - HAA_LD(b + 2u * FS + 4)) + (HAA_LD(c + 2u * FS + 4) - HAA_LD(e + 2u * FS + 4));
+        }
+        {
+            const uint32_t *a = base + r->pa[m], *b = base + r->pb[m];
+            s0 += HAA_LD(a + 2u * FS) - HAA_LD(b + 2u * FS);
+            s1 += HAA_LD(a + 2u * FS + 4) - HAA_LD(b + 2u * FS + 4);
+        }
+        HAA_ST(&w->qacc[Q_ZZ][j], s0);
+        HAA_ST(&w->qacc[Q_ZZ][j + 4u], s1);
+    } else {
+        for (k = 0u; k < m; k++) {
+            const uint32_t *a = base + r->pa[k], *b = base + r->pb[k], *c = base + r->qa[k], *e = base + r->qb[k];
+            haa_u4 dp = HAA_LD(a) - HAA_LD(b), dq = HAA_LD(c) - HAA_LD(e);
+            z0 += dp + dq;
+            t0 += dq - dp;
+            y0 += t0;
+            x0 += (HAA_LD(a + FS) - HAA_LD(b + FS)) + (HAA_LD(c + FS) - HAA_LD(e + FS));
+            dp = HAA_LD(a + 4) - HAA_LD(b + 4);
+            dq = HAA_LD(c + 4) - HAA_LD(e + 4);
+            z1 += dp + dq;
+            t1 += dq - dp;
+            y1 += t1;
+            x1 += (HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4)) + (HAA_LD(c + FS + 4) - HAA_LD(e + FS + 4));
+        }
     }
     { /* the centre row, di = 0 */
-        const uint32_t *a = r->pa[m] + o, *b = r->pb[m] + o;
+        const uint32_t *a = base + r->pa[m], *b = base + r->pb[m];
         z0 += HAA_LD(a) - HAA_LD(b);
         z1 += HAA_LD(a + 4) - HAA_LD(b + 4);
         x0 += HAA_LD(a + FS) - HAA_LD(b + FS);
@@ -279,31 +309,17 @@ static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, s
     HAA_ST(&w->qacc[Q_YZ][j + 4u], y1);
     HAA_ST(&w->qacc[Q_JZ][j], x0 - jv * z0);
     HAA_ST(&w->qacc[Q_JZ][j + 4u], x1 - (jv + four) * z1);
-    if (zz) {
-        haa_u4 s0 = {0u, 0u, 0u, 0u}, s1 = s0;
-        for (k = 0u; k < m; k++) {
-            const uint32_t *a = r->pa[k] + o + 2u * FS, *b = r->pb[k] + o + 2u * FS;
-            const uint32_t *c = r->qa[k] + o + 2u * FS, *e = r->qb[k] + o + 2u * FS;
-            s0 += (HAA_LD(a) - HAA_LD(b)) + (HAA_LD(c) - HAA_LD(e));
-            s1 += (HAA_LD(a + 4) - HAA_LD(b + 4)) + (HAA_LD(c + 4) - HAA_LD(e + 4));
-        }
-        {
-            const uint32_t *a = r->pa[m] + o + 2u * FS, *b = r->pb[m] + o + 2u * FS;
-            s0 += HAA_LD(a) - HAA_LD(b);
-            s1 += HAA_LD(a + 4) - HAA_LD(b + 4);
-        }
-        HAA_ST(&w->qacc[Q_ZZ][j], s0);
-        HAA_ST(&w->qacc[Q_ZZ][j + 4u], s1);
-    }
 }
 #else
-static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, size_t o, uint32_t j, int zz)
+static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, const uint32_t *base, uint32_t j,
+                          int zz)
 {
     uint32_t k, t;
     for (t = 0u; t < HAA_QB; t++) {
         uint32_t dz = 0u, tt = 0u, dy = 0u, dx = 0u, ds = 0u;
         for (k = 0u; k < m; k++) {
-            const uint32_t *a = r->pa[k] + o + t, *b = r->pb[k] + o + t, *c = r->qa[k] + o + t, *e = r->qb[k] + o + t;
+            const uint32_t *a = base + r->pa[k] + t, *b = base + r->pb[k] + t;
+            const uint32_t *c = base + r->qa[k] + t, *e = base + r->qb[k] + t;
             uint32_t dp = a[0] - b[0], dq = c[0] - e[0];
             dz += dp + dq;
             tt += dq - dp;
@@ -312,7 +328,7 @@ static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, s
             ds += (a[2u * FS] - b[2u * FS]) + (c[2u * FS] - e[2u * FS]);
         }
         {
-            const uint32_t *a = r->pa[m] + o + t, *b = r->pb[m] + o + t;
+            const uint32_t *a = base + r->pa[m] + t, *b = base + r->pb[m] + t;
             dz += a[0] - b[0];
             dx += a[FS] - b[FS];
             ds += a[2u * FS] - b[2u * FS];
@@ -332,19 +348,20 @@ static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, s
 static void add_rows_q(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1,
                        uint32_t jz0, uint32_t jz1)
 {
-    haa_qrows_t rows_k; /* about 2 KiB of stack at the 64-cell maximum radius */
+    haa_qrows_t rows_k; /* about 4 KiB of stack at the 64-cell maximum radius */
     haa_qrows_t *r = &rows_k;
+    const uint32_t *q0 = &w->qz[0][0][0];
     uint32_t m = w->m, k, j;
     for (k = 0u; k <= m; k++) { /* row k: di = -f, row span - 1 - k: di = +f */
-        size_t hw = (size_t)w->half[k];
-        const uint32_t *zp = w->qz[slot[k]][F_Z], *zqr = w->qz[slot[span - 1u - k]][F_Z];
-        r->pa[k] = zp + ((size_t)j0 + 1u + hw);
-        r->pb[k] = zp + ((size_t)j0 - hw);
-        r->qa[k] = zqr + ((size_t)j0 + 1u + hw);
-        r->qb[k] = zqr + ((size_t)j0 - hw);
+        ptrdiff_t hw = (ptrdiff_t)w->half[k];
+        ptrdiff_t zp = w->qz[slot[k]][F_Z] - q0, zqr = w->qz[slot[span - 1u - k]][F_Z] - q0;
+        r->pa[k] = zp + (ptrdiff_t)j0 + 1 + hw;
+        r->pb[k] = zp + (ptrdiff_t)j0 - hw;
+        r->qa[k] = zqr + (ptrdiff_t)j0 + 1 + hw;
+        r->qb[k] = zqr + (ptrdiff_t)j0 - hw;
     }
     for (j = j0; j <= j1; j += HAA_QB) {
-        qmoment_block(w, r, m, (size_t)(j - j0), j, (j + HAA_QB - 1u >= jz0 && j <= jz1) ? 1 : 0);
+        qmoment_block(w, r, m, q0 + (j - j0), j, (j + HAA_QB - 1u >= jz0 && j <= jz1) ? 1 : 0);
     }
 }
 
