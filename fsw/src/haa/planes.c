@@ -453,16 +453,29 @@ void haa_node_exact(const hda_haa_work_t *w, const hda_grid_t *g, const float *d
         double di = (double)k - fm;
         const float *zr = dem + (size_t)(i - m + k) * cols + j;
         double rz = 0.0, rxz = 0.0, rzz = 0.0, rn = 0.0, rx = 0.0, rxx = 0.0;
-        for (dj = -hw; dj <= hw; dj++) {
-            float zf = zr[dj];
-            if (isfinite(zf)) {
-                double z = (double)zf - zref, x = (double)dj;
+        if (w->miss[i - m + k] == 0u) { /* a row without no-data cells */
+            double x = -(double)hw;
+            for (dj = -hw; dj <= hw; dj++) {
+                double z = (double)zr[dj] - zref;
                 rz += z;
                 rxz += x * z;
                 rzz += z * z;
-                rn += 1.0;
-                rx += x;
-                rxx += x * x;
+                x += 1.0;
+            }
+            rn = (double)(2 * hw + 1);
+            rxx = (double)hw * (double)(hw + 1) * rn / 3.0;
+        } else {
+            for (dj = -hw; dj <= hw; dj++) {
+                float zf = zr[dj];
+                if (isfinite(zf)) {
+                    double z = (double)zf - zref, x = (double)dj;
+                    rz += z;
+                    rxz += x * z;
+                    rzz += z * z;
+                    rn += 1.0;
+                    rx += x;
+                    rxx += x * x;
+                }
             }
         }
         sz += rz;
@@ -896,24 +909,42 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
     uint32_t band_miss = 0u, any_miss = 0u;
     uint32_t slot[HDA_HAA_SPAN];
     haa_pc_t pc;
-    /* mean and range of the finite cells; no-data count per row */
+    /* mean and range of the finite cells; no-data count per row (a row whose
+     * plain sum is finite has none: NaN and infinities propagate) */
     for (i = 0u; i < rows; i++) {
         const float *zr = dem + (size_t)i * cols;
         uint32_t miss = 0u;
         double rs = 0.0;
+        float mn = zr[0], mx = zr[0];
         for (j = 0u; j < cols; j++) {
             float zf = zr[j];
-            if (isfinite(zf)) {
-                rs += (double)zf;
-                if (!have) {
-                    zmin = zmax = zf;
-                    have = 1;
+            rs += (double)zf;
+            mn = (zf < mn) ? zf : mn;
+            mx = (zf > mx) ? zf : mx;
+        }
+        if (!isfinite(rs)) {
+            rs = 0.0;
+            mn = INFINITY;
+            mx = -INFINITY;
+            for (j = 0u; j < cols; j++) {
+                float zf = zr[j];
+                if (isfinite(zf)) {
+                    rs += (double)zf;
+                    mn = (zf < mn) ? zf : mn;
+                    mx = (zf > mx) ? zf : mx;
+                } else {
+                    miss++;
                 }
-                zmin = (zf < zmin) ? zf : zmin;
-                zmax = (zf > zmax) ? zf : zmax;
-            } else {
-                miss++;
             }
+        }
+        if (miss < cols) {
+            if (!have) {
+                zmin = mn;
+                zmax = mx;
+                have = 1;
+            }
+            zmin = (mn < zmin) ? mn : zmin;
+            zmax = (mx > zmax) ? mx : zmax;
         }
         w->miss[i] = miss;
         any_miss += miss;
