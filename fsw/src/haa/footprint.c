@@ -32,6 +32,10 @@ typedef int16_t hv8u __attribute__((vector_size(16), aligned(2)));
 typedef uint8_t bv8u __attribute__((vector_size(8), aligned(1)));
 #define HV_LD(p) ((hv8)(*(const hv8u *)(const void *)(p)))
 #define HV_ST(p, v) (*(hv8u *)(void *)(p) = (v))
+typedef int32_t iv4 __attribute__((vector_size(16)));
+typedef int32_t iv4u __attribute__((vector_size(16), aligned(4)));
+typedef uint8_t bv4u __attribute__((vector_size(4), aligned(1)));
+#define IV_LD(p) (*(const iv4u *)(const void *)(p))
 #endif
 
 uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
@@ -154,21 +158,39 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
         /* right to left: running min of u - hw, and the decision at the lattice nodes */
         {
             int32_t jl = (int32_t)(m + ((cols - 1u - 2u * m) / step) * step); /* last lattice column */
-            int32_t next;
+            int32_t *lo_at = w->dist2b;
             for (u = (int32_t)cols - 1; u > jl; u--) {
                 int32_t e = u - hwt[gr[u]];
                 lo = (e < lo) ? e : lo;
             }
-            next = jl;
             for (u = jl; u >= (int32_t)m; u--) {
                 int32_t e = u - hwt[gr[u]];
                 lo = (e < lo) ? e : lo;
-                if (u == next) {
-                    uint32_t ok = (uint32_t)((fl[u] & HAA_F_FLAT) != 0u) & (uint32_t)(reach[u] < u) & (uint32_t)(lo > u);
-                    sr[u] = (uint8_t)ok; /* HDA_SAFE_YES = 1, HDA_SAFE_NO = 0 */
-                    n_safe += ok;
-                    next -= (int32_t)step;
+                lo_at[u] = lo;
+            }
+            /* a lattice node is safe when flat and neither reach covers it */
+            j = m;
+            if (step == 1u) {
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+                iv4 uv = {(int32_t)m, (int32_t)m + 1, (int32_t)m + 2, (int32_t)m + 3}, four = {4, 4, 4, 4};
+                iv4 flatv = {HAA_F_FLAT, HAA_F_FLAT, HAA_F_FLAT, HAA_F_FLAT}, zero = {0, 0, 0, 0}, cnt = zero;
+                for (; (int32_t)j + 3 <= jl; j += 4u, uv += four) {
+                    iv4 f = __builtin_convertvector(*(const bv4u *)(const void *)(fl + j), iv4);
+                    iv4 ok = (iv4)((f & flatv) != zero) & (iv4)(IV_LD(reach + j) < uv) & (iv4)(IV_LD(lo_at + j) > uv);
+                    sr[j] = (uint8_t)(ok[0] & 1);
+                    sr[j + 1u] = (uint8_t)(ok[1] & 1);
+                    sr[j + 2u] = (uint8_t)(ok[2] & 1);
+                    sr[j + 3u] = (uint8_t)(ok[3] & 1);
+                    cnt -= ok;
                 }
+                n_safe += (uint32_t)(cnt[0] + cnt[1] + cnt[2] + cnt[3]);
+#endif
+            }
+            for (; (int32_t)j <= jl; j += step) {
+                uint32_t ok = (uint32_t)((fl[j] & HAA_F_FLAT) != 0u) & (uint32_t)(reach[j] < (int32_t)j) &
+                              (uint32_t)(lo_at[j] > (int32_t)j);
+                sr[j] = (uint8_t)ok; /* HDA_SAFE_YES = 1, HDA_SAFE_NO = 0 */
+                n_safe += ok;
             }
         }
     }
