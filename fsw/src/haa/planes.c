@@ -252,24 +252,26 @@ typedef uint32_t haa_u4u __attribute__((vector_size(16), aligned(4))); /* unalig
 static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, const uint32_t *base, uint32_t j,
                           int zz)
 {
-    haa_u4 z0 = {0u, 0u, 0u, 0u}, z1 = z0, t0 = z0, t1 = z0, y0 = z0, y1 = z0, x0 = z0, x1 = z0;
-    haa_u4 jv = {j, j + 1u, j + 2u, j + 3u}, four = {4u, 4u, 4u, 4u};
+    /* zp, zq: running sums of dp, dq over f = m .. 1; yp, yq their sums, so
+     * that Sz = zp + zq (+ the centre row) and Syz = yq - yp: every loaded
+     * vector is used once (no register copies on two-operand SSE2) */
+    haa_u4 p0 = {0u, 0u, 0u, 0u}, p1 = p0, q0 = p0, q1 = p0, yp0 = p0, yp1 = p0, yq0 = p0, yq1 = p0, x0 = p0, x1 = p0;
+    haa_u4 jv = {j, j + 1u, j + 2u, j + 3u}, four = {4u, 4u, 4u, 4u}, z0, z1;
     uint32_t k;
     if (zz) {
-        haa_u4 s0 = z0, s1 = z0;
+        haa_u4 s0 = p0, s1 = p0;
         for (k = 0u; k < m; k++) {
             const uint32_t *a = base + r->pa[k], *b = base + r->pb[k], *c = base + r->qa[k], *e = base + r->qb[k];
-            haa_u4 dp = HAA_LD(a) - HAA_LD(b), dq = HAA_LD(c) - HAA_LD(e);
-            z0 += dp + dq;
-            t0 += dq - dp;
-            y0 += t0;
+            p0 += HAA_LD(a) - HAA_LD(b);
+            q0 += HAA_LD(c) - HAA_LD(e);
+            yp0 += p0;
+            yq0 += q0;
             x0 += (HAA_LD(a + FS) - HAA_LD(b + FS)) + (HAA_LD(c + FS) - HAA_LD(e + FS));
             s0 += (HAA_LD(a + 2u * FS) - HAA_LD(b + 2u * FS)) + (HAA_LD(c + 2u * FS) - HAA_LD(e + 2u * FS));
-            dp = HAA_LD(a + 4) - HAA_LD(b + 4);
-            dq = HAA_LD(c + 4) - HAA_LD(e + 4);
-            z1 += dp + dq;
-            t1 += dq - dp;
-            y1 += t1;
+            p1 += HAA_LD(a + 4) - HAA_LD(b + 4);
+            q1 += HAA_LD(c + 4) - HAA_LD(e + 4);
+            yp1 += p1;
+            yq1 += q1;
             x1 += (HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4)) + (HAA_LD(c + FS + 4) - HAA_LD(e + FS + 4));
             s1 += (HAA_LD(a + 2u * FS + 4) - HAA_LD(b + 2u * FS + 4)) + (HAA_LD(c + 2u * FS + 4) - HAA_LD(e + 2u * FS + 4));
         }
@@ -283,30 +285,29 @@ static void qmoment_block(hda_haa_work_t *w, const haa_qrows_t *r, uint32_t m, c
     } else {
         for (k = 0u; k < m; k++) {
             const uint32_t *a = base + r->pa[k], *b = base + r->pb[k], *c = base + r->qa[k], *e = base + r->qb[k];
-            haa_u4 dp = HAA_LD(a) - HAA_LD(b), dq = HAA_LD(c) - HAA_LD(e);
-            z0 += dp + dq;
-            t0 += dq - dp;
-            y0 += t0;
+            p0 += HAA_LD(a) - HAA_LD(b);
+            q0 += HAA_LD(c) - HAA_LD(e);
+            yp0 += p0;
+            yq0 += q0;
             x0 += (HAA_LD(a + FS) - HAA_LD(b + FS)) + (HAA_LD(c + FS) - HAA_LD(e + FS));
-            dp = HAA_LD(a + 4) - HAA_LD(b + 4);
-            dq = HAA_LD(c + 4) - HAA_LD(e + 4);
-            z1 += dp + dq;
-            t1 += dq - dp;
-            y1 += t1;
+            p1 += HAA_LD(a + 4) - HAA_LD(b + 4);
+            q1 += HAA_LD(c + 4) - HAA_LD(e + 4);
+            yp1 += p1;
+            yq1 += q1;
             x1 += (HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4)) + (HAA_LD(c + FS + 4) - HAA_LD(e + FS + 4));
         }
     }
     { /* the centre row, di = 0 */
         const uint32_t *a = base + r->pa[m], *b = base + r->pb[m];
-        z0 += HAA_LD(a) - HAA_LD(b);
-        z1 += HAA_LD(a + 4) - HAA_LD(b + 4);
+        z0 = p0 + q0 + (HAA_LD(a) - HAA_LD(b));
+        z1 = p1 + q1 + (HAA_LD(a + 4) - HAA_LD(b + 4));
         x0 += HAA_LD(a + FS) - HAA_LD(b + FS);
         x1 += HAA_LD(a + FS + 4) - HAA_LD(b + FS + 4);
     }
     HAA_ST(&w->qacc[Q_Z][j], z0);
     HAA_ST(&w->qacc[Q_Z][j + 4u], z1);
-    HAA_ST(&w->qacc[Q_YZ][j], y0);
-    HAA_ST(&w->qacc[Q_YZ][j + 4u], y1);
+    HAA_ST(&w->qacc[Q_YZ][j], yq0 - yp0);
+    HAA_ST(&w->qacc[Q_YZ][j + 4u], yq1 - yp1);
     HAA_ST(&w->qacc[Q_JZ][j], x0 - jv * z0);
     HAA_ST(&w->qacc[Q_JZ][j + 4u], x1 - (jv + four) * z1);
 }
