@@ -201,9 +201,35 @@ static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint3
     uint32_t *restrict pjz = w->qz[slot][F_JZ];
     uint32_t *restrict pzz = w->qz[slot][F_ZZ];
     double zq = w->zq, s = w->q_inv;
-    uint32_t j, a = 0u, b = 0u, c = 0u;
+    uint32_t j = 0u, a = 0u, b = 0u, c = 0u;
     pz[0] = pjz[0] = pzz[0] = 0u;
-    for (j = 0u; j < cols; j++) {
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+    if (miss == 0u) { /* two cells at a time: the same IEEE operations as round_nearest */
+        typedef double haa_d2 __attribute__((vector_size(16)));
+        typedef float haa_f2u __attribute__((vector_size(8), aligned(4)));
+        typedef int32_t haa_i2 __attribute__((vector_size(8)));
+        const double big = 6755399441055744.0;
+        haa_d2 vzq = {zq, zq}, vs = {s, s}, vbig = {big, big};
+        for (; j + 2u <= cols; j += 2u) {
+            haa_d2 x = (__builtin_convertvector(*(const haa_f2u *)(const void *)(zrow + j), haa_d2) - vzq) * vs;
+            haa_i2 ui = __builtin_convertvector((x + vbig) - vbig, haa_i2);
+            uint32_t u0 = (uint32_t)ui[0], u1 = (uint32_t)ui[1];
+            a += u0;
+            b += u0 * j;
+            c += u0 * u0;
+            pz[j + 1u] = a;
+            pjz[j + 1u] = b;
+            pzz[j + 1u] = c;
+            a += u1;
+            b += u1 * (j + 1u);
+            c += u1 * u1;
+            pz[j + 2u] = a;
+            pjz[j + 2u] = b;
+            pzz[j + 2u] = c;
+        }
+    }
+#endif
+    for (; j < cols; j++) {
         float zf = zrow[j];
         uint32_t u = (miss == 0u || isfinite(zf)) ? (uint32_t)(int32_t)round_nearest(((double)zf - zq) * s) : 0u;
         a += u;
