@@ -130,8 +130,7 @@ typedef struct hda_haa_work {
     uint16_t dcol[HDA_DEM_MAX_CELLS];    /**< distance transform: rows to the nearest hazard */
     uint8_t flag[HDA_DEM_MAX_CELLS];     /**< HAA-internal node flags */
     /* coverage, ranking */
-    int32_t dist2[HDA_DEM_MAX_COLS];     /**< coverage reach of a lattice row, from the left */
-    int32_t dist2b[HDA_DEM_MAX_COLS];    /**< the same from the right */
+    int32_t cover_d[HDA_DEM_MAX_COLS + 1]; /**< coverage of a lattice row: interval starts minus ends */
     int32_t cover_hw[HDA_DEM_MAX_ROWS + 1]; /**< coverage half-width per column distance */
     double row_best[HDA_DEM_MAX_ROWS];
     int32_t row_best_j[HDA_DEM_MAX_ROWS];

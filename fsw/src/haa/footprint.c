@@ -22,8 +22,8 @@
 
 #define HAZ_BITS (HDA_CLASS_ROCK | HDA_CLASS_HOLE | HDA_CLASS_LOWCONF)
 
-#if HDA_SAFE_YES != 1u || HDA_SAFE_NO != 0u
-#error "footprint.c writes the safe decision as 0 / 1"
+#if HDA_SAFE_YES != 1u || HDA_SAFE_NO != 0u || HAA_F_FLAT != 4u
+#error "footprint.c writes the safe decision as 0 / 1 from the flat bit 4"
 #endif
 
 #if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
@@ -32,10 +32,6 @@ typedef int16_t hv8u __attribute__((vector_size(16), aligned(2)));
 typedef uint8_t bv8u __attribute__((vector_size(8), aligned(1)));
 #define HV_LD(p) ((hv8)(*(const hv8u *)(const void *)(p)))
 #define HV_ST(p, v) (*(hv8u *)(void *)(p) = (v))
-typedef int32_t iv4 __attribute__((vector_size(16)));
-typedef int32_t iv4u __attribute__((vector_size(16), aligned(4)));
-typedef uint8_t bv4u __attribute__((vector_size(4), aligned(1)));
-#define IV_LD(p) (*(const iv4u *)(const void *)(p))
 #endif
 
 uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
@@ -73,7 +69,7 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
             hwt[gd] = (int32_t)h;
             gmax = gd;
         }
-        hwt[gmax + 1] = -(int32_t)cols - 1;
+        hwt[gmax + 1] = -1; /* covers nothing */
     }
     inf = (uint16_t)(gmax + 1); /* distances are capped: beyond gmax rows a hazard covers nothing */
     /* column pass: rows to the nearest hazard above (south), then below;
@@ -128,15 +124,18 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
         }
     }
     /* lattice rows: a node is covered when some column u of its row has
-     * |j - u| <= hwt[g(u)]: running max of u + hwt (left to right) and min
-     * of u - hwt (right to left); exactly the squared Euclidean distance test
-     * min_u (j - u)^2 + g(u)^2 <= t2 */
+     * |j - u| <= hwt[g(u)], i.e. lies in the union of the intervals
+     * [u - hwt, u + hwt] of the columns with a hazard within gmax rows: a
+     * difference array (+1 at each start, -1 past each end) and its running
+     * sum. Exactly the squared Euclidean distance test
+     * min_u (j - u)^2 + g(u)^2 <= t2. */
+    memset(w->cover_d, 0, sizeof w->cover_d);
     for (i = m; i + m < rows; i += step) {
         const uint8_t *fl = w->flag + (size_t)i * cols;
         const uint16_t *gr = dc + (size_t)i * cols;
         uint8_t *sr = safe_map + (size_t)i * cols;
-        int32_t *reach = w->dist2;
-        int32_t hi = -(int32_t)cols - 2, lo = 2 * (int32_t)cols + 2, u;
+        int32_t *dd = w->cover_d;
+        int32_t run = 0, u, ic = (int32_t)cols;
         int any = 0;
         for (j = m; j + m < cols; j += step) {
             if ((fl[j] & HAA_F_FLAT) != 0u) {
@@ -150,48 +149,46 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
             }
             continue;
         }
-        for (u = 0; u + (int32_t)m < (int32_t)cols; u++) { /* left to right: running max of u + hw */
-            int32_t e = u + hwt[gr[u]];
-            hi = (e > hi) ? e : hi;
-            reach[u] = hi;
+        for (u = 0; u < ic; u++) {
+            int32_t hw = hwt[gr[u]];
+            if (hw >= 0) {
+                int32_t s0 = u - hw, e0 = u + hw + 1;
+                dd[(s0 > 0) ? s0 : 0]++;
+                dd[(e0 < ic) ? e0 : ic]--;
+            }
         }
-        /* right to left: running min of u - hw, and the decision at the lattice nodes */
-        {
-            int32_t jl = (int32_t)(m + ((cols - 1u - 2u * m) / step) * step); /* last lattice column */
-            int32_t *lo_at = w->dist2b;
-            for (u = (int32_t)cols - 1; u > jl; u--) {
-                int32_t e = u - hwt[gr[u]];
-                lo = (e < lo) ? e : lo;
-            }
-            for (u = jl; u >= (int32_t)m; u--) {
-                int32_t e = u - hwt[gr[u]];
-                lo = (e < lo) ? e : lo;
-                lo_at[u] = lo;
-            }
-            /* a lattice node is safe when flat and neither reach covers it */
-            j = m;
-            if (step == 1u) {
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
-                iv4 uv = {(int32_t)m, (int32_t)m + 1, (int32_t)m + 2, (int32_t)m + 3}, four = {4, 4, 4, 4};
-                iv4 flatv = {HAA_F_FLAT, HAA_F_FLAT, HAA_F_FLAT, HAA_F_FLAT}, zero = {0, 0, 0, 0}, cnt = zero;
-                for (; (int32_t)j + 3 <= jl; j += 4u, uv += four) {
-                    iv4 f = __builtin_convertvector(*(const bv4u *)(const void *)(fl + j), iv4);
-                    iv4 ok = (iv4)((f & flatv) != zero) & (iv4)(IV_LD(reach + j) < uv) & (iv4)(IV_LD(lo_at + j) > uv);
-                    sr[j] = (uint8_t)(ok[0] & 1);
-                    sr[j + 1u] = (uint8_t)(ok[1] & 1);
-                    sr[j + 2u] = (uint8_t)(ok[2] & 1);
-                    sr[j + 3u] = (uint8_t)(ok[3] & 1);
-                    cnt -= ok;
-                }
-                n_safe += (uint32_t)(cnt[0] + cnt[1] + cnt[2] + cnt[3]);
-#endif
-            }
-            for (; (int32_t)j <= jl; j += step) {
-                uint32_t ok = (uint32_t)((fl[j] & HAA_F_FLAT) != 0u) & (uint32_t)(reach[j] < (int32_t)j) &
-                              (uint32_t)(lo_at[j] > (int32_t)j);
+        /* running sum (the array is left zero for the next row) and the decision */
+        for (u = 0; u < (int32_t)m; u++) {
+            run += dd[u];
+            dd[u] = 0;
+        }
+        if (step == 1u) {
+            for (j = m; j + m < cols; j++) {
+                uint32_t ok;
+                run += dd[j];
+                dd[j] = 0;
+                ok = ((uint32_t)fl[j] >> 2) & (uint32_t)(run == 0); /* HAA_F_FLAT = 4 */
                 sr[j] = (uint8_t)ok; /* HDA_SAFE_YES = 1, HDA_SAFE_NO = 0 */
                 n_safe += ok;
             }
+            for (; j < cols; j++) {
+                dd[j] = 0;
+            }
+        } else {
+            uint32_t next = m;
+            for (j = m; j < cols; j++) {
+                run += dd[j];
+                dd[j] = 0;
+                if (j == next && j + m < cols) {
+                    uint32_t ok = (uint32_t)((fl[j] & HAA_F_FLAT) != 0u) & (uint32_t)(run == 0);
+                    sr[j] = (uint8_t)ok;
+                    n_safe += ok;
+                    next += step;
+                }
+            }
+        }
+        {
+            dd[cols] = 0;
         }
     }
     return n_safe;
