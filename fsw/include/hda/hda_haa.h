@@ -125,8 +125,10 @@ typedef struct hda_haa_work {
     uint8_t rvalid[HDA_DEM_MAX_COLS];    /**< bit 0 plane valid, bit 1 plane exact */
     uint32_t miss[HDA_DEM_MAX_ROWS];     /**< no-data cells per DEM row */
     /* per node */
-    float lb_rough[HDA_DEM_MAX_CELLS];   /**< lower bound of the roughness (flat nodes), m; then of the score */
-    float lb_grad[HDA_DEM_MAX_CELLS];    /**< lower bound of |gradient| (flat nodes), m/m */
+    float lb_rough[HDA_DEM_MAX_CELLS];   /**< flat nodes: roughness bound, m, or the bits of the residue
+                                              (Szz - R) mod 2^32; candidates: score bound */
+    float lb_grad[HDA_DEM_MAX_CELLS];    /**< flat nodes: |gradient| bound, m/m, or Sxz^2 + Syz^2 */
+    double rb_kg, rb_eg, rb_e;           /**< constants of the bounds from the residue and S2 */
     uint16_t dcol[HDA_DEM_MAX_CELLS];    /**< distance transform: rows to the nearest hazard */
     uint8_t flag[HDA_DEM_MAX_CELLS];     /**< HAA-internal node flags */
     /* coverage, ranking */

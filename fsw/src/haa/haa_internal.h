@@ -29,6 +29,7 @@
 #define HAA_F_EXCL 0x10u  /**< closer than 2 r to an already chosen site */
 #define HAA_F_EVAL 0x20u  /**< its exact score was computed in the current pick */
 #define HAA_F_EXACT 0x40u /**< its plane was computed exactly (planes.c) */
+#define HAA_F_LBF 0x80u   /**< lb_rough, lb_grad hold the bounds themselves (else the residue u and S2) */
 
 /** Slack of the footprint test (d^2 s^2 <= r^2 + HAA_FP_EPS), m^2. */
 #define HAA_FP_EPS 1.0e-9

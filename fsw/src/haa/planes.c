@@ -618,7 +618,7 @@ static uint8_t row_exact(hda_haa_work_t *w, const hda_grid_t *g, const float *de
     w->rvalid[j] = 0u;
     w->lb_rough[idx] = 0.0f;
     w->lb_grad[idx] = 0.0f;
-    fl |= HAA_F_EXACT;
+    fl |= HAA_F_EXACT | HAA_F_LBF;
     if (nd.ok) {
         w->rc0[j] = nd.c[0];
         w->rc1[j] = nd.c[1];
@@ -706,7 +706,7 @@ static void row_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem,
         if (flat) {
             double gl = sqrt(g2) - eg;
             double r = c[0] * sxz + c[1] * syz + c[2] * sz;
-            fl |= HAA_F_FLAT;
+            fl |= HAA_F_FLAT | HAA_F_LBF;
             w->lb_grad[idx] = (float)(((gl > 0.0) ? gl : 0.0) * (1.0 - 4.76837158203125e-7));
             w->lb_rough[idx] = (float)rough_lb(w->qacc[Q_ZZ][j], r, 1.0e-6 * fabs(r) + rough_dr(w), 1.0 / s1, q); /* solve rounding */
         }
@@ -771,8 +771,10 @@ static void row_classes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem
     }
 }
 
-/* Bounds of roughness and slope of the flat nodes (not exact) of centre row i
- * in [j0, j1], full-data band (Sxx = Syy). */
+/* Flat nodes (not exact) of centre row i in [j0, j1], full-data band
+ * (Sxx = Syy): what the ranking needs for their bounds (rank.c, only for the
+ * candidates): the residue u = (Szz - floor(R - dr - 1)) modulo 2^32 (see
+ * rough_lb) and S2 = Sxz^2 + Syz^2. */
 static void row_bounds(hda_haa_work_t *w, const hda_grid_t *g, uint32_t i, uint32_t j0, uint32_t j1,
                        const haa_pc_t *k)
 {
@@ -780,22 +782,21 @@ static void row_bounds(hda_haa_work_t *w, const hda_grid_t *g, uint32_t i, uint3
     const uint8_t *fr = w->flag + o;
     float *lbr = w->lb_rough + o, *lbg = w->lb_grad + o;
     const uint32_t *az = w->qacc[Q_Z], *ay = w->qacc[Q_YZ], *ax = w->qacc[Q_JZ], *as = w->qacc[Q_ZZ];
-    double q = w->q, dr = rough_dr(w), inv_sxx = k->inv_sxx, inv_n = k->inv_n, eg = k->eg;
-    double kg = q * inv_sxx * k->inv_cell, fdown = 1.0 - 4.76837158203125e-7;
+    double d1 = rough_dr(w) + 1.0, inv_sxx = k->inv_sxx, inv_n = k->inv_n;
     uint32_t j;
     for (j = j0; j <= j1; j++) {
-        double sz, syz, sxz, s2, r, gl;
-        if ((fr[j] & (HAA_F_FLAT | HAA_F_EXACT)) != HAA_F_FLAT) {
+        double sz, syz, sxz, s2;
+        uint32_t u;
+        if ((fr[j] & (HAA_F_FLAT | HAA_F_LBF)) != HAA_F_FLAT) {
             continue;
         }
         sz = (double)s32(az[j]);
         syz = (double)s32(ay[j]);
         sxz = (double)s32(ax[j]);
         s2 = sxz * sxz + syz * syz;
-        r = s2 * inv_sxx + sz * sz * inv_n; /* R = c . rhs, q^2 units */
-        gl = sqrt(s2) * kg - eg;
-        lbr[j] = (float)rough_lb(as[j], r, dr, inv_n, q);
-        lbg[j] = (float)(((gl > 0.0) ? gl : 0.0) * fdown);
+        u = as[j] - (uint32_t)(uint64_t)(int64_t)((s2 * inv_sxx + sz * sz * inv_n) - d1); /* R = c . rhs */
+        memcpy(&lbr[j], &u, sizeof u);
+        lbg[j] = (float)s2;
     }
 }
 
@@ -986,6 +987,9 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
     w->n_exact_plane = 0u;
     choose_quant(w, (double)zmin, (double)zmax, 0.5 * p->h_tol_m);
     plane_consts(w, g, p, &pc);
+    w->rb_kg = w->q * pc.inv_sxx * pc.inv_cell; /* |grad| = sqrt(S2) q / (Sxx cell) */
+    w->rb_eg = pc.eg;
+    w->rb_e = 2.0 * rough_dr(w) + 2.0;
     memset(w->flag, 0, n);
     for (k = 0u; k + 1u < span; k++) {
         if (w->mode == 0u) {

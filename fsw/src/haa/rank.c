@@ -18,6 +18,7 @@
  * bound; after a pick only the rows within 2 r are rescanned. */
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 
 #include "haa/haa_internal.h"
 
@@ -154,6 +155,7 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
     double cell = g->cell;
     double excl_lim = 4.0 * p->radius_m * p->radius_m - HAA_FP_EPS;
     uint32_t excl_r = (uint32_t)ceil(2.0 * p->radius_m / cell) + 1u;
+    double inv_n = 1.0 / (double)w->n_fp, rsub = 0.5 * w->q + 1.0e-9, fdown = 1.0 - 4.76837158203125e-7;
     w->n_exact_rank = 0u;
     /* score lower bounds, into lb_rough, and the least bound of every lattice
      * row; only the columns of the divert circle (widened by a node; the flags
@@ -175,7 +177,7 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
             jb = (jb > cols - 1u - m) ? cols - 1u - m : jb;
             ja = m + ((ja - m + step - 1u) / step) * step; /* first lattice column >= ja */
             for (j = ja; j <= jb; j += step) {
-                double divert;
+                double divert, rb, gb;
                 float v;
                 uint32_t mg;
                 if (sr[j] != HDA_SAFE_YES) {
@@ -193,7 +195,21 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
                 } else {
                     mg = margin_of(g, safe_map, i, j, step);
                 }
-                v = f_down_score(score_of(p, (double)lb[j], atan_lb((double)lg[j]), mg, divert));
+                if ((fl[j] & HAA_F_LBF) != 0u) {
+                    rb = (double)lb[j];
+                    gb = (double)lg[j];
+                } else { /* from the residue and S2 (planes.c, rough_lb) */
+                    uint32_t u;
+                    double ssr, rq, gl;
+                    memcpy(&u, &lb[j], sizeof u);
+                    ssr = (double)u - w->rb_e;
+                    ssr = (ssr > 0.0) ? ssr : 0.0;
+                    rq = sqrt(ssr * inv_n) * w->q - rsub;
+                    gl = sqrt((double)lg[j] * (1.0 - 2.384185791015625e-7)) * w->rb_kg - w->rb_eg;
+                    rb = ((rq > 0.0) ? rq : 0.0) * fdown;
+                    gb = ((gl > 0.0) ? gl : 0.0) * fdown;
+                }
+                v = f_down_score(score_of(p, rb, atan_lb(gb), mg, divert));
                 lb[j] = v;
                 fl[j] |= HAA_F_CAND;
                 ncand++;
