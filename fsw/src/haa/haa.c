@@ -5,6 +5,11 @@
 
 #include "haa/haa_internal.h"
 
+#if HDA_CLASS_ROCK != 0x01u || HDA_CLASS_HOLE != 0x02u || HDA_CLASS_SLOPE != 0x04u || HDA_CLASS_LOWCONF != 0x08u || \
+    HDA_CLASS_OUTSIDE != 0x10u
+#error "haa.c counts the class bits 0..4"
+#endif
+
 #define HAA_PI 3.14159265358979323846
 /** Largest accepted score weight. */
 #define HAA_MAX_WEIGHT 1.0e6
@@ -180,27 +185,46 @@ int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const 
     res->n_safe = haa_cover(w, g, p, class_map, safe_map);
     /* step 5 */
     haa_rank(w, g, dem, hits, p, safe_map, ax, ay, res);
-    /* counts: histogram of the class values (< 32), two tables alternating */
+    /* counts of the class bits: per bit a byte counter in each of 16 lanes
+     * (flushed before it can overflow) where the vector extension exists */
     n = (size_t)g->rows * g->cols;
     {
-        uint32_t hist[2][32];
-        uint32_t c;
-        memset(hist, 0, sizeof hist);
-        for (idx = 0u; idx + 1u < n; idx += 2u) {
-            hist[0][class_map[idx] & 31u]++;
-            hist[1][class_map[idx + 1u] & 31u]++;
+        uint32_t cnt[5] = {0u, 0u, 0u, 0u, 0u}, b;
+        idx = 0u;
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+        {
+            typedef uint8_t haa_b16 __attribute__((vector_size(16)));
+            typedef uint8_t haa_b16u __attribute__((vector_size(16), aligned(1)));
+            const haa_b16 one = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+            while (idx + 16u <= n) {
+                haa_b16 a[5] = {{0}, {0}, {0}, {0}, {0}};
+                uint32_t t;
+                for (t = 0u; t < 255u && idx + 16u <= n; t++, idx += 16u) {
+                    haa_b16 v = *(const haa_b16u *)(const void *)(class_map + idx);
+                    a[0] += v & one;
+                    a[1] += (v >> 1) & one;
+                    a[2] += (v >> 2) & one;
+                    a[3] += (v >> 3) & one;
+                    a[4] += (v >> 4) & one;
+                }
+                for (b = 0u; b < 5u; b++) {
+                    for (t = 0u; t < 16u; t++) {
+                        cnt[b] += a[b][t];
+                    }
+                }
+            }
         }
-        if (idx < n) {
-            hist[0][class_map[idx] & 31u]++;
+#endif
+        for (; idx < n; idx++) {
+            for (b = 0u; b < 5u; b++) {
+                cnt[b] += ((uint32_t)class_map[idx] >> b) & 1u;
+            }
         }
-        for (c = 0u; c < 32u; c++) {
-            uint32_t h = hist[0][c] + hist[1][c];
-            res->n_rock += (c & HDA_CLASS_ROCK) ? h : 0u;
-            res->n_hole += (c & HDA_CLASS_HOLE) ? h : 0u;
-            res->n_slope += (c & HDA_CLASS_SLOPE) ? h : 0u;
-            res->n_lowconf += (c & HDA_CLASS_LOWCONF) ? h : 0u;
-            res->n_outside += (c & HDA_CLASS_OUTSIDE) ? h : 0u;
-        }
+        res->n_rock = cnt[0];    /* HDA_CLASS_ROCK 0x01 */
+        res->n_hole = cnt[1];    /* HDA_CLASS_HOLE 0x02 */
+        res->n_slope = cnt[2];   /* HDA_CLASS_SLOPE 0x04 */
+        res->n_lowconf = cnt[3]; /* HDA_CLASS_LOWCONF 0x08 */
+        res->n_outside = cnt[4]; /* HDA_CLASS_OUTSIDE 0x10 */
     }
     /* lattice nodes: ceil((rows - 2m) / step) x ceil((cols - 2m) / step) */
     res->n_evaluated = ((g->rows - 2u * w->m + p->step - 1u) / p->step) * ((g->cols - 2u * w->m + p->step - 1u) / p->step);
