@@ -300,11 +300,12 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
                 continue;
             }
             di = (double)i - (double)bi;
-            j0 = ((uint32_t)bj > excl_r) ? (uint32_t)bj - excl_r : 0u;
+            j0 = ((uint32_t)bj > excl_r + m) ? (uint32_t)bj - excl_r : m;
+            j0 = m + ((j0 - m + step - 1u) / step) * step; /* first lattice column >= j0 */
             j1 = (uint32_t)bj + excl_r;
-            for (j = m; j + m < cols; j += step) {
+            for (j = j0; j <= j1 && j + m < cols; j += step) {
                 double dj = (double)j - (double)bj;
-                if (j >= j0 && j <= j1 && (di * di + dj * dj) * cell * cell < excl_lim) {
+                if ((di * di + dj * dj) * cell * cell < excl_lim) {
                     w->flag[(size_t)i * cols + j] |= HAA_F_EXCL;
                 }
             }
