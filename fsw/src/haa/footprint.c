@@ -22,8 +22,8 @@
 
 #define HAZ_BITS (HDA_CLASS_ROCK | HDA_CLASS_HOLE | HDA_CLASS_LOWCONF)
 
-#if HDA_SAFE_YES != 1u || HDA_SAFE_NO != 0u || HAA_F_FLAT != 4u
-#error "footprint.c writes the safe decision as 0 / 1 from the flat bit 4"
+#if HDA_SAFE_YES != 1u || HDA_SAFE_NO != 0u || HDA_CLASS_SLOPE != 4u
+#error "footprint.c writes the safe decision as 0 / 1 from the slope bit 4"
 #endif
 
 #if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
@@ -131,14 +131,14 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
      * min_u (j - u)^2 + g(u)^2 <= t2. */
     memset(w->cover_d, 0, sizeof w->cover_d);
     for (i = m; i + m < rows; i += step) {
-        const uint8_t *fl = w->flag + (size_t)i * cols;
+        const uint8_t *cl = class_map + (size_t)i * cols; /* a fitting node is flat without the SLOPE bit */
         const uint16_t *gr = dc + (size_t)i * cols;
         uint8_t *sr = safe_map + (size_t)i * cols;
         int32_t *dd = w->cover_d;
         int32_t run = 0, u, ic = (int32_t)cols;
         int any = 0;
         for (j = m; j + m < cols; j += step) {
-            if ((fl[j] & HAA_F_FLAT) != 0u) {
+            if ((cl[j] & HDA_CLASS_SLOPE) == 0u) {
                 any = 1;
                 break;
             }
@@ -166,21 +166,18 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
             for (j = m; j + m < cols; j++) {
                 uint32_t ok;
                 run += dd[j];
-                dd[j] = 0;
-                ok = ((uint32_t)fl[j] >> 2) & (uint32_t)(run == 0); /* HAA_F_FLAT = 4 */
+                ok = (~(uint32_t)cl[j] >> 2) & (uint32_t)(run == 0); /* HDA_CLASS_SLOPE = 4 */
                 sr[j] = (uint8_t)ok; /* HDA_SAFE_YES = 1, HDA_SAFE_NO = 0 */
                 n_safe += ok;
             }
-            for (; j < cols; j++) {
-                dd[j] = 0;
-            }
+            memset(dd, 0, sizeof w->cover_d);
         } else {
             uint32_t next = m;
             for (j = m; j < cols; j++) {
                 run += dd[j];
                 dd[j] = 0;
                 if (j == next && j + m < cols) {
-                    uint32_t ok = (uint32_t)((fl[j] & HAA_F_FLAT) != 0u) & (uint32_t)(run == 0);
+                    uint32_t ok = (uint32_t)((cl[j] & HDA_CLASS_SLOPE) == 0u) & (uint32_t)(run == 0);
                     sr[j] = (uint8_t)ok;
                     n_safe += ok;
                     next += step;

@@ -776,10 +776,10 @@ static void row_classes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem
  * candidates): the residue u = (Szz - floor(R - dr - 1)) modulo 2^32 (see
  * rough_lb) and S2 = Sxz^2 + Syz^2. */
 static void row_bounds(hda_haa_work_t *w, const hda_grid_t *g, uint32_t i, uint32_t j0, uint32_t j1,
-                       const haa_pc_t *k)
+                       const haa_pc_t *k, const uint8_t *class_map)
 {
     size_t o = (size_t)i * g->cols;
-    const uint8_t *fr = w->flag + o;
+    const uint8_t *fr = w->flag + o, *cr = class_map + o;
     float *lbr = w->lb_rough + o, *lbg = w->lb_grad + o;
     const uint32_t *az = w->qacc[Q_Z], *ay = w->qacc[Q_YZ], *ax = w->qacc[Q_JZ], *as = w->qacc[Q_ZZ];
     double d1 = rough_dr(w) + 1.0, inv_sxx = k->inv_sxx, inv_n = k->inv_n;
@@ -787,7 +787,7 @@ static void row_bounds(hda_haa_work_t *w, const hda_grid_t *g, uint32_t i, uint3
     for (j = j0; j <= j1; j++) {
         double sz, syz, sxz, s2;
         uint32_t u;
-        if ((fr[j] & (HAA_F_FLAT | HAA_F_LBF)) != HAA_F_FLAT) {
+        if (((cr[j] & HDA_CLASS_SLOPE) | (fr[j] & HAA_F_LBF)) != 0u) { /* steep, or bounds already final */
             continue;
         }
         sz = (double)s32(az[j]);
@@ -878,7 +878,7 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
         haa_u4 vnu = {(uint32_t)nn, (uint32_t)nn, (uint32_t)nn, (uint32_t)nn};
         haa_i4 vth = {th, th, th, th}, vnth = {-th, -th, -th, -th}, vtl = {tl, tl, tl, tl};
         haa_i4 vcq = {cq, cq, cq, cq}, one = {1, 1, 1, 1}, two = {2, 2, 2, 2}, four = {4, 4, 4, 4}, eight = {8, 8, 8, 8};
-        haa_i4 three = {3, 3, 3, 3}, zero = {0, 0, 0, 0};
+        haa_i4 zero = {0, 0, 0, 0};
         haa_f4 vlo = {k->s2_lo, k->s2_lo, k->s2_lo, k->s2_lo}, vhi = {k->s2_hi, k->s2_hi, k->s2_hi, k->s2_hi};
         for (; j + 3u <= jb; j += 4u) {
             haa_i4 t = (haa_i4)((HAA_LD(zrq + j + 1) - HAA_LD(zrq + j)) * vnu - HAA_LD(az + j)); /* modulo 2^32, |T| < 2^31 */
@@ -888,24 +888,19 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
             haa_f4 s2 = fx * fx + fy * fy;
             haa_i4 flat = (haa_i4)(s2 <= vlo), steep = (haa_i4)(s2 > vhi);
             haa_i4 unc = ((at > vtl) & (at <= vth)) | ~(flat | steep);
-            haa_i4 low = zero, cls, fl;
+            haa_i4 low = zero, cls;
             uint32_t tt;
             if (hr != NULL) {
                 low = (haa_i4)(__builtin_convertvector(*(const haa_h4u *)(const void *)(hr + j), haa_i4) < vcq);
             }
             cls = ((haa_i4)(t > vth) & one) | ((haa_i4)(t < vnth) & two) | (~flat & four) | (low & eight);
-            fl = (flat & four) | three;
             { /* lane t's low byte is 16-bit element 2 t (pextrw on SSE2) */
-                haa_h8 c8 = (haa_h8)cls, f8 = (haa_h8)fl;
-                uint8_t *cp = class_map + o + j, *fp = w->flag + o + j;
+                haa_h8 c8 = (haa_h8)cls; /* the flags stay clear: flat = no SLOPE bit */
+                uint8_t *cp = class_map + o + j;
                 cp[0] = (uint8_t)c8[0];
                 cp[1] = (uint8_t)c8[2];
                 cp[2] = (uint8_t)c8[4];
                 cp[3] = (uint8_t)c8[6];
-                fp[0] = (uint8_t)f8[0];
-                fp[1] = (uint8_t)f8[2];
-                fp[2] = (uint8_t)f8[4];
-                fp[3] = (uint8_t)f8[6];
             }
             if ((unc[0] | unc[1] | unc[2] | unc[3]) != 0) {
                 for (tt = 0u; tt < 4u; tt++) {
@@ -921,7 +916,7 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
         (void)fused_node(w, g, dem, hits, p, i, j, zrq, k, class_map);
     }
     if (jd0 <= jd1) {
-        row_bounds(w, g, i, (jd0 > m) ? jd0 : m, (jd1 < jb) ? jd1 : jb, k);
+        row_bounds(w, g, i, (jd0 > m) ? jd0 : m, (jd1 < jb) ? jd1 : jb, k, class_map);
     }
 }
 
