@@ -156,6 +156,19 @@ static double round_nearest(double x)
     return (x + big) - big;
 }
 
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+/* Lane shifts of four-lane vectors (zero filled) and a broadcast of lane 3. */
+#if defined(__clang__)
+#define HAA_SHL1(v, z) __builtin_shufflevector((v), (z), 4, 0, 1, 2)
+#define HAA_SHL2(v, z) __builtin_shufflevector((v), (z), 4, 4, 0, 1)
+#define HAA_BC3(v) __builtin_shufflevector((v), (v), 3, 3, 3, 3)
+#else
+#define HAA_SHL1(v, z) __builtin_shuffle((v), (z), (haa_u4q){4u, 0u, 1u, 2u})
+#define HAA_SHL2(v, z) __builtin_shuffle((v), (z), (haa_u4q){4u, 4u, 0u, 1u})
+#define HAA_BC3(v) __builtin_shuffle((v), (haa_u4q){3u, 3u, 3u, 3u})
+#endif
+#endif
+
 /* Two's complement value of a 32-bit pattern. */
 static int32_t s32(uint32_t u)
 {
@@ -204,29 +217,38 @@ static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint3
     uint32_t j = 0u, a = 0u, b = 0u, c = 0u;
     pz[0] = pjz[0] = pzz[0] = 0u;
 #if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
-    if (miss == 0u) { /* two cells at a time: the same IEEE operations as round_nearest */
-        typedef double haa_d2 __attribute__((vector_size(16)));
-        typedef float haa_f2u __attribute__((vector_size(8), aligned(4)));
-        typedef int32_t haa_i2 __attribute__((vector_size(8)));
+    if (miss == 0u) { /* four cells at a time: the IEEE operations of round_nearest, prefix sums in lanes */
+        typedef double haa_d4 __attribute__((vector_size(32)));
+        typedef float haa_f4u __attribute__((vector_size(16), aligned(4)));
+        typedef int32_t haa_i4q __attribute__((vector_size(16)));
+        typedef uint32_t haa_u4q __attribute__((vector_size(16)));
+        typedef uint32_t haa_u4qu __attribute__((vector_size(16), aligned(4)));
         const double big = 6755399441055744.0;
-        haa_d2 vzq = {zq, zq}, vs = {s, s}, vbig = {big, big};
-        for (; j + 2u <= cols; j += 2u) {
-            haa_d2 x = (__builtin_convertvector(*(const haa_f2u *)(const void *)(zrow + j), haa_d2) - vzq) * vs;
-            haa_i2 ui = __builtin_convertvector((x + vbig) - vbig, haa_i2);
-            uint32_t u0 = (uint32_t)ui[0], u1 = (uint32_t)ui[1];
-            a += u0;
-            b += u0 * j;
-            c += u0 * u0;
-            pz[j + 1u] = a;
-            pjz[j + 1u] = b;
-            pzz[j + 1u] = c;
-            a += u1;
-            b += u1 * (j + 1u);
-            c += u1 * u1;
-            pz[j + 2u] = a;
-            pjz[j + 2u] = b;
-            pzz[j + 2u] = c;
+        haa_d4 vzq = {zq, zq, zq, zq}, vs = {s, s, s, s}, vbig = {big, big, big, big};
+        haa_u4q ca = {0u, 0u, 0u, 0u}, cb = ca, cc = ca, zero = ca, jv = {0u, 1u, 2u, 3u}, four = {4u, 4u, 4u, 4u};
+        for (; j + 4u <= cols; j += 4u, jv += four) {
+            haa_d4 x = (__builtin_convertvector(*(const haa_f4u *)(const void *)(zrow + j), haa_d4) - vzq) * vs;
+            haa_u4q u = (haa_u4q)__builtin_convertvector((x + vbig) - vbig, haa_i4q);
+            haa_u4q va = u, vb = u * jv, vc = u * u;
+            va += HAA_SHL1(va, zero);
+            vb += HAA_SHL1(vb, zero);
+            vc += HAA_SHL1(vc, zero);
+            va += HAA_SHL2(va, zero);
+            vb += HAA_SHL2(vb, zero);
+            vc += HAA_SHL2(vc, zero);
+            va += ca;
+            vb += cb;
+            vc += cc;
+            *(haa_u4qu *)(void *)(pz + j + 1u) = va;
+            *(haa_u4qu *)(void *)(pjz + j + 1u) = vb;
+            *(haa_u4qu *)(void *)(pzz + j + 1u) = vc;
+            ca = HAA_BC3(va);
+            cb = HAA_BC3(vb);
+            cc = HAA_BC3(vc);
         }
+        a = ca[0];
+        b = cb[0];
+        c = cc[0];
     }
 #endif
     for (; j < cols; j++) {
