@@ -137,6 +137,7 @@ typedef struct hda_haa_work {
     double row_best[HDA_DEM_MAX_ROWS];
     int32_t row_best_j[HDA_DEM_MAX_ROWS];
     uint8_t row_eval[HDA_DEM_MAX_ROWS];  /**< the row holds candidates evaluated in the current pick */
+    uint8_t row_mg[HDA_DEM_MAX_COLS + 16]; /**< safe neighbours of the nodes of a lattice row */
 } hda_haa_work_t;
 
 /** Defaults: 1.5 m radius, 0.30 m, 10 deg, c_req 1, step 1, no margin, ... */

@@ -147,6 +147,32 @@ static double exact_score(hda_haa_work_t *w, const hda_grid_t *g, const float *d
                     divert_of(g, i, j, aim_x, aim_y));
 }
 
+/* mg[j] = safe nodes among the 8 lattice neighbours of (i, j), j = c0..c1
+ * (rows su, sr, sd = i - step, i, i + step of the safe map; all neighbours on
+ * the grid), 16 at a time with byte vectors where the extension exists. */
+static void row_margins(uint8_t *mg, const uint8_t *su, const uint8_t *sr, const uint8_t *sd, uint32_t step,
+                        uint32_t c0, uint32_t c1)
+{
+    uint32_t j = c0;
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+    typedef uint8_t haa_b16 __attribute__((vector_size(16)));
+    typedef uint8_t haa_b16u __attribute__((vector_size(16), aligned(1)));
+#define HAA_EQ1(p) ((haa_b16)(*(const haa_b16u *)(const void *)(p) == yes)) /* 0xff where safe */
+    const haa_b16 yes = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+    for (; j + 15u <= c1; j += 16u) {
+        haa_b16 t = HAA_EQ1(su + j - step) + HAA_EQ1(su + j) + HAA_EQ1(su + j + step) + HAA_EQ1(sr + j - step) +
+                    HAA_EQ1(sr + j + step) + HAA_EQ1(sd + j - step) + HAA_EQ1(sd + j) + HAA_EQ1(sd + j + step);
+        *(haa_b16u *)(void *)(mg + j) = -t; /* sum of -1 per safe neighbour */
+    }
+#undef HAA_EQ1
+#endif
+    for (; j <= c1; j++) {
+        mg[j] = (uint8_t)((su[j - step] == HDA_SAFE_YES) + (su[j] == HDA_SAFE_YES) + (su[j + step] == HDA_SAFE_YES) +
+                          (sr[j - step] == HDA_SAFE_YES) + (sr[j + step] == HDA_SAFE_YES) +
+                          (sd[j - step] == HDA_SAFE_YES) + (sd[j] == HDA_SAFE_YES) + (sd[j + step] == HDA_SAFE_YES));
+    }
+}
+
 void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
               const hda_haa_params_t *p, const uint8_t *safe_map, double aim_x, double aim_y, hda_haa_result_t *res)
 {
@@ -167,6 +193,7 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
         float *lb = w->lb_rough + (size_t)i * cols, best = 0.0f;
         const float *lg = w->lb_grad + (size_t)i * cols;
         int32_t bj = -1;
+        uint32_t mg_lo = 1u, mg_hi = 0u;
         w->row_eval[i] = 0u;
         if (r2 >= 0.0) {
             double half = sqrt(r2), x0 = (aim_x - half - g->x0) / cell - 1.5, x1 = (aim_x + half - g->x0) / cell + 0.5;
@@ -176,6 +203,14 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
             const uint8_t *su = sr - (size_t)step * cols, *sd = sr + (size_t)step * cols;
             jb = (jb > cols - 1u - m) ? cols - 1u - m : jb;
             ja = m + ((ja - m + step - 1u) / step) * step; /* first lattice column >= ja */
+            if (fast && ja <= jb) { /* margins of the columns ja..jb with all 8 neighbours on the grid */
+                uint32_t c0 = (ja > step) ? ja : step, c1 = (jb + step < cols) ? jb : cols - 1u - step;
+                if (c0 <= c1) {
+                    row_margins(w->row_mg, su, sr, sd, step, c0, c1);
+                }
+                mg_lo = c0;
+                mg_hi = c1;
+            }
             for (j = ja; j <= jb; j += step) {
                 double divert, rb, gb;
                 float v;
@@ -187,11 +222,8 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
                 if (!(divert <= p->divert_max_m)) {
                     continue;
                 }
-                if (fast && j >= step && j + step < cols) {
-                    mg = (uint32_t)(su[j - step] == HDA_SAFE_YES) + (uint32_t)(su[j] == HDA_SAFE_YES) +
-                         (uint32_t)(su[j + step] == HDA_SAFE_YES) + (uint32_t)(sr[j - step] == HDA_SAFE_YES) +
-                         (uint32_t)(sr[j + step] == HDA_SAFE_YES) + (uint32_t)(sd[j - step] == HDA_SAFE_YES) +
-                         (uint32_t)(sd[j] == HDA_SAFE_YES) + (uint32_t)(sd[j + step] == HDA_SAFE_YES);
+                if (fast && j >= mg_lo && j <= mg_hi) {
+                    mg = w->row_mg[j];
                 } else {
                     mg = margin_of(g, safe_map, i, j, step);
                 }
