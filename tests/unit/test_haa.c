@@ -4,6 +4,7 @@
 #include "hda_test.h"
 #include "hda/hda_haa.h"
 #include "hda/hda_status.h"
+#include "haa/haa_internal.h" /* haa_run: the all-exact reference mode */
 
 #define R 64
 #define C 64
@@ -506,6 +507,152 @@ static void test_deterministic(void **state)
     assert_memory_equal(&res, &r2, sizeof res);
 }
 
+
+/* ------------------------------------------------------------------ certified fast path
+ * The planes of the fast path come from quantised heights (integer moments)
+ * with a bound of their error; every decision the bound cannot settle, and
+ * every score the ranking needs, is taken on the exact plane. The result must
+ * equal the reference mode (every plane exact, the formulas of the previous
+ * double-precision sliding sums) bit for bit: maps, sites, scores, counts. */
+static uint8_t cls_ref[N], safe_ref[N];
+static uint32_t rng = 2463534242u;
+
+static double urnd(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 17;
+    rng ^= rng << 5;
+    return (double)(rng >> 8) / 16777216.0;
+}
+
+static void compare_modes(const hda_haa_params_t *p, const uint16_t *h)
+{
+    hda_haa_result_t r1;
+    assert_int_equal(haa_run(&work, &grid, dem, h, p, cls_ref, safe_ref, &r1, 1u), HDA_OK);
+    assert_int_equal(haa_run(&work, &grid, dem, h, p, cls, safe, &res, 0u), HDA_OK);
+    assert_memory_equal(cls, cls_ref, N);
+    assert_memory_equal(safe, safe_ref, N);
+    assert_int_equal(res.n_sites, r1.n_sites);
+    assert_memory_equal(&res, &r1, sizeof res);
+}
+
+/* Terrain: tilt, roughness, box rocks and holes, optional no-data patches. */
+static void random_dem(double rough, int nodata)
+{
+    int i, j, k;
+    double a = 0.1 * (urnd() - 0.5), b = 0.1 * (urnd() - 0.5);
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            dem[i * C + j] = (float)(a * j * CELL + b * i * CELL + 3.0 + rough * (urnd() - 0.5) +
+                                     0.05 * sin(0.7 * j) * cos(0.4 * i));
+            hits[i * C + j] = (uint16_t)((urnd() < 0.995) ? 4 : 0);
+        }
+    }
+    for (k = 0; k < 12; k++) {
+        int ci = (int)(urnd() * R), cj = (int)(urnd() * C), rr = 1 + (int)(urnd() * 3);
+        double hgt = (k % 3 == 0) ? -0.4 : 0.15 + 0.3 * urnd();
+        for (i = ci - rr; i <= ci + rr; i++) {
+            for (j = cj - rr; j <= cj + rr; j++) {
+                if (i >= 0 && j >= 0 && i < R && j < C) {
+                    dem[i * C + j] += (float)hgt;
+                }
+            }
+        }
+    }
+    for (k = 0; k < nodata; k++) {
+        int ci = (int)(urnd() * R), cj = (int)(urnd() * C);
+        for (i = ci; i < ci + 3 && i < R; i++) {
+            for (j = cj; j < cj + 2 && j < C; j++) {
+                dem[i * C + j] = NAN;
+            }
+        }
+    }
+}
+
+static void test_fast_equals_exact_random(void **state)
+{
+    hda_haa_params_t p;
+    int t;
+    (void)state;
+    for (t = 0; t < 12; t++) {
+        params(&p);
+        random_dem(0.02 + 0.04 * (t % 3), (t % 4 == 3) ? 6 : 0);
+        p.margin_m = (t % 2) ? 0.1 : 0.0;
+        p.step = (t % 5 == 4) ? 3u : 1u;
+        p.c_req = (t % 3 == 2) ? 3u : 1u;
+        p.h_tol_m = 0.12 + 0.02 * (t % 4);
+        p.n_sites = 8;
+        compare_modes(&p, (t % 6 == 5) ? NULL : hits);
+        print_message("    random %d: %u exact planes, %u exact scores, %u candidates\n", t, work.n_exact_plane,
+                      work.n_exact_rank, res.n_candidates);
+    }
+}
+
+/* Heights and slopes at the tolerances, closer than the quantum: the fast path
+ * must hand these to the exact planes. Single-cell bumps on a level plane
+ * (the cell's height above its own footprint plane is b (1 - 1/n)) on
+ * consecutive floats around the tolerance, and planes of slope within 1e-7 of
+ * the tolerance. */
+static void test_fast_equals_exact_thresholds(void **state)
+{
+    hda_haa_params_t p;
+    int i, j, k, n_rock = 0;
+    uint32_t mm, nfp;
+    float b0;
+    (void)state;
+    params(&p);
+    fill_plane(0.0, 0.0, 0.0);
+    assert_int_equal(haa_shape(p.radius_m, CELL, NULL, &mm, &nfp), HDA_OK);
+    b0 = (float)(p.h_tol_m * (double)nfp / (double)(nfp - 1u));
+    for (k = 0; k < 16; k++) { /* 16 consecutive floats, the 8th nearest the tolerance */
+        int ci = M + 2 + (k / 4) * 12, cj = M + 2 + (k % 4) * 12;
+        float b = b0;
+        for (i = 0; i < k - 8; i++) {
+            b = nextafterf(b, 1.0f);
+        }
+        for (i = 0; i < 8 - k; i++) {
+            b = nextafterf(b, 0.0f);
+        }
+        dem[ci * C + cj] = b;
+    }
+    compare_modes(&p, hits);
+    for (i = 0; i < N; i++) {
+        n_rock += (cls[i] & HDA_CLASS_ROCK) != 0u;
+    }
+    assert_true(n_rock > 2 && n_rock < 14); /* the tolerance falls among the bumps */
+    print_message("    bumps: %d rocks, %u exact planes, %u exact scores\n", n_rock, work.n_exact_plane,
+                  work.n_exact_rank);
+    for (k = -3; k <= 3; k++) {
+        double g = tan(p.slope_tol_rad) + k * 1.0e-7;
+        fill_plane(g * 0.6, g * 0.8, 1.0);
+        compare_modes(&p, NULL);
+        print_message("    slope %+d: %u exact planes, %u exact scores\n", k, work.n_exact_plane, work.n_exact_rank);
+    }
+    /* ties: a level plane, every score from margin and divert alone */
+    fill_plane(0.0, 0.0, 0.0);
+    p.vehicle_pos.x = 3.15; /* the aim between nodes: symmetric diverts */
+    p.vehicle_pos.y = 3.15;
+    compare_modes(&p, NULL);
+    for (i = 0; i < (int)res.n_sites; i++) { /* greedy order: score, then row, then column */
+        for (j = i + 1; j < (int)res.n_sites; j++) {
+            assert_true(res.sites[i].score <= res.sites[j].score);
+        }
+    }
+}
+
+/* A large height range (a tall spike): a coarse quantum; still exact. */
+static void test_fast_equals_exact_wide_range(void **state)
+{
+    hda_haa_params_t p;
+    (void)state;
+    params(&p);
+    random_dem(0.03, 0);
+    dem[20 * C + 30] = 500.0f;
+    dem[40 * C + 10] = -200.0f;
+    compare_modes(&p, hits);
+    print_message("    wide range: %u exact planes, %u exact scores\n", work.n_exact_plane, work.n_exact_rank);
+}
+
 /* ------------------------------------------------------------------ parameters */
 static void test_bad_params(void **state)
 {
@@ -632,6 +779,9 @@ int main(void)
         cmocka_unit_test(test_aim_and_divert),
         cmocka_unit_test(test_ranking_and_separation),
         cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_fast_equals_exact_random),
+        cmocka_unit_test(test_fast_equals_exact_thresholds),
+        cmocka_unit_test(test_fast_equals_exact_wide_range),
         cmocka_unit_test(test_bad_params),
         cmocka_unit_test(test_sizes),
     };

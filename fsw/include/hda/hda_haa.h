@@ -109,7 +109,7 @@ typedef struct hda_haa_work {
     double q;                     /**< quantum, m */
     double q_inv;                 /**< 1 / q */
     uint32_t any_miss;            /**< the DEM has no-data cells */
-    uint32_t mode;                /**< 0: certified fast path; 1: every node exact (reference, tests) */
+    uint32_t mode;                /**< 0: certified fast path; 1: every plane exact (reference; set per run) */
     uint32_t n_exact_plane;       /**< nodes whose plane was computed exactly (diagnostic) */
     uint32_t n_exact_rank;        /**< candidate scores computed exactly (diagnostic) */
     /* ring of the footprint rows: quantised fields (unsigned, wrapping) and,

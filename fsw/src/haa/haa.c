@@ -146,6 +146,12 @@ int hda_haa_check_params(const hda_haa_params_t *p, const hda_grid_t *g)
 int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
                 const hda_haa_params_t *p, uint8_t *class_map, uint8_t *safe_map, hda_haa_result_t *res)
 {
+    return haa_run(w, g, dem, hits, p, class_map, safe_map, res, 0u);
+}
+
+int haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits, const hda_haa_params_t *p,
+            uint8_t *class_map, uint8_t *safe_map, hda_haa_result_t *res, uint32_t mode)
+{
     uint32_t k;
     size_t n, idx;
     double ax = 0.0, ay = 0.0, sxx = 0.0, syy = 0.0;
@@ -158,6 +164,7 @@ int hda_haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const 
         return st;
     }
     (void)aim_point(p, &ax, &ay); /* checked above */
+    w->mode = (mode != 0u) ? 1u : 0u;
     memset(res, 0, sizeof *res);
     res->h_tol_used_m = p->h_tol_m;
     res->aim_x = ax;

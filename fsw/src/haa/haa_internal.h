@@ -48,6 +48,11 @@ int haa_shape(double radius, double cell, int32_t *half, uint32_t *m, uint32_t *
 /** Largest integer k with k s s <= r^2 + HAA_FP_EPS (r >= 0, s > 0, r/s bounded). */
 uint32_t haa_t2(double radius, double cell);
 
+/** hda_haa_run with a mode: 0 the certified fast path (hda_haa_run), 1 every
+ * plane computed exactly (the reference the fast path must equal; tests). */
+int haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits, const hda_haa_params_t *p,
+            uint8_t *class_map, uint8_t *safe_map, hda_haa_result_t *res, uint32_t mode);
+
 /** Exact plane of one node: the moments summed directly in double over the
  * footprint (z' = z - zref), the plane solved as in the reference. */
 typedef struct haa_node {
