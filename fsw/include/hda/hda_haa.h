@@ -94,6 +94,10 @@ typedef struct hda_haa_result {
 #define HDA_HAA_N_QACC 4
 /** Per-centre-row geometric moments (bands with no data). */
 #define HDA_HAA_N_ACC 6
+/** Side of the square blocks of cells (and of nodes) whose height ranges set the quantum. */
+#define HDA_HAA_BLK 16
+#define HDA_HAA_BROWS (((HDA_DEM_MAX_ROWS) + (HDA_HAA_BLK)-1) / (HDA_HAA_BLK))
+#define HDA_HAA_BCOLS (((HDA_DEM_MAX_COLS) + (HDA_HAA_BLK)-1) / (HDA_HAA_BLK))
 
 typedef struct hda_haa_work {
     /* footprint shape of the current run */
@@ -124,6 +128,12 @@ typedef struct hda_haa_work {
     double rerr_b[HDA_DEM_MAX_COLS];     /**< the same anywhere within m cells of the centre */
     uint8_t rvalid[HDA_DEM_MAX_COLS];    /**< bit 0 plane valid, bit 1 plane exact */
     uint32_t miss[HDA_DEM_MAX_ROWS];     /**< no-data cells per DEM row */
+    float row_lo[HDA_DEM_MAX_ROWS], row_hi[HDA_DEM_MAX_ROWS]; /**< finite height range per DEM row */
+    /* height range of each block of cells, then of the cells any footprint of a
+     * node block can reach; whether those footprints fit the integer sums */
+    float blk_lo[HDA_HAA_BROWS][HDA_HAA_BCOLS], blk_hi[HDA_HAA_BROWS][HDA_HAA_BCOLS];
+    float nbk_lo[HDA_HAA_BROWS][HDA_HAA_BCOLS], nbk_hi[HDA_HAA_BROWS][HDA_HAA_BCOLS];
+    uint8_t blk_fast[HDA_HAA_BROWS][HDA_HAA_BCOLS]; /**< bit 0 full-data nodes, bit 1 any node */
     /* per node */
     float lb_rough[HDA_DEM_MAX_CELLS];   /**< flat nodes: roughness bound, m, or the bits of the residue
                                               (Szz - R) mod 2^32; candidates: score bound */

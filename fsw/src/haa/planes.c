@@ -175,40 +175,123 @@ static int32_t s32(uint32_t u)
     return (u <= 0x7fffffffu) ? (int32_t)u : (int32_t)(u - 0x80000000u) - 0x7fffffff - 1;
 }
 
-/* Quantum q = 2^-k and reference zq of the heights: the largest k for which
- * every footprint sum of Z, di Z, dj Z (and n Z - Sz) fits 31 bits, |Z| <= (zmax - zmin) / 2 q + 1,
- * and the residual sum of a footprint of roughness up to rmax stays below
- * 2^31 q^2, so that Szz modulo 2^32 gives it exactly (rmax = h_tol / 2: the
- * cells of a safe footprint lie within h_tol of their own planes; safe
- * footprints of the scenarios are below 0.46 h_tol; a rougher one only gets a
- * weaker bound). */
-static void choose_quant(hda_haa_work_t *w, double zmin, double zmax, double rmax)
+/* Quantum q = 2^-k and reference zq of the heights. The integer sums are
+ * modulo 2^32; the true moments of a node are recovered when they fit 31
+ * bits: |Sz|, |n Z - Sz| <= 2 n max|Z| (Z = (z - zq) / q, |Z - round| <= 1/2),
+ * and, over a full footprint (sum di = sum dj = 0), |Syz|, |Sxz| <= W (range / q + 2)
+ * with W = max(sum |di|, sum |dj|) and the range of the footprint's heights;
+ * with no-data cells max(2n, W) max|Z|. Bounds per block of 16 x 16 nodes from
+ * the ranges of the cell blocks any of their footprints reaches (blk_fast:
+ * bit 0 full-data nodes fit, bit 1 any node fits; the others get exact planes).
+ * k is the largest value for which at most 1 % of the node blocks fail
+ * (a single bad cell then costs a few blocks of exact planes, not a coarse
+ * quantum everywhere) and the residual sum of a footprint of roughness up to
+ * rmax stays below 2^31 q^2, so that Szz modulo 2^32 gives it exactly
+ * (rmax = h_tol / 2: the cells of a safe footprint lie within h_tol of their
+ * own planes; safe footprints of the scenarios are below 0.46 h_tol; a rougher
+ * one only gets a weaker bound). zq = zref rounded to a multiple of q. */
+static void choose_quant(hda_haa_work_t *w, const hda_grid_t *g, double rmax)
 {
-    double wsx = 0.0, wsy = 0.0, wmax, half = 0.5 * (zmax - zmin), mid = 0.5 * (zmin + zmax);
-    uint32_t k;
-    int32_t e;
+    double wsx = 0.0, wsy = 0.0, wxy, wall, n = (double)w->n_fp, zref = w->zref;
+    uint32_t k, bi, bj, nbr = (g->rows + HDA_HAA_BLK - 1u) / HDA_HAA_BLK, nbc = (g->cols + HDA_HAA_BLK - 1u) / HDA_HAA_BLK;
+    uint32_t kb = (w->m + HDA_HAA_BLK - 1u) / HDA_HAA_BLK, hist[128], nblk = 0u;
+    int32_t e, emax;
     for (k = 0u; k <= 2u * w->m; k++) {
         double hw = (double)w->half[k], di = fabs((double)k - (double)w->m);
         wsx += hw * (hw + 1.0);
         wsy += di * (2.0 * hw + 1.0);
     }
-    wmax = 2.0 * (double)w->n_fp; /* also |n Z - Sz| < 2^31 */
-    wmax = (wsx > wmax) ? wsx : wmax;
-    wmax = (wsy > wmax) ? wsy : wmax;
-    for (e = 40; e > -60; e--) {
-        double s = ldexp(1.0, e);
-        if ((half * s + 1.0) * wmax <= 2147483647.0 && (double)w->n_fp * (rmax * s) * (rmax * s) <= 2147483648.0) {
+    wxy = (wsx > wsy) ? wsx : wsy;
+    wall = (wxy > 2.0 * n) ? wxy : 2.0 * n;
+    /* ranges of the cells the footprints of node block (bi, bj) reach: blocks within kb */
+    for (bi = 0u; bi < nbr; bi++) {
+        for (bj = 0u; bj < nbc; bj++) {
+            uint32_t a0 = (bi > kb) ? bi - kb : 0u, a1 = (bi + kb < nbr) ? bi + kb : nbr - 1u, a;
+            uint32_t c0 = (bj > kb) ? bj - kb : 0u, c1 = (bj + kb < nbc) ? bj + kb : nbc - 1u, c;
+            float lo = w->blk_lo[bi][c0], hi = w->blk_hi[bi][c0];
+            for (a = a0; a <= a1; a++) {
+                for (c = c0; c <= c1; c++) {
+                    lo = (w->blk_lo[a][c] < lo) ? w->blk_lo[a][c] : lo;
+                    hi = (w->blk_hi[a][c] > hi) ? w->blk_hi[a][c] : hi;
+                }
+            }
+            w->nbk_lo[bi][bj] = lo;
+            w->nbk_hi[bi][bj] = hi;
+        }
+    }
+    /* per node block the largest k of its full-data bound: histogram */
+    memset(hist, 0, sizeof hist);
+    emax = 40;
+    for (bi = 0u; bi < nbr; bi++) {
+        for (bj = 0u; bj < nbc; bj++) {
+            double lo = (double)w->nbk_lo[bi][bj], hi = (double)w->nbk_hi[bi][bj];
+            double dev = (fabs(lo - zref) > fabs(hi - zref)) ? fabs(lo - zref) : fabs(hi - zref);
+            if (!(hi >= lo)) { /* no data: fits at any k */
+                continue;
+            }
+            { /* largest e with (hi - lo) 2^e wxy + 2 wxy <= L and (dev 2^e + 2) 2 n <= L: from frexp, then checked */
+                double lim = 2147483647.0, x1 = (lim - 2.0 * wxy) / (wxy * (hi - lo)), x2 = (lim / (2.0 * n) - 2.0) / dev;
+                double x = (x1 < x2) ? x1 : x2;
+                int ex = 0;
+                if (!(x > 0.0)) {
+                    e = -80;
+                } else if (!(x < 1.0e30)) {
+                    e = emax;
+                } else {
+                    (void)frexp(x, &ex);
+                    e = ex - 1; /* 2^e <= x < 2^(e+1) */
+                    e = (e > emax) ? emax : ((e < -80) ? -80 : e);
+                    while (e > -80 && !((hi - lo) * ldexp(1.0, e) * wxy + 2.0 * wxy <= lim &&
+                                        (dev * ldexp(1.0, e) + 2.0) * 2.0 * n <= lim)) {
+                        e--; /* rounding of x: at most one step */
+                    }
+                }
+            }
+            hist[e + 80]++;
+            nblk++;
+        }
+    }
+    /* the largest k with at most 1 % of the blocks below it, and the roughness bound */
+    for (e = emax; e > -80; e--) { /* blocks whose own k is below e fail at e */
+        uint32_t fail = 0u, t;
+        for (t = 0u; t < (uint32_t)(e + 80); t++) {
+            fail += hist[t];
+        }
+        if (100u * fail <= nblk) {
             break;
         }
     }
+    while (e > -80 && n * (rmax * ldexp(1.0, e)) * (rmax * ldexp(1.0, e)) > 2147483648.0) {
+        e--;
+    }
     w->q_inv = ldexp(1.0, e);
     w->q = ldexp(1.0, -e);
-    w->zq = (fabs(mid * w->q_inv) < 2.0e15) ? round_nearest(mid * w->q_inv) * w->q : mid;
+    w->zq = (fabs(zref * w->q_inv) < 2.0e15) ? round_nearest(zref * w->q_inv) * w->q : zref;
+    /* the flags at this k (zq within q/2 of zref: +1 in the bounds) */
+    for (bi = 0u; bi < nbr; bi++) {
+        for (bj = 0u; bj < nbc; bj++) {
+            double lo = (double)w->nbk_lo[bi][bj], hi = (double)w->nbk_hi[bi][bj], sc = w->q_inv;
+            double dev = (fabs(lo - zref) > fabs(hi - zref)) ? fabs(lo - zref) : fabs(hi - zref);
+            uint8_t f = 0u;
+            if (!(hi >= lo)) {
+                f = 3u;
+            } else {
+                if ((hi - lo) * sc * wxy + 3.0 * wxy <= 2147483647.0 && (dev * sc + 3.0) * 2.0 * n <= 2147483647.0) {
+                    f |= 1u;
+                }
+                if ((dev * sc + 3.0) * wall <= 2147483647.0) {
+                    f |= 2u;
+                }
+            }
+            w->blk_fast[bi][bj] = f;
+        }
+    }
 }
 
-/* Row of the DEM into ring slot `slot`: the row prefix sums (leading zero,
- * continued past the row) of Z, J Z, Z^2, all modulo 2^32 (Z = 0 where no data). */
-static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint32_t slot, uint32_t miss)
+/* Row `row` of the DEM into ring slot `slot`: the row prefix sums (leading
+ * zero, continued past the row) of Z, J Z, Z^2, all modulo 2^32 (Z = 0 where
+ * no data; |Z| clamped at 2e9, which only footprints of non-fast blocks see). */
+static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint32_t slot, uint32_t miss, uint32_t row)
 {
     uint32_t *restrict pz = w->qz[slot][F_Z];
     uint32_t *restrict pjz = w->qz[slot][F_JZ];
@@ -217,7 +300,8 @@ static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint3
     uint32_t j = 0u, a = 0u, b = 0u, c = 0u;
     pz[0] = pjz[0] = pzz[0] = 0u;
 #if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
-    if (miss == 0u) { /* four cells at a time: the IEEE operations of round_nearest, prefix sums in lanes */
+    if (miss == 0u && ((double)w->row_hi[row] - zq) * s < 2.0e9 && ((double)w->row_lo[row] - zq) * s > -2.0e9) {
+        /* four cells at a time (no clamp needed): the IEEE operations of round_nearest, prefix sums in lanes */
         typedef double haa_d4 __attribute__((vector_size(32)));
         typedef float haa_f4u __attribute__((vector_size(16), aligned(4)));
         typedef int32_t haa_i4q __attribute__((vector_size(16)));
@@ -253,7 +337,10 @@ static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint3
 #endif
     for (; j < cols; j++) {
         float zf = zrow[j];
-        uint32_t u = (miss == 0u || isfinite(zf)) ? (uint32_t)(int32_t)round_nearest(((double)zf - zq) * s) : 0u;
+        double x = ((double)zf - zq) * s;
+        uint32_t u;
+        x = (x > 2.0e9) ? 2.0e9 : ((x < -2.0e9) ? -2.0e9 : x); /* only in footprints of non-fast blocks */
+        u = (miss == 0u || isfinite(zf)) ? (uint32_t)(int32_t)round_nearest(x) : 0u;
         a += u;
         b += u * j;
         c += u * u;
@@ -674,11 +761,12 @@ static void row_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem,
         double s1 = n, c[3], g2, eg = k->eg, lo2 = k->lo2, hi2 = k->hi2;
         int ok, flat;
         uint8_t fl = HAA_F_FIT;
-        if (w->mode != 0u) {
-            w->flag[idx] = row_exact(w, g, dem, i, j, k);
+        int part = (with_geom && w->acc[A_V][j] != n);
+        if (w->mode != 0u || (w->blk_fast[i / HDA_HAA_BLK][j / HDA_HAA_BLK] & (part ? 2u : 1u)) == 0u) {
+            w->flag[idx] = row_exact(w, g, dem, i, j, k); /* reference mode, or sums that may not fit */
             continue;
         }
-        if (with_geom && w->acc[A_V][j] != n) {
+        if (part) {
             double sy, syy, sx, sxx, sxy, svj = w->acc[A_VJ][j], fj = (double)j, inv[6];
             s1 = w->acc[A_V][j];
             sy = w->acc[A_YV][j];
@@ -949,47 +1037,72 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
     uint32_t i, j, k, ii;
     size_t n = (size_t)rows * cols;
     double sum = 0.0, cnt = 0.0;
-    float zmin = 0.0f, zmax = 0.0f;
-    int have = 0;
     uint32_t band_miss = 0u, any_miss = 0u;
     uint32_t slot[HDA_HAA_SPAN];
     haa_pc_t pc;
-    /* mean and range of the finite cells; no-data count per row (a row whose
-     * plain sum is finite has none: NaN and infinities propagate) */
+    /* mean of the finite cells, no-data count per row (a row whose plain sum is
+     * finite has none: NaN and infinities propagate), height range per block */
+    for (i = 0u; i < (rows + HDA_HAA_BLK - 1u) / HDA_HAA_BLK; i++) {
+        for (j = 0u; j < (cols + HDA_HAA_BLK - 1u) / HDA_HAA_BLK; j++) {
+            w->blk_lo[i][j] = INFINITY;
+            w->blk_hi[i][j] = -INFINITY;
+        }
+    }
     for (i = 0u; i < rows; i++) {
         const float *zr = dem + (size_t)i * cols;
-        uint32_t miss = 0u;
+        float *blo = w->blk_lo[i / HDA_HAA_BLK], *bhi = w->blk_hi[i / HDA_HAA_BLK];
+        float smn[HDA_HAA_BCOLS], smx[HDA_HAA_BCOLS];
+        uint32_t miss = 0u, j0;
         double rs = 0.0;
-        float mn = zr[0], mx = zr[0];
-        for (j = 0u; j < cols; j++) {
-            float zf = zr[j];
-            rs += (double)zf;
-            mn = (zf < mn) ? zf : mn;
-            mx = (zf > mx) ? zf : mx;
-        }
-        if (!isfinite(rs)) {
-            rs = 0.0;
-            mn = INFINITY;
-            mx = -INFINITY;
-            for (j = 0u; j < cols; j++) {
-                float zf = zr[j];
-                if (isfinite(zf)) {
+        w->row_lo[i] = INFINITY;
+        w->row_hi[i] = -INFINITY;
+        for (j0 = 0u; j0 < cols; j0 += HDA_HAA_BLK) { /* sum, and min / max of each 16-column segment */
+            uint32_t j1 = (j0 + HDA_HAA_BLK < cols) ? j0 + HDA_HAA_BLK : cols, b = j0 / HDA_HAA_BLK;
+            float mn = INFINITY, mx = -INFINITY;
+            if (j1 - j0 == HDA_HAA_BLK) { /* a fixed trip count: unrolled */
+                const float *zs = zr + j0;
+                uint32_t t;
+                for (t = 0u; t < HDA_HAA_BLK; t++) {
+                    rs += (double)zs[t];
+                    mn = (zs[t] < mn) ? zs[t] : mn;
+                    mx = (zs[t] > mx) ? zs[t] : mx;
+                }
+            } else {
+                for (j = j0; j < j1; j++) {
+                    float zf = zr[j];
                     rs += (double)zf;
                     mn = (zf < mn) ? zf : mn;
                     mx = (zf > mx) ? zf : mx;
+                }
+            }
+            smn[b] = mn;
+            smx[b] = mx;
+        }
+        if (isfinite(rs)) {
+            uint32_t b;
+            for (b = 0u; b < (cols + HDA_HAA_BLK - 1u) / HDA_HAA_BLK; b++) {
+                blo[b] = (smn[b] < blo[b]) ? smn[b] : blo[b];
+                bhi[b] = (smx[b] > bhi[b]) ? smx[b] : bhi[b];
+                w->row_lo[i] = (smn[b] < w->row_lo[i]) ? smn[b] : w->row_lo[i];
+                w->row_hi[i] = (smx[b] > w->row_hi[i]) ? smx[b] : w->row_hi[i];
+            }
+        } else { /* no-data cells (or infinities): again with the checks */
+            rs = 0.0;
+            w->row_lo[i] = INFINITY;
+            w->row_hi[i] = -INFINITY;
+            for (j = 0u; j < cols; j++) {
+                float zf = zr[j];
+                uint32_t b = j / HDA_HAA_BLK;
+                if (isfinite(zf)) {
+                    rs += (double)zf;
+                    blo[b] = (zf < blo[b]) ? zf : blo[b];
+                    bhi[b] = (zf > bhi[b]) ? zf : bhi[b];
+                    w->row_lo[i] = (zf < w->row_lo[i]) ? zf : w->row_lo[i];
+                    w->row_hi[i] = (zf > w->row_hi[i]) ? zf : w->row_hi[i];
                 } else {
                     miss++;
                 }
             }
-        }
-        if (miss < cols) {
-            if (!have) {
-                zmin = mn;
-                zmax = mx;
-                have = 1;
-            }
-            zmin = (mn < zmin) ? mn : zmin;
-            zmax = (mx > zmax) ? mx : zmax;
         }
         w->miss[i] = miss;
         any_miss += miss;
@@ -1002,7 +1115,7 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
     w->zref = sum / cnt;
     w->any_miss = (any_miss != 0u) ? 1u : 0u;
     w->n_exact_plane = 0u;
-    choose_quant(w, (double)zmin, (double)zmax, 0.5 * p->h_tol_m);
+    choose_quant(w, g, 0.5 * p->h_tol_m);
     plane_consts(w, g, p, &pc);
     w->rb_kg = w->q * pc.inv_sxx * pc.inv_cell; /* |grad| = sqrt(S2) q / (Sxx cell) */
     w->rb_eg = pc.eg;
@@ -1010,7 +1123,7 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
     memset(w->flag, 0, n);
     for (k = 0u; k + 1u < span; k++) {
         if (w->mode == 0u) {
-            quant_row(w, dem + (size_t)k * cols, cols, k, w->miss[k]);
+            quant_row(w, dem + (size_t)k * cols, cols, k, w->miss[k], k);
         }
         if (w->any_miss) {
             prefix_row(w, dem + (size_t)k * cols, cols, k);
@@ -1021,7 +1134,7 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
         uint32_t rnew = i + m;
         int geom;
         if (w->mode == 0u) {
-            quant_row(w, dem + (size_t)rnew * cols, cols, rnew % span, w->miss[rnew]);
+            quant_row(w, dem + (size_t)rnew * cols, cols, rnew % span, w->miss[rnew], rnew);
         }
         if (w->any_miss) {
             prefix_row(w, dem + (size_t)rnew * cols, cols, rnew % span);
@@ -1036,6 +1149,13 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
             double y = g->y0 + ((double)i + 0.5) * g->cell - aim_y, rw = p->divert_max_m + g->cell, r2 = rw * rw - y * y;
             uint32_t jd0 = 1u, jd1 = 0u;
             int generic = geom || !pc.fused_ok || w->mode != 0u || i == m || i + m + 1u == rows;
+            {
+                const uint8_t *bf = w->blk_fast[i / HDA_HAA_BLK];
+                uint32_t b;
+                for (b = m / HDA_HAA_BLK; b <= (cols - 1u - m) / HDA_HAA_BLK; b++) {
+                    generic |= ((bf[b] & 1u) == 0u); /* a block with exact planes: the node by node path */
+                }
+            }
             if (r2 >= 0.0) {
                 double half = sqrt(r2), x0 = (aim_x - half - g->x0) / g->cell - 1.5, x1 = (aim_x + half - g->x0) / g->cell + 0.5;
                 jd0 = (x0 <= 0.0) ? 0u : ((x0 >= (double)cols) ? cols : (uint32_t)x0);
