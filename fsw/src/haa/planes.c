@@ -1059,15 +1059,33 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
         for (j0 = 0u; j0 < cols; j0 += HDA_HAA_BLK) { /* sum, and min / max of each 16-column segment */
             uint32_t j1 = (j0 + HDA_HAA_BLK < cols) ? j0 + HDA_HAA_BLK : cols, b = j0 / HDA_HAA_BLK;
             float mn = INFINITY, mx = -INFINITY;
-            if (j1 - j0 == HDA_HAA_BLK) { /* a fixed trip count: unrolled */
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+            if (j1 - j0 == HDA_HAA_BLK) { /* four lanes of min / max (the sum stays in order) */
+                typedef float haa_f4m __attribute__((vector_size(16)));
+                typedef float haa_f4mu __attribute__((vector_size(16), aligned(4)));
+                typedef int32_t haa_i4m __attribute__((vector_size(16)));
                 const float *zs = zr + j0;
+                haa_f4m vmn = *(const haa_f4mu *)(const void *)zs, vmx = vmn;
                 uint32_t t;
-                for (t = 0u; t < HDA_HAA_BLK; t++) {
+                for (t = 0u; t < HDA_HAA_BLK; t += 4u) { /* in order */
                     rs += (double)zs[t];
-                    mn = (zs[t] < mn) ? zs[t] : mn;
-                    mx = (zs[t] > mx) ? zs[t] : mx;
+                    rs += (double)zs[t + 1u];
+                    rs += (double)zs[t + 2u];
+                    rs += (double)zs[t + 3u];
                 }
-            } else {
+                for (t = 4u; t < HDA_HAA_BLK; t += 4u) {
+                    haa_f4m v = *(const haa_f4mu *)(const void *)(zs + t);
+                    haa_i4m lt = (haa_i4m)(v < vmn), gt = (haa_i4m)(v > vmx);
+                    vmn = (haa_f4m)(((haa_i4m)v & lt) | ((haa_i4m)vmn & ~lt));
+                    vmx = (haa_f4m)(((haa_i4m)v & gt) | ((haa_i4m)vmx & ~gt));
+                }
+                for (t = 0u; t < 4u; t++) { /* a NaN lane never wins a comparison; the sum then sends the row to the checks */
+                    mn = (vmn[t] < mn) ? vmn[t] : mn;
+                    mx = (vmx[t] > mx) ? vmx[t] : mx;
+                }
+            } else
+#endif
+            {
                 for (j = j0; j < j1; j++) {
                     float zf = zr[j];
                     rs += (double)zf;
