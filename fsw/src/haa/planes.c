@@ -1030,6 +1030,37 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
     }
 }
 
+/* Border cells j0..j1-1 of a fused row i (OUTSIDE; reference plane: node
+ * (i, cj), cj = m or cols - 1 - m, at dx = j - cj, dy = 0). */
+static void row_classes_border(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
+                               const hda_haa_params_t *p, uint32_t i, uint32_t cj, uint32_t j0, uint32_t j1,
+                               const haa_pc_t *k, uint8_t *class_map)
+{
+    size_t o = (size_t)i * g->cols;
+    double htol = p->h_tol_m, zq = w->zq, zref = w->zref, eb = w->rerr_b[cj];
+    uint32_t j;
+    for (j = j0; j < j1; j++) {
+        double dx = (double)j - (double)cj, h = 0.0; /* no valid plane: no height test */
+        uint8_t c = HDA_CLASS_OUTSIDE;
+        if (w->rvalid[cj] == RV_OK) { /* approximate plane */
+            h = ((double)dem[o + j] - zq) - (w->rc0[cj] * dx + w->rc1[cj] * 0.0 + w->rc2[cj]);
+            if (!(fabs(fabs(h) - htol) > eb)) { /* undecided: the exact plane of the node */
+                uint8_t fl = row_exact(w, g, dem, i, cj, k);
+                w->flag[o + cj] = (uint8_t)((w->flag[o + cj] & (uint8_t)~(HAA_F_PLANE | HAA_F_FLAT)) | fl);
+                h = 0.0;
+            }
+        }
+        if (w->rvalid[cj] == (RV_OK | RV_EXACT)) {
+            h = ((double)dem[o + j] - zref) - (w->rc0[cj] * dx + w->rc1[cj] * 0.0 + w->rc2[cj]);
+        }
+        c |= (h > htol) ? HDA_CLASS_ROCK : ((h < -htol) ? HDA_CLASS_HOLE : HDA_CLASS_CLEAR);
+        if (hits != NULL && (uint32_t)hits[o + j] < p->c_req) {
+            c |= HDA_CLASS_LOWCONF;
+        }
+        class_map[o + j] = c;
+    }
+}
+
 int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint16_t *hits,
                const hda_haa_params_t *p, double aim_x, double aim_y, uint8_t *class_map)
 {
@@ -1204,8 +1235,8 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
                 }
             } else {
                 row_fused(w, g, dem, hits, p, i, jd0, jd1, &pc, class_map);
-                row_classes(w, g, dem, hits, p, i, i, 0u, m, &pc, class_map);
-                row_classes(w, g, dem, hits, p, i, i, cols - m, cols, &pc, class_map);
+                row_classes_border(w, g, dem, hits, p, i, m, 0u, m, &pc, class_map);
+                row_classes_border(w, g, dem, hits, p, i, cols - 1u - m, cols - m, cols, &pc, class_map);
             }
         }
         band_miss -= w->miss[i - m];
