@@ -143,6 +143,9 @@ typedef struct hda_haa_work {
     uint8_t flag[HDA_DEM_MAX_CELLS];     /**< HAA-internal node flags */
     /* coverage, ranking */
     int32_t cover_d[HDA_DEM_MAX_COLS + 1]; /**< coverage of a lattice row: interval starts minus ends */
+    int16_t cover_h[HDA_DEM_MAX_COLS + 16];  /**< coverage half-widths of the columns of a lattice row */
+    int16_t cover_f[HDA_DEM_MAX_COLS + 16];  /**< their running max of u + 1 + hw from the left */
+    int16_t cover_b[HDA_DEM_MAX_COLS + 16];  /**< and of cols + 1 - u + hw from the right */
     int32_t cover_hw[HDA_DEM_MAX_ROWS + 1]; /**< coverage half-width per column distance */
     double row_best[HDA_DEM_MAX_ROWS];
     int32_t row_best_j[HDA_DEM_MAX_ROWS];

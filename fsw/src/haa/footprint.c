@@ -30,8 +30,118 @@
 typedef int16_t hv8 __attribute__((vector_size(16)));
 typedef int16_t hv8u __attribute__((vector_size(16), aligned(2)));
 typedef uint8_t bv8u __attribute__((vector_size(8), aligned(1)));
+typedef uint8_t bv16 __attribute__((vector_size(16)));
 #define HV_LD(p) ((hv8)(*(const hv8u *)(const void *)(p)))
 #define HV_ST(p, v) (*(hv8u *)(void *)(p) = (v))
+#endif
+
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+/* Lane shifts of eight int16 (as byte shuffles: pslldq / psrldq), zero fill. */
+#define SH_L(v, n) ((hv8)__builtin_shuffle((bv16)(v), zb, (bv16)SHL_MASK_##n))
+#define SH_R(v, n) ((hv8)__builtin_shuffle((bv16)(v), zb, (bv16)SHR_MASK_##n))
+#define SHL_MASK_1 {16, 17, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13}
+#define SHL_MASK_2 {16, 17, 16, 17, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}
+#define SHL_MASK_4 {16, 17, 16, 17, 16, 17, 16, 17, 0, 1, 2, 3, 4, 5, 6, 7}
+#define SHR_MASK_1 {2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17}
+#define SHR_MASK_2 {4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 16, 17}
+#define SHR_MASK_4 {8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 16, 17, 16, 17, 16, 17}
+
+static hv8 hmax8(hv8 a, hv8 b)
+{
+    hv8 gt = (hv8)(a > b);
+    return (a & gt) | (b & ~gt);
+}
+
+/* One lattice row, step 1, eight columns at a time: hw(u) of the columns, the
+ * running max of u + 1 + hw from the left and of cols + 1 - u + hw from the
+ * right (both >= 0, so the zero fill of the lane shifts is neutral), and node
+ * j (m <= j < cols - m) is covered when the left max exceeds j or the right
+ * max reaches cols + 1 - j. Returns the safe count; same integers as the
+ * difference array. */
+static uint32_t cover_row_vec(hda_haa_work_t *w, const int32_t *hwt, const uint16_t *gr, const uint8_t *cl, uint8_t *sr,
+                              uint32_t cols, uint32_t m)
+{
+    int16_t *hr = w->cover_h, *fw = w->cover_f, *bw = w->cover_b;
+    const bv16 zb = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    int16_t cc = (int16_t)(cols + 1u), run;
+    uint32_t u, j, n_safe = 0u, nb = cols / 8u;
+    hv8 carry = {0, 0, 0, 0, 0, 0, 0, 0}, uv = {1, 2, 3, 4, 5, 6, 7, 8}, eight = {8, 8, 8, 8, 8, 8, 8, 8};
+    for (u = 0u; u < cols; u++) {
+        hr[u] = (int16_t)hwt[gr[u]];
+    }
+    for (u = 0u; u < nb * 8u; u += 8u, uv += eight) { /* left to right */
+        hv8 e = HV_LD(hr + u) + uv;
+        int16_t c;
+        e = hmax8(e, SH_L(e, 1));
+        e = hmax8(e, SH_L(e, 2));
+        e = hmax8(e, SH_L(e, 4));
+        e = hmax8(e, carry);
+        HV_ST(fw + u, e);
+        c = e[7];
+        carry = (hv8){c, c, c, c, c, c, c, c};
+    }
+    run = carry[0];
+    for (; u < cols; u++) {
+        int16_t e = (int16_t)((int32_t)u + 1 + (int32_t)hr[u]);
+        run = (e > run) ? e : run;
+        fw[u] = run;
+    }
+    run = 0; /* right to left: the partial block first */
+    for (u = cols; u > nb * 8u; u--) {
+        int16_t e = (int16_t)(cc - (int16_t)(u - 1u) + hr[u - 1u]);
+        run = (e > run) ? e : run;
+        bw[u - 1u] = run;
+    }
+    {
+        hv8 uvb = {0, 1, 2, 3, 4, 5, 6, 7}, ccv = {cc, cc, cc, cc, cc, cc, cc, cc};
+        hv8 carry_r = {run, run, run, run, run, run, run, run};
+        for (u = nb * 8u; u >= 8u; u -= 8u) {
+            hv8 base = uvb + (hv8){(int16_t)(u - 8u), (int16_t)(u - 8u), (int16_t)(u - 8u), (int16_t)(u - 8u),
+                                   (int16_t)(u - 8u), (int16_t)(u - 8u), (int16_t)(u - 8u), (int16_t)(u - 8u)};
+            hv8 e = ccv - base + HV_LD(hr + u - 8u);
+            int16_t c;
+            e = hmax8(e, SH_R(e, 1));
+            e = hmax8(e, SH_R(e, 2));
+            e = hmax8(e, SH_R(e, 4));
+            e = hmax8(e, carry_r);
+            HV_ST(bw + u - 8u, e);
+            c = e[0];
+            carry_r = (hv8){c, c, c, c, c, c, c, c};
+        }
+    }
+    { /* the decision, 16 nodes at a time: bytes 1 (safe) / 0 */
+        typedef int16_t hv16 __attribute__((vector_size(32)));
+        typedef uint8_t bv16u __attribute__((vector_size(16), aligned(1)));
+        int16_t jm = (int16_t)m;
+        hv8 jv0 = {jm, (int16_t)(jm + 1), (int16_t)(jm + 2), (int16_t)(jm + 3), (int16_t)(jm + 4), (int16_t)(jm + 5),
+                   (int16_t)(jm + 6), (int16_t)(jm + 7)};
+        hv8 sixteen = {16, 16, 16, 16, 16, 16, 16, 16}, ccv = {cc, cc, cc, cc, cc, cc, cc, cc}, cnt = {0, 0, 0, 0, 0, 0, 0, 0};
+        hv8 one = {1, 1, 1, 1, 1, 1, 1, 1};
+        const bv16 four = {4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4};
+        uint32_t t;
+        for (j = m; j + 15u + m < cols; j += 16u, jv0 += sixteen) {
+            hv8 jv1 = jv0 + eight;
+            hv8 u0 = (hv8)(HV_LD(fw + j) <= jv0) & (hv8)(HV_LD(bw + j) < ccv - jv0) & one;
+            hv8 u1 = (hv8)(HV_LD(fw + j + 8u) <= jv1) & (hv8)(HV_LD(bw + j + 8u) < ccv - jv1) & one;
+            hv16 uu;
+            bv16 ok, c = *(const bv16u *)(const void *)(cl + j);
+            memcpy(&uu, &u0, sizeof u0);
+            memcpy((int16_t *)(void *)&uu + 8, &u1, sizeof u1);
+            ok = __builtin_convertvector(uu, bv16) & (bv16)((c & four) == zb); /* flat: no SLOPE bit */
+            *(bv16u *)(void *)(sr + j) = ok;
+            cnt += (hv8)ok; /* two byte counts per lane, each below 256 in a row */
+        }
+        for (t = 0u; t < 8u; t++) {
+            n_safe += ((uint32_t)(uint16_t)cnt[t] & 255u) + ((uint32_t)(uint16_t)cnt[t] >> 8);
+        }
+        for (; j + m < cols; j++) {
+            uint32_t ok = (~(uint32_t)cl[j] >> 2) & (uint32_t)(fw[j] <= (int16_t)j) & (uint32_t)(bw[j] < cc - (int16_t)j);
+            sr[j] = (uint8_t)ok; /* HDA_SAFE_YES = 1, HDA_SAFE_NO = 0; HDA_CLASS_SLOPE = 4 */
+            n_safe += ok;
+        }
+    }
+    return n_safe;
+}
 #endif
 
 uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_t *p, const uint8_t *class_map,
@@ -149,6 +259,12 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
             }
             continue;
         }
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+        if (step == 1u && cols <= 8192u && gmax < 16000) { /* int16 lanes hold every value */
+            n_safe += cover_row_vec(w, hwt, gr, cl, sr, cols, m);
+            continue;
+        }
+#endif
         for (u = 0; u < ic; u++) {
             int32_t hw = hwt[gr[u]];
             if (hw >= 0) {
