@@ -298,6 +298,7 @@ static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint3
     uint32_t *restrict pzz = w->qz[slot][F_ZZ];
     double zq = w->zq, s = w->q_inv;
     uint32_t j = 0u, a = 0u, b = 0u, c = 0u;
+    (void)row; /* the vector path checks the row's range */
     pz[0] = pjz[0] = pzz[0] = 0u;
 #if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
     if (miss == 0u && ((double)w->row_hi[row] - zq) * s < 2.0e9 && ((double)w->row_lo[row] - zq) * s > -2.0e9) {
@@ -961,7 +962,6 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
                       uint8_t *class_map)
 {
     uint32_t m = w->m, cols = g->cols, j, jb = cols - 1u - m, b;
-    size_t o = (size_t)i * cols;
     const uint32_t *zrq = w->qz[i % (2u * m + 1u)][F_Z]; /* prefix sums of Z of row i */
     for (b = 0u; b < 2u; b++) { /* border nodes: approximate planes for the border cells */
         j = (b == 0u) ? m : jb;
@@ -983,6 +983,7 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
         const uint32_t *az = w->qacc[Q_Z];
         const int32_t *ay = (const int32_t *)(const void *)w->qacc[Q_YZ];
         const int32_t *ax = (const int32_t *)(const void *)w->qacc[Q_JZ];
+        size_t o = (size_t)i * cols;
         const uint16_t *hr = (hits != NULL) ? hits + o : NULL;
         int32_t nn = (int32_t)w->n_fp, th = k->t_hi, tl = k->t_lo, cq = (hits != NULL) ? (int32_t)p->c_req : 0;
         haa_u4 vnu = {(uint32_t)nn, (uint32_t)nn, (uint32_t)nn, (uint32_t)nn};
