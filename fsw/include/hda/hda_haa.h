@@ -117,12 +117,12 @@ typedef struct hda_haa_work {
     uint32_t n_exact_plane;       /**< nodes whose plane was computed exactly (diagnostic) */
     uint32_t n_exact_rank;        /**< candidate scores computed exactly (diagnostic) */
     /* ring of the footprint rows: quantised fields (unsigned, wrapping) and,
-     * for bands with no data, the row prefix sums of valid, valid j, valid j^2 */
+     * for bands with no data, the row prefix sums of valid, valid j, valid j^2 (modulo 2^32) */
     uint32_t qz[HDA_HAA_SPAN][HDA_HAA_N_QFIELD][HDA_HAA_PCOLS];
-    double pre[HDA_HAA_N_PREFIX][HDA_HAA_SPAN][HDA_HAA_PCOLS];
+    uint32_t pre[HDA_HAA_N_PREFIX][HDA_HAA_SPAN][HDA_HAA_PCOLS];
     /* moments of the centre row being processed, and its planes */
     uint32_t qacc[HDA_HAA_N_QACC][HDA_HAA_PCOLS];
-    double acc[HDA_HAA_N_ACC][HDA_DEM_MAX_COLS];
+    uint32_t acc[HDA_HAA_N_ACC][HDA_DEM_MAX_COLS];
     double rc0[HDA_DEM_MAX_COLS], rc1[HDA_DEM_MAX_COLS], rc2[HDA_DEM_MAX_COLS];
     double rerr[HDA_DEM_MAX_COLS];       /**< bound of the plane error at the centre, m */
     double rerr_b[HDA_DEM_MAX_COLS];     /**< the same anywhere within m cells of the centre */

@@ -121,21 +121,20 @@ uint32_t haa_t2(double radius, double cell)
 }
 
 /* Row of the DEM into ring slot `slot`: the prefix sums (leading zero,
- * padded) of the validity moments (only when the DEM has no-data cells). */
+ * padded) of the validity moments valid, valid j, valid j^2, modulo 2^32
+ * (only when the DEM has no-data cells). */
 static void prefix_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint32_t slot)
 {
-    double *restrict pv = w->pre[P_V][slot];
-    double *restrict pvj = w->pre[P_VJ][slot];
-    double *restrict pvjj = w->pre[P_VJJ][slot];
-    double sv = 0.0, svj = 0.0, svjj = 0.0;
-    uint32_t j;
-    pv[0] = pvj[0] = pvjj[0] = 0.0;
+    uint32_t *restrict pv = w->pre[P_V][slot];
+    uint32_t *restrict pvj = w->pre[P_VJ][slot];
+    uint32_t *restrict pvjj = w->pre[P_VJJ][slot];
+    uint32_t sv = 0u, svj = 0u, svjj = 0u, j;
+    pv[0] = pvj[0] = pvjj[0] = 0u;
     for (j = 0u; j < cols; j++) {
         if (isfinite(zrow[j])) {
-            double fj = (double)j;
-            sv += 1.0;
-            svj += fj;
-            svjj += fj * fj;
+            sv += 1u;
+            svj += j;
+            svjj += j * j;
         }
         pv[j + 1u] = sv;
         pvj[j + 1u] = svj;
@@ -505,26 +504,28 @@ static void add_rows_q(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, u
 /* Centres per block of the geometric moments (fixed trip count). */
 #define HAA_JB 4u
 
-/* The geometric moments (bands with no-data cells). */
+/* The geometric moments (bands with no-data cells), modulo 2^32: the
+ * combinations row_planes forms from them (S1, Sy, Syy, Sx, Sxx, Sxy) fit 31
+ * bits and come out exact. */
 static void add_rows_geom(hda_haa_work_t *w, const uint32_t *slot, uint32_t span, uint32_t j0, uint32_t j1)
 {
     uint32_t m = w->m;
     size_t j;
     for (j = j0; j <= (size_t)j1; j += HAA_JB) {
-        double v[HAA_JB] = {0.0}, yv[HAA_JB] = {0.0}, yyv[HAA_JB] = {0.0};
-        double vj[HAA_JB] = {0.0}, vjj[HAA_JB] = {0.0}, yvj[HAA_JB] = {0.0};
+        uint32_t v[HAA_JB] = {0u}, yv[HAA_JB] = {0u}, yyv[HAA_JB] = {0u};
+        uint32_t vj[HAA_JB] = {0u}, vjj[HAA_JB] = {0u}, yvj[HAA_JB] = {0u};
         uint32_t k, t;
         for (k = 0u; k < span; k++) {
             size_t hw = (size_t)w->half[k];
-            const double *restrict pv = w->pre[P_V][slot[k]] + (j - hw);
-            const double *restrict pvj = w->pre[P_VJ][slot[k]] + (j - hw);
-            const double *restrict pvjj = w->pre[P_VJJ][slot[k]] + (j - hw);
+            const uint32_t *restrict pv = w->pre[P_V][slot[k]] + (j - hw);
+            const uint32_t *restrict pvj = w->pre[P_VJ][slot[k]] + (j - hw);
+            const uint32_t *restrict pvjj = w->pre[P_VJJ][slot[k]] + (j - hw);
             size_t len = 2u * hw + 1u;
-            double fdi = (double)k - (double)m;
-            double fdi2 = fdi * fdi;
+            uint32_t fdi = (uint32_t)((int32_t)k - (int32_t)m); /* modulo 2^32 */
+            uint32_t fdi2 = fdi * fdi;
             for (t = 0u; t < HAA_JB; t++) {
-                double dv = pv[len + t] - pv[t];
-                double dvj = pvj[len + t] - pvj[t];
+                uint32_t dv = pv[len + t] - pv[t];
+                uint32_t dvj = pvj[len + t] - pvj[t];
                 v[t] += dv;
                 yv[t] += fdi * dv;
                 yyv[t] += fdi2 * dv;
@@ -762,19 +763,20 @@ static void row_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem,
         double s1 = n, c[3], g2, eg = k->eg, lo2 = k->lo2, hi2 = k->hi2;
         int ok, flat;
         uint8_t fl = HAA_F_FIT;
-        int part = (with_geom && w->acc[A_V][j] != n);
+        int part = (with_geom && w->acc[A_V][j] != w->n_fp);
         if (w->mode != 0u || (w->blk_fast[i / HDA_HAA_BLK][j / HDA_HAA_BLK] & (part ? 2u : 1u)) == 0u) {
             w->flag[idx] = row_exact(w, g, dem, i, j, k); /* reference mode, or sums that may not fit */
             continue;
         }
         if (part) {
-            double sy, syy, sx, sxx, sxy, svj = w->acc[A_VJ][j], fj = (double)j, inv[6];
-            s1 = w->acc[A_V][j];
-            sy = w->acc[A_YV][j];
-            syy = w->acc[A_YYV][j];
-            sx = svj - fj * s1;
-            sxx = w->acc[A_VJJ][j] - 2.0 * fj * svj + fj * fj * s1;
-            sxy = w->acc[A_YVJ][j] - fj * sy;
+            const uint32_t av = w->acc[A_V][j], ayv = w->acc[A_YV][j], avj = w->acc[A_VJ][j];
+            double sy, syy, sx, sxx, sxy, inv[6];
+            s1 = (double)av;
+            sy = (double)s32(ayv);
+            syy = (double)w->acc[A_YYV][j];
+            sx = (double)s32(avj - j * av);
+            sxx = (double)(uint32_t)(w->acc[A_VJJ][j] - 2u * j * avj + j * j * av);
+            sxy = (double)s32(w->acc[A_YVJ][j] - j * ayv);
             ok = solve_plane(sxx, sxy, sx, syy, sy, s1, sxz, syz, sz, k->mscale, c, inv);
             if (ok) {
                 double fm = (double)m, lo;
