@@ -182,6 +182,9 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
     double excl_lim = 4.0 * p->radius_m * p->radius_m - HAA_FP_EPS;
     uint32_t excl_r = (uint32_t)ceil(2.0 * p->radius_m / cell) + 1u;
     double inv_n = 1.0 / (double)w->n_fp, rsub = 0.5 * w->q + 1.0e-9, fdown = 1.0 - 4.76837158203125e-7;
+    double qq = w->q, rb_e = w->rb_e, rb_kg = w->rb_kg, rb_eg = w->rb_eg;
+    double k_r = p->w_rough / p->h_tol_m, k_s = p->w_slope / p->slope_tol_rad, k_m = p->w_margin;
+    double k_m8 = p->w_margin / 8.0, k_d = p->w_divert / p->divert_max_m;
     w->n_exact_rank = 0u;
     /* score lower bounds, into lb_rough, and the least bound of every lattice
      * row; only the columns of the divert circle (widened by a node; the flags
@@ -234,14 +237,19 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
                     uint32_t u;
                     double ssr, rq, gl;
                     memcpy(&u, &lb[j], sizeof u);
-                    ssr = (double)u - w->rb_e;
+                    ssr = (double)u - rb_e;
                     ssr = (ssr > 0.0) ? ssr : 0.0;
-                    rq = sqrt(ssr * inv_n) * w->q - rsub;
-                    gl = sqrt((double)lg[j] * (1.0 - 2.384185791015625e-7)) * w->rb_kg - w->rb_eg;
+                    rq = sqrt(ssr * inv_n) * qq - rsub;
+                    gl = sqrt((double)lg[j] * (1.0 - 2.384185791015625e-7)) * rb_kg - rb_eg;
                     rb = ((rq > 0.0) ? rq : 0.0) * fdown;
                     gb = ((gl > 0.0) ? gl : 0.0) * fdown;
                 }
-                v = f_down_score(score_of(p, rb, atan_lb(gb), mg, divert));
+                /* the score with the bounds: the terms within 1e-15 of score_of's, so the
+                 * rounding down to float (1 - 2^-22) keeps it below the exact score */
+                {
+                    double sl = (gb <= 1.0) ? gb * (1.0 - gb * gb * (1.0 / 3.0)) : atan_lb(gb); /* <= atan */
+                    v = f_down_score(k_r * rb + k_s * sl + (k_m - k_m8 * (double)mg) + k_d * divert);
+                }
                 lb[j] = v;
                 fl[j] |= HAA_F_CAND;
                 ncand++;
