@@ -761,6 +761,7 @@ static int gauss_newton(const hda_reg_t *reg, const hda_reg_work_t *work, const 
     uint32_t l, it, total = 0u;
     int converged = 0, a;
     memset(dev, 0, sizeof dev);
+    memset(&ne, 0, sizeof ne);
     for (l = levels; l-- > 0u;) {
         const double huber = c->huber_k_m * (double)(1u << l);
         converged = 0;
