@@ -26,7 +26,7 @@
 #error "footprint.c writes the safe decision as 0 / 1 from the slope bit 4"
 #endif
 
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
 typedef int16_t hv8 __attribute__((vector_size(16)));
 typedef int16_t hv8u __attribute__((vector_size(16), aligned(2)));
 typedef uint8_t bv8u __attribute__((vector_size(8), aligned(1)));
@@ -35,7 +35,7 @@ typedef uint8_t bv16 __attribute__((vector_size(16)));
 #define HV_ST(p, v) (*(hv8u *)(void *)(p) = (v))
 #endif
 
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
 /* Lane shifts of eight int16 (as byte shuffles: pslldq / psrldq), zero fill. */
 #define SH_L(v, n) ((hv8)__builtin_shuffle((bv16)(v), zb, (bv16)SHL_MASK_##n))
 #define SH_R(v, n) ((hv8)__builtin_shuffle((bv16)(v), zb, (bv16)SHR_MASK_##n))
@@ -192,7 +192,7 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
         uint16_t *d = dc + (size_t)i * cols;
         const uint16_t *dp = d - cols;
         j = 0u;
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
         {
             int16_t si = (int16_t)inf; /* <= 16384 */
             hv8 vinf = {si, si, si, si, si, si, si, si}, one = {1, 1, 1, 1, 1, 1, 1, 1}, hb = {HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS, HAZ_BITS}, zero = {0, 0, 0, 0, 0, 0, 0, 0};
@@ -217,7 +217,7 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
         uint16_t *d = dc + (size_t)i * cols;
         const uint16_t *dn = d + cols;
         j = 0u;
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
         {
             hv8 one = {1, 1, 1, 1, 1, 1, 1, 1};
             for (; j + 8u <= cols; j += 8u) {
@@ -259,7 +259,7 @@ uint32_t haa_cover(hda_haa_work_t *w, const hda_grid_t *g, const hda_haa_params_
             }
             continue;
         }
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
         if (step == 1u && cols <= 8192u && gmax < 16000) { /* int16 lanes hold every value */
             n_safe += cover_row_vec(w, hwt, gr, cl, sr, cols, m);
             continue;

@@ -198,7 +198,7 @@ int haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint
     {
         uint32_t cnt[5] = {0u, 0u, 0u, 0u, 0u}, b;
         idx = 0u;
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
         {
             typedef uint8_t haa_b16 __attribute__((vector_size(16)));
             typedef uint8_t haa_b16u __attribute__((vector_size(16), aligned(1)));

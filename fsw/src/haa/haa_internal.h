@@ -21,6 +21,16 @@
 #include "hda/hda_haa.h"
 #include "hda/hda_status.h"
 
+/* The HAA's GCC vector-extension loops, where the target has a vector unit (SSE2, NEON, AltiVec); the
+ * plain C form elsewhere (PowerPC 750, Cortex-R5, LEON: there GCC would lower the vectors to scalars and
+ * pass them in memory, an ABI it warns about) and with -DHAA_NO_VECTOR_EXT. Both forms give the same bits. */
+#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT) && \
+    (defined(__SSE2__) || defined(__ARM_NEON) || defined(__ALTIVEC__))
+#define HAA_VECTOR_EXT 1
+#else
+#define HAA_VECTOR_EXT 0
+#endif
+
 /* Node flags (hda_haa_work_t.flag). */
 #define HAA_F_FIT 0x01u   /**< the footprint centred on the node lies inside the DEM */
 #define HAA_F_PLANE 0x02u /**< its plane is valid (>= 3 data cells, not singular) */

@@ -155,7 +155,7 @@ static double round_nearest(double x)
     return (x + big) - big;
 }
 
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
 /* Lane shifts of four-lane vectors (zero filled) and a broadcast of lane 3. */
 #if defined(__clang__)
 #define HAA_SHL1(v, z) __builtin_shufflevector((v), (z), 4, 0, 1, 2)
@@ -299,7 +299,7 @@ static void quant_row(hda_haa_work_t *w, const float *zrow, uint32_t cols, uint3
     uint32_t j = 0u, a = 0u, b = 0u, c = 0u;
     (void)row; /* the vector path checks the row's range */
     pz[0] = pjz[0] = pzz[0] = 0u;
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
     if (miss == 0u && ((double)w->row_hi[row] - zq) * s < 2.0e9 && ((double)w->row_lo[row] - zq) * s > -2.0e9) {
         /* four cells at a time (no clamp needed): the IEEE operations of round_nearest, prefix sums in lanes */
         typedef double haa_d4 __attribute__((vector_size(32)));
@@ -378,7 +378,7 @@ typedef struct haa_qrows {
  * Then Sxz = sum J Z - j Sz. With GCC/Clang the lanes are vectors of four
  * uint32 (the generic vector extension: SSE2 / NEON / scalar); otherwise plain
  * C. Integers modulo 2^32: both give the same bits. */
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
 typedef uint32_t haa_u4 __attribute__((vector_size(16)));
 typedef uint32_t haa_u4u __attribute__((vector_size(16), aligned(4))); /* unaligned loads */
 #define HAA_LD(p) (*(const haa_u4u *)(const void *)(p))
@@ -975,7 +975,7 @@ static void row_fused(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, 
         w->rvalid[j] = RV_OK;
     }
     j = m;
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
     {
         typedef int32_t haa_i4 __attribute__((vector_size(16)));
         typedef int32_t haa_i4u __attribute__((vector_size(16), aligned(4)));
@@ -1093,7 +1093,7 @@ int haa_planes(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const u
         for (j0 = 0u; j0 < cols; j0 += HDA_HAA_BLK) { /* sum, and min / max of each 16-column segment */
             uint32_t j1 = (j0 + HDA_HAA_BLK < cols) ? j0 + HDA_HAA_BLK : cols, b = j0 / HDA_HAA_BLK;
             float mn = INFINITY, mx = -INFINITY;
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
             if (j1 - j0 == HDA_HAA_BLK) { /* four lanes of min / max (the sum stays in order) */
                 typedef float haa_f4m __attribute__((vector_size(16)));
                 typedef float haa_f4mu __attribute__((vector_size(16), aligned(4)));

@@ -154,7 +154,7 @@ static void row_margins(uint8_t *mg, const uint8_t *su, const uint8_t *sr, const
                         uint32_t c0, uint32_t c1)
 {
     uint32_t j = c0;
-#if defined(__GNUC__) && !defined(HAA_NO_VECTOR_EXT)
+#if HAA_VECTOR_EXT
     typedef uint8_t haa_b16 __attribute__((vector_size(16)));
     typedef uint8_t haa_b16u __attribute__((vector_size(16), aligned(1)));
 #define HAA_EQ1(p) ((haa_b16)(*(const haa_b16u *)(const void *)(p) == yes)) /* 0xff where safe */

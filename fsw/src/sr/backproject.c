@@ -333,7 +333,16 @@ static double splat_exp(double x)
     return sc + sc * (r + p);
 }
 
-#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT)
+/* The GCC vector-extension lanes, where the target has a vector unit (SSE2, NEON, AltiVec); the plain C
+ * form elsewhere (PowerPC 750, Cortex-R5, LEON) and with -DHDA_SR_NO_VECTOR_EXT. Both give the same bits. */
+#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && \
+    (defined(__SSE2__) || defined(__ARM_NEON) || defined(__ALTIVEC__))
+#define HDA_SR_VECTOR_EXT 1
+#else
+#define HDA_SR_VECTOR_EXT 0
+#endif
+
+#if HDA_SR_VECTOR_EXT
 typedef double lane_d2 __attribute__((vector_size(16)));
 typedef uint64_t lane_u2 __attribute__((vector_size(16)));
 
@@ -379,7 +388,7 @@ static void splat_exp6(const double x[6], double y[6])
 }
 #endif
 
-#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT)
+#if HDA_SR_VECTOR_EXT
 /* GCC vector extensions: four float lanes (SSE2 / NEON registers; scalar code elsewhere). */
 typedef float lane_f4 __attribute__((vector_size(16)));
 typedef int32_t lane_i4 __attribute__((vector_size(16)));
@@ -519,7 +528,7 @@ static void row_accumulate_edge(float *pw, float *pwz, float *pwzz, uint16_t *ph
         cell_add(&pw[j + 2u], &pwz[j + 2u], &pwzz[j + 2u], &ph[j + 2u], w2, zs, zzs);
     }
 }
-#if !defined(__GNUC__) || defined(HDA_SR_NO_VECTOR_EXT)
+#if !HDA_SR_VECTOR_EXT
 #define row_accumulate row_accumulate_edge
 #endif
 
