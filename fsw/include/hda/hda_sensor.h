@@ -56,9 +56,13 @@ hda_vec3_t hda_sensor_corner(const hda_sensor_t *s, uint32_t a, uint32_t b);
 /** Point in S of pixel (u, v) at range r: r * ray. */
 hda_vec3_t hda_sensor_point(const hda_sensor_t *s, uint32_t u, uint32_t v, double r);
 
-/** 1 when r is a usable range of this sensor: finite, > 0 and within [range_min, range_max]
- *  (the one range test of back-projection and registration). */
-int hda_sensor_range_ok(const hda_sensor_cfg_t *cfg, double r);
+/** 1 when r is a usable range of this sensor: > 0 and within [range_min, range_max], so finite for a
+ *  configuration that hda_sensor_check accepts (NaN fails every comparison, range_max is finite).
+ *  The one range test of back-projection and registration; inline, as both call it per pixel. */
+static inline int hda_sensor_range_ok(const hda_sensor_cfg_t *cfg, double r)
+{
+    return r > 0.0 && r >= cfg->range_min && r <= cfg->range_max;
+}
 
 /** Pixel coordinates (u, v) of a point p_S with p_S.z > 0. Returns 0 when p_S.z <= 0. */
 int hda_sensor_project(const hda_sensor_cfg_t *cfg, hda_vec3_t p, double *u, double *v);

@@ -85,11 +85,6 @@ hda_vec3_t hda_sensor_point(const hda_sensor_t *s, uint32_t u, uint32_t v, doubl
     return hda_v3_scale(hda_sensor_ray(s, u, v), r);
 }
 
-int hda_sensor_range_ok(const hda_sensor_cfg_t *cfg, double r)
-{
-    return isfinite(r) && r > 0.0 && r >= cfg->range_min && r <= cfg->range_max;
-}
-
 int hda_sensor_project(const hda_sensor_cfg_t *cfg, hda_vec3_t p, double *u, double *v)
 {
     if (!(p.z > 0.0)) {

@@ -795,7 +795,6 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
     const double cell2 = g->cell * g->cell;
-    const double rmin = sensor->cfg.range_min, rmax = sensor->cfg.range_max;
     hda_sr_splat_k_t sk;
     hda_sr_footprint_t fp, fp_central;
     double best_d2 = 1.0e300, w_frame = -1.0;
@@ -817,7 +816,7 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
                 res->px_flagged++;
                 continue;
             }
-            if (!(r > 0.0 && r >= rmin && r <= rmax)) { /* also NaN and infinities (rmax is finite) */
+            if (!hda_sensor_range_ok(&sensor->cfg, r)) {
                 res->px_no_return++;
                 continue;
             }

@@ -152,7 +152,7 @@ static void start_cycle(hda_reg_t *reg, const hda_reg_env_t *env)
 /* Adds a DEM row's live cells to the column sums: acc += the cell's live mean, cnt += 1, for each live
  * cell (min_hits hits or more and some weight); a cell that is not live adds 0 and 0. Branch-free,
  * in chunks of a fixed count, so that gcc -O2 vectorises it. (w > 0 and wz finite make the mean
- * finite; a non-finite one would only make its box no-data, sample_level.) */
+ * finite; a non-finite one would only make its box no-data: accumulate skips non-finite nodes.) */
 static void add_live_row(const float *restrict pw, const float *restrict pwz, const uint16_t *restrict ph,
                          float min_hits, uint32_t n, float *restrict acc, float *restrict cnt)
 {
