@@ -890,11 +890,12 @@ int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *
         set_anchor(reg, env->last_time_s);
     }
     if (!reg->ready) {
-        /* the first template of the map: complete it now (bounded by one refresh cycle) */
-        (void)hda_reg_refresh(reg, work, env);
-        if (!reg->ready) {
-            (void)refresh(reg, work, env, UINT32_MAX);
+        /* the first template of the map (its block pass normally done after the anchor frame):
+         * complete it now, bounded by one refresh cycle */
+        if (reg->geom[1u - reg->front].block == 0u) {
+            start_cycle(reg, env); /* no frame refreshed it yet: registration switched on mid-map */
         }
+        (void)refresh(reg, work, env, UINT32_MAX);
     }
 
     /* prediction */
