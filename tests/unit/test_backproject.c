@@ -234,12 +234,95 @@ static void test_splat_aligned_square_exact(void **state)
     }
 }
 
+/* A zone kernel against the exact splat of the same footprint centred on the kernel's phase point:
+ * the same cells, the same weights (to the exact splat's float recurrences), the same hit counts; in
+ * the middle of the grid (whole blocks) and across each edge (clipped rows). The kernel builder
+ * refuses footprints too fine or too coarse for a kernel, and phase offsets outside the cell. */
+static void test_kernel_matches_exact_splat(void **state)
+{
+    hda_grid_t g;
+    hda_sensor_cfg_t sc;
+    hda_sr_cfg_t cfg;
+    hda_sr_splat_k_t k;
+    hda_config_t c;
+    uint32_t t;
+    (void)state;
+    hda_config_default(&c);
+    sc = c.sensor;
+    cfg = c.sr;
+    memset(&g, 0, sizeof g);
+    g.rows = GR;
+    g.cols = GC;
+    g.cell = 0.07;
+    g.x0 = -3.0;
+    g.y0 = -2.0;
+    for (t = 0; t < 300u; t++) {
+        const double cells_px = 2.5 + 12.0 * urand();
+        hda_sr_footprint_t fp = random_footprint(&g, cells_px, 1.0);
+        const int P = HDA_SR_PHASES, pj = (int)(urand() * P), pi = (int)(urand() * P);
+        const double ox = ((double)pj + 0.5) / P - 0.5, oy = ((double)pi + 0.5) / P - 0.5;
+        /* centre cell: anywhere, up to a footprint beyond each edge (every fifth one in the middle) */
+        const int ic = (t % 5u == 0u) ? GR / 2 : (int)(urand() * (GR + 20)) - 10;
+        const int jc = (t % 5u == 0u) ? GC / 2 : (int)(urand() * (GC + 20)) - 10;
+        const float w_frame = (float)(0.5 + urand());
+        uint32_t added_k, added_ref, i;
+        int32_t kid;
+        sc.beam_sigma_px = 0.3 + 0.4 * urand();
+        cfg.footprint_scale = (t % 3u == 0u) ? 1.0 : 0.8 + 1.2 * urand();
+        hda_sr_splat_prepare(&k, &sc, &cfg);
+        if (!(fp.ext_x >= g.cell && fp.ext_y >= g.cell)) {
+            continue;
+        }
+        fp.px = g.x0 + ((double)jc + 0.5 + ox) * g.cell;
+        fp.py = g.y0 + ((double)ic + 0.5 + oy) * g.cell;
+        fp.pz = 1.5 * (urand() - 0.5);
+        /* the reference: the exact splat on a clear grid, kept aside */
+        hda_sr_clear(&ctx.sr, &g);
+        added_ref = hda_sr_splat(&ctx.sr, &g, &k, &fp, w_frame);
+        memcpy(w0, ctx.sr.w, GR * GC * sizeof w0[0]);
+        memcpy(wz0, ctx.sr.wz, GR * GC * sizeof wz0[0]);
+        memcpy(h0, ctx.sr.hits, GR * GC * sizeof h0[0]);
+        /* the kernel */
+        hda_sr_clear(&ctx.sr, &g);
+        hda_sr_kernel_reset(&ctx.sr);
+        kid = hda_sr_kernel_build(&ctx.sr, &g, &k, &fp, w_frame, ox, oy);
+        assert_true(kid == 0);
+        added_k = hda_sr_kernel_splat(&ctx.sr, &g, (uint32_t)kid, ic, jc, fp.pz);
+        assert_int_equal(added_k, added_ref);
+        for (i = 0; i < GR * GC; i++) {
+            assert_int_equal(ctx.sr.hits[i], h0[i]);
+            assert_near(ctx.sr.w[i], w0[i], 64.0 * U24 * (double)w0[i]);
+            assert_near(ctx.sr.wz[i], wz0[i], 64.0 * U24 * fabs((double)wz0[i]) + 1e-30);
+        }
+    }
+    /* refused: too fine (half extent under a cell), too coarse, phase outside the cell */
+    {
+        hda_sr_footprint_t fp = random_footprint(&g, 5.0, 1.0);
+        hda_sr_splat_prepare(&k, &sc, &cfg);
+        hda_sr_kernel_reset(&ctx.sr);
+        fp.ext_x = 0.9 * g.cell;
+        assert_int_equal(hda_sr_kernel_build(&ctx.sr, &g, &k, &fp, 1.0f, 0.0, 0.0), -1);
+        fp.ext_x = 0.5 * (double)(HDA_SR_MAX_FOOTPRINT_CELLS + 1) * g.cell;
+        assert_int_equal(hda_sr_kernel_build(&ctx.sr, &g, &k, &fp, 1.0f, 0.0, 0.0), -1);
+        fp.ext_x = 3.0 * g.cell;
+        assert_int_equal(hda_sr_kernel_build(&ctx.sr, &g, &k, &fp, 1.0f, 0.5, 0.0), -1);
+        assert_int_equal(hda_sr_kernel_build(&ctx.sr, &g, &k, &fp, 1.0f, 0.0, -0.5), -1);
+        assert_int_equal(ctx.sr.n_kern, 0u);
+    }
+}
+
 /* ------------------------------------------------------------------ whole frames */
 
 #define FC 12
 #define FR 10
 #define GN 300 /* grid of the frame tests, 21 m */
 static float frange[FR * FC];
+/* zones of the FPA (HDA_SR_ZONE_PX), each with HDA_SR_PHASES^2 phases: the first footprint of each */
+#define ZPX ((uint32_t)HDA_SR_ZONE_SIDE_PX)
+#define ZCOLS ((FC + HDA_SR_ZONE_SIDE_PX - 1) / HDA_SR_ZONE_SIDE_PX)
+#define NZONE (ZCOLS * ((FR + HDA_SR_ZONE_SIDE_PX - 1) / HDA_SR_ZONE_SIDE_PX) * HDA_SR_PHASES * HDA_SR_PHASES)
+static int zone_set[NZONE];
+static hda_sr_footprint_t zone_fp[NZONE];
 
 /* Sensor at height h above the plane z = 0 looking down, tilted by tilt about x and turned by yaw
  * about the vertical. */
@@ -289,9 +372,12 @@ static int ref_footprint(const hda_sensor_cfg_t *s, const hda_pose_t *pose, uint
     return 1;
 }
 
-/* A tilted, turned frame of a plane through hda_push_frame against the per-pixel reference
- * footprint (exact corner rays) and the reference splat: the same cells, weights to 2e-6, the same
- * pixel counts. The frame weight (res_weight_power) is 1 so that it does not hide a footprint error. */
+/* A tilted, turned frame of a plane through hda_push_frame against the zone-kernel model written out
+ * here: the pixels of one FPA zone (HDA_SR_ZONE_PX) whose points fall on the same sub-cell phase
+ * (HDA_SR_PHASES) take the footprint of the first of them (exact corner rays), centred on the phase
+ * point nearest to their own point; every cell tested one by one against it. The same cells, weights
+ * to 2e-6, the same pixel counts. The frame weight (res_weight_power) is 1 so that it does not hide a
+ * footprint error. */
 static void test_frame_matches_reference_footprints(void **state)
 {
     static const double tilts[] = {0.0, 0.35, 0.6};
@@ -316,8 +402,9 @@ static void test_frame_matches_reference_footprints(void **state)
         c.sensor.range_min = 1.0;
         c.sensor.range_max = 200.0;
         c.sensor.beam_sigma_px = 0.45;
-        c.grid.x0 = -10.5;
-        c.grid.y0 = -10.5;
+        /* origins off the pixel lattice: no point on a cell or phase boundary (either side is right) */
+        c.grid.x0 = -10.5 + 0.0131;
+        c.grid.y0 = -10.5 + 0.0217;
         c.grid.cell = 0.07;
         c.grid.rows = GN;
         c.grid.cols = GN;
@@ -344,6 +431,7 @@ static void test_frame_matches_reference_footprints(void **state)
         /* the reference: every pixel's footprint and cells */
         memset(h0, 0, sizeof h0);
         memset(w0, 0, sizeof w0);
+        memset(zone_set, 0, sizeof zone_set);
         g = hda_get_grid(&ctx);
         for (v = 0; v < FR; v++) {
             for (u = 0; u < FC; u++) {
@@ -351,6 +439,26 @@ static void test_frame_matches_reference_footprints(void **state)
                 uint32_t before = cells;
                 memset(&fp, 0, sizeof fp);
                 assert_true(ref_footprint(&c.sensor, &pose, u, v, (double)frange[v * FC + u], c.sr.footprint_scale, &fp));
+                {
+                    /* the zone and phase of the point: the zone's footprint at the phase point */
+                    const double fx = (fp.px - g->x0) / g->cell, fy = (fp.py - g->y0) / g->cell;
+                    const int P = HDA_SR_PHASES, jc = (int)floor(fx), ic = (int)floor(fy);
+                    const int pj = (int)((fx - jc) * P), pi = (int)((fy - ic) * P);
+                    const int key = (((int)(v / ZPX) * ZCOLS + (int)(u / ZPX)) * P + pi) * P + pj;
+                    assert_true(key >= 0 && key < NZONE);
+                    if (!zone_set[key]) {
+                        zone_set[key] = 1;
+                        zone_fp[key] = fp;
+                    }
+                    assert_true(zone_fp[key].ext_x >= g->cell && zone_fp[key].ext_y >= g->cell); /* not exact */
+                    {
+                        const double pz = fp.pz;
+                        fp = zone_fp[key];
+                        fp.px = g->x0 + ((double)jc + ((double)pj + 0.5) / P) * g->cell;
+                        fp.py = g->y0 + ((double)ic + ((double)pi + 0.5) / P) * g->cell;
+                        fp.pz = pz;
+                    }
+                }
                 const int ci = (int)floor((fp.py - g->y0) / g->cell), cj = (int)floor((fp.px - g->x0) / g->cell);
                 const int ri = (int)(fp.ext_y / g->cell) + 3, rj = (int)(fp.ext_x / g->cell) + 3;
                 for (i = ci - ri; i <= ci + ri; i++) {
@@ -392,6 +500,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_splat_matches_reference),
         cmocka_unit_test(test_splat_aligned_square_exact),
+        cmocka_unit_test(test_kernel_matches_exact_splat),
         cmocka_unit_test(test_frame_matches_reference_footprints),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

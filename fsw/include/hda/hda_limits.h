@@ -38,6 +38,24 @@
 #ifndef HDA_SR_MAX_FOOTPRINT_CELLS
 #define HDA_SR_MAX_FOOTPRINT_CELLS 48
 #endif
+/** Side, in pixels, of the FPA zones that share one back-projection kernel within a frame
+ *  (backproject.c: zone kernels); 0: every pixel takes its own footprint (the exact splat). */
+#ifndef HDA_SR_ZONE_PX
+#define HDA_SR_ZONE_PX 16
+#endif
+/** Sub-cell phases per axis of a zone kernel: a pixel's point moves to the nearest of P x P points
+ *  of its cell (1, 2 or 4). */
+#ifndef HDA_SR_PHASES
+#define HDA_SR_PHASES 2
+#endif
+/** Zone-kernel pool of one frame: kernels, kernel rows, weights. A zone that finds the pool full
+ *  splats its pixels exactly, each with its own footprint. */
+#ifndef HDA_SR_KERNEL_ROWS
+#define HDA_SR_KERNEL_ROWS 16384
+#endif
+#ifndef HDA_SR_KERNEL_WEIGHTS
+#define HDA_SR_KERNEL_WEIGHTS 262144
+#endif
 /** Maximum Gauss-Newton iterations per pyramid level of the registration. */
 #ifndef HDA_REG_MAX_ITER
 #define HDA_REG_MAX_ITER 20
@@ -66,6 +84,13 @@
 #endif
 #if (HDA_SR_MAX_FOOTPRINT_CELLS < 2) || (HDA_SR_MAX_FOOTPRINT_CELLS > 256)
 #error "HDA_SR_MAX_FOOTPRINT_CELLS must be in [2, 256]"
+#endif
+#if (HDA_SR_PHASES != 1) && (HDA_SR_PHASES != 2) && (HDA_SR_PHASES != 4)
+#error "HDA_SR_PHASES must be 1, 2 or 4"
+#endif
+#if (HDA_SR_ZONE_PX < 0) || (HDA_SR_ZONE_PX > 64) || (HDA_SR_KERNEL_ROWS < 64) || (HDA_SR_KERNEL_ROWS > 65536) || \
+    (HDA_SR_KERNEL_WEIGHTS < 1024) || (HDA_SR_KERNEL_WEIGHTS > 16777216)
+#error "HDA_SR_ZONE_PX must be in [0, 64], HDA_SR_KERNEL_ROWS in [64, 65536], HDA_SR_KERNEL_WEIGHTS in [1024, 2^24]"
 #endif
 #if (HDA_REG_MAX_ITER < 1) || (HDA_REG_MAX_ITER > 100) || (HDA_REG_MAX_LEVELS < 1) || (HDA_REG_MAX_LEVELS > 8)
 #error "HDA_REG_MAX_ITER must be in [1,100] and HDA_REG_MAX_LEVELS in [1,8]"

@@ -69,6 +69,32 @@ typedef struct hda_sr_cfg {
 /** Samples of the 1-D kernel correlation table. */
 #define HDA_SR_LUT_N 1024
 
+/** Zones of the FPA that share one back-projection kernel (HDA_SR_ZONE_PX; at least one zone). */
+#define HDA_SR_ZONE_SIDE_PX ((HDA_SR_ZONE_PX) > 0 ? (HDA_SR_ZONE_PX) : 1)
+#define HDA_SR_ZONES \
+    (((HDA_FPA_MAX_COLS + HDA_SR_ZONE_SIDE_PX - 1) / HDA_SR_ZONE_SIDE_PX) * \
+     ((HDA_FPA_MAX_ROWS + HDA_SR_ZONE_SIDE_PX - 1) / HDA_SR_ZONE_SIDE_PX) * HDA_SR_PHASES * HDA_SR_PHASES)
+#define HDA_SR_KERNELS (HDA_SR_ZONES < 65000 ? HDA_SR_ZONES : 65000)
+
+/** Side of the box in which a zone kernel is splatted (hda_sr_kernel_build). */
+#define HDA_SR_KBOX (HDA_SR_MAX_FOOTPRINT_CELLS + 5)
+
+/** One row of a zone kernel: nb blocks of four cells from (di, dj0) relative to the centre cell
+ *  (roff = di cols + dj0), weights kw[woff ..] and hit masks km[woff ..]. */
+typedef struct hda_sr_krow {
+    int32_t di, dj0, roff;
+    uint32_t nb;
+    uint32_t woff;
+} hda_sr_krow_t;
+
+/** A zone kernel: krow[row0 .. row0 + nrows - 1]; `cells` cells hit; its blocks span rows
+ *  di_lo .. di_hi and columns dj_lo .. dj_hi about the centre cell. */
+typedef struct hda_sr_kernel {
+    uint32_t row0, nrows, cells;
+    int32_t di_lo, di_hi, dj_lo, dj_hi;
+    double ext_x, ext_y; /**< half extents of the back-projection square, m */
+} hda_sr_kernel_t;
+
 /** Super-resolution accumulators and products (fixed memory, in the context). */
 typedef struct hda_sr {
     float acorr_lut[HDA_SR_LUT_N]; /**< 1-D cross-correlation of measurement and back-projection kernels */
@@ -97,6 +123,18 @@ typedef struct hda_sr {
      *  slopes (c.x / c.z, c.y / c.z), row v and row v + 1 of the pixel row being processed. */
     double bp_corner[2][HDA_FPA_MAX_COLS + 1][2];
     uint8_t bp_corner_ok[2][HDA_FPA_MAX_COLS + 1]; /**< 1 where that corner ray descends (c.z < -1e-6) */
+    /** Zone kernels of the current frame (backproject.c): zone -> kernel index + 1, or one of the
+     *  HDA_SR_ZONE_* states; the kernels, their rows and their weights (pools reset per frame). */
+    uint16_t zone[HDA_SR_ZONES];
+    hda_sr_kernel_t kern[HDA_SR_KERNELS];
+    hda_sr_krow_t krow[HDA_SR_KERNEL_ROWS];
+    float kw[HDA_SR_KERNEL_WEIGHTS];
+    uint16_t km[HDA_SR_KERNEL_WEIGHTS];
+    uint32_t n_kern, n_krow, n_kw; /**< pool use of the current frame */
+    float kbox_w[HDA_SR_KBOX * HDA_SR_KBOX]; /**< the box a zone kernel is splatted into */
+    float kbox_wz[HDA_SR_KBOX * HDA_SR_KBOX];
+    float kbox_wzz[HDA_SR_KBOX * HDA_SR_KBOX];
+    uint16_t kbox_hits[HDA_SR_KBOX * HDA_SR_KBOX];
 } hda_sr_t;
 
 #ifdef __cplusplus

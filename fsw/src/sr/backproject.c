@@ -562,8 +562,14 @@ static double clampd(double x, double lo, double hi)
     return (x < hi) ? x : hi;
 }
 
+/* The accumulators a splat adds to: the map's (hda_sr_t) or a zone kernel's box (hda_sr_t.kbox_*). */
+typedef struct splat_acc {
+    float *w, *wz, *wzz;
+    uint16_t *hits;
+} splat_acc_t;
+
 /* Reference form for pixels whose steps leave the recurrences' range: exp() per cell. */
-static uint32_t splat_direct(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k,
+static uint32_t splat_direct(const splat_acc_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k,
                              const hda_sr_footprint_t *fp, float w_frame, int32_t i0, int32_t i1, int32_t j0,
                              int32_t j1)
 {
@@ -622,8 +628,8 @@ static void strip_init(double p0, double dps, double dpt, double hb, double *lo0
     }
 }
 
-uint32_t hda_sr_splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k, const hda_sr_footprint_t *fp,
-                      float w_frame)
+static uint32_t splat_core(const splat_acc_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k,
+                           const hda_sr_footprint_t *fp, float w_frame)
 {
     const double hb = k->hb, kk = k->k, cell = g->cell;
     /* (a, b) increments per column (t) and per row (s) */
@@ -786,15 +792,342 @@ uint32_t hda_sr_splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t 
     return added;
 }
 
+uint32_t hda_sr_splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k, const hda_sr_footprint_t *fp,
+                      float w_frame)
+{
+    const splat_acc_t acc = {sr->w, sr->wz, sr->wzz, sr->hits};
+    return splat_core(&acc, g, k, fp, w_frame);
+}
+
+/* ------------------------------------------------------------------ zone kernels
+ *
+ * Within one frame the footprint matrix m of a pixel varies slowly over the FPA (with the look angle
+ * across the field of view and with the terrain height over the range, both small across a few
+ * pixels). The pixels of one zone of HDA_SR_ZONE_PX x HDA_SR_ZONE_PX pixels whose points fall on
+ * the same one of HDA_SR_PHASES x HDA_SR_PHASES sub-cell phases share one kernel: the exact splat
+ * (splat_core) of the first such pixel's footprint, centred on that phase point, into a small box,
+ * tabulated once per frame as rows of four-cell blocks (weights, and a mask of the cells hit). A
+ * pixel then adds its kernel at the cell under its point: per pixel only the cell updates remain.
+ * The approximation: a pixel's point moves to its phase point (at most 1 / (2 P) cell along each
+ * axis) and its footprint is that of its zone. See docs/algorithms.md (back-projection, zone
+ * kernels).
+ */
+
+/* Footprints whose half extents are below this many cells take the exact splat: there the move of
+ * a point to its phase point (up to 1 / (2 HDA_SR_PHASES) cell) would be a sizeable part of the
+ * footprint. */
+#define SPLAT_KERNEL_MIN_EXT 1.0
+
+#if HDA_SR_VECTOR_EXT
+/* Every row of kernel kn at map offset base (all inside the grid, padding included): blocks of four
+ * cells, weights kw and hit masks km (0xFFFF: the cell is hit). Out of line with its own pointers:
+ * inlined, gcc rebuilds every address from the context's base each block. */
+__attribute__((noinline)) static void kernel_rows(float *w, float *wz, float *wzz, uint16_t *hits,
+                                                  const hda_sr_krow_t *rw, uint32_t nrows, const float *kw,
+                                                  const uint16_t *km, lane_f4 z, lane_f4 zz)
+{
+    const lane_h4 full = {UINT16_MAX, UINT16_MAX, UINT16_MAX, UINT16_MAX};
+    uint32_t r, q;
+    for (r = 0; r < nrows; r++) {
+        const ptrdiff_t o = (ptrdiff_t)rw[r].roff;
+        float *pw = w + o, *pwz = wz + o, *pwzz = wzz + o;
+        uint16_t *ph = hits + o;
+        const float *wt = kw + rw[r].woff;
+        const uint16_t *mk = km + rw[r].woff;
+        for (q = rw[r].nb; q > 0u; q--) {
+            lane_f4 W, a, c, e;
+            lane_h4 h, M;
+            memcpy(&W, wt, sizeof W);
+            memcpy(&M, mk, sizeof M);
+            memcpy(&a, pw, sizeof a);
+            memcpy(&c, pwz, sizeof c);
+            memcpy(&e, pwzz, sizeof e);
+            memcpy(&h, ph, sizeof h);
+            a += W;
+            c += W * z;
+            e += W * zz;
+            h -= (lane_h4)(h != full) & M; /* +1 below saturation where hit */
+            memcpy(pw, &a, sizeof a);
+            memcpy(pwz, &c, sizeof c);
+            memcpy(pwzz, &e, sizeof e);
+            memcpy(ph, &h, sizeof h);
+            wt += 4;
+            mk += 4;
+            pw += 4;
+            pwz += 4;
+            pwzz += 4;
+            ph += 4;
+        }
+    }
+}
+#endif
+
+/* The same cell by cell, n cells (the form without vector extensions, and clipped rows). */
+static void kernel_cells(float *pw, float *pwz, float *pwzz, uint16_t *ph, uint32_t n, const float *wt,
+                         const uint16_t *mk, float z, float zz)
+{
+    uint32_t j;
+    for (j = 0; j < n; j++) {
+        if (mk[j] != 0u) {
+            cell_add(&pw[j], &pwz[j], &pwzz[j], &ph[j], wt[j], z, zz);
+        }
+    }
+}
+
+void hda_sr_kernel_reset(hda_sr_t *sr)
+{
+    const uint16_t st = (HDA_SR_ZONE_PX > 0) ? HDA_SR_ZONE_EMPTY : HDA_SR_ZONE_EXACT;
+    uint32_t z;
+    for (z = 0; z < (uint32_t)HDA_SR_ZONES; z++) {
+        sr->zone[z] = st;
+    }
+    sr->n_kern = 0u;
+    sr->n_krow = 0u;
+    sr->n_kw = 0u;
+}
+
+int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k,
+                            const hda_sr_footprint_t *fp, float w_frame, double ox, double oy)
+{
+    const double cell = g->cell;
+    const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * cell;
+    const splat_acc_t box = {sr->kbox_w, sr->kbox_wz, sr->kbox_wzz, sr->kbox_hits};
+    hda_sr_kernel_t *kn;
+    hda_sr_footprint_t f;
+    hda_grid_t bg;
+    int32_t R, side, i;
+    uint32_t nb_cells;
+    if (!(fp->ext_x <= maxext) || !(fp->ext_y <= maxext) || !(fp->ext_x >= SPLAT_KERNEL_MIN_EXT * cell) ||
+        !(fp->ext_y >= SPLAT_KERNEL_MIN_EXT * cell) || !(fabs(ox) < 0.5) || !(fabs(oy) < 0.5) ||
+        sr->n_kern >= (uint32_t)HDA_SR_KERNELS) {
+        return -1;
+    }
+    /* the box: cells -R .. R around the centre cell, whose centre is (ox, oy) cells from the point */
+    R = (int32_t)((fp->ext_x > fp->ext_y ? fp->ext_x : fp->ext_y) / cell) + 2;
+    side = 2 * R + 1;
+    nb_cells = (uint32_t)(side * side);
+    memset(&bg, 0, sizeof bg);
+    bg.rows = (uint32_t)side;
+    bg.cols = (uint32_t)side;
+    bg.cell = cell;
+    bg.x0 = -(ox + (double)R + 0.5) * cell;
+    bg.y0 = -(oy + (double)R + 0.5) * cell;
+    f = *fp;
+    f.px = 0.0;
+    f.py = 0.0;
+    f.pz = 0.0;
+    memset(sr->kbox_w, 0, nb_cells * sizeof sr->kbox_w[0]);
+    memset(sr->kbox_wz, 0, nb_cells * sizeof sr->kbox_wz[0]);
+    memset(sr->kbox_wzz, 0, nb_cells * sizeof sr->kbox_wzz[0]);
+    memset(sr->kbox_hits, 0, nb_cells * sizeof sr->kbox_hits[0]);
+    (void)splat_core(&box, &bg, k, &f, w_frame);
+
+    kn = &sr->kern[sr->n_kern];
+    kn->row0 = sr->n_krow;
+    kn->nrows = 0u;
+    kn->cells = 0u;
+    kn->di_lo = INT32_MAX;
+    kn->di_hi = INT32_MIN;
+    kn->dj_lo = INT32_MAX;
+    kn->dj_hi = INT32_MIN;
+    kn->ext_x = fp->ext_x;
+    kn->ext_y = fp->ext_y;
+    for (i = 0; i < side; i++) {
+        const uint16_t *hr = &sr->kbox_hits[i * side];
+        const float *wr = &sr->kbox_w[i * side];
+        int32_t lo = -1, hi = -1, j;
+        uint32_t nb, q;
+        hda_sr_krow_t *row;
+        for (j = 0; j < side; j++) {
+            if (hr[j] != 0u) {
+                lo = (lo < 0) ? j : lo;
+                hi = j;
+            }
+        }
+        if (lo < 0) {
+            continue;
+        }
+        nb = (uint32_t)(hi - lo + 4) / 4u;
+        if (sr->n_krow >= (uint32_t)HDA_SR_KERNEL_ROWS || 4u * nb > (uint32_t)HDA_SR_KERNEL_WEIGHTS - sr->n_kw) {
+            sr->n_krow = kn->row0; /* the pool is full: this zone splats exactly */
+            return -1;
+        }
+        row = &sr->krow[sr->n_krow++];
+        row->di = i - R;
+        row->dj0 = lo - R;
+        row->roff = (int32_t)row->di * (int32_t)g->cols + row->dj0;
+        row->nb = nb;
+        row->woff = sr->n_kw;
+        for (q = 0; q < 4u * nb; q++) {
+            const int32_t jq = lo + (int32_t)q;
+            const int in = jq <= hi && hr[jq] != 0u;
+            sr->kw[sr->n_kw + q] = in ? wr[jq] : 0.0f;
+            sr->km[sr->n_kw + q] = in ? (uint16_t)UINT16_MAX : (uint16_t)0u;
+            kn->cells += in ? 1u : 0u;
+        }
+        sr->n_kw += 4u * nb;
+        kn->nrows++;
+        kn->di_lo = (row->di < kn->di_lo) ? row->di : kn->di_lo;
+        kn->di_hi = (row->di > kn->di_hi) ? row->di : kn->di_hi;
+        kn->dj_lo = (row->dj0 < kn->dj_lo) ? row->dj0 : kn->dj_lo;
+        kn->dj_hi = (row->dj0 + 4 * (int32_t)nb - 1 > kn->dj_hi) ? row->dj0 + 4 * (int32_t)nb - 1 : kn->dj_hi;
+    }
+    return (int32_t)(sr->n_kern++);
+}
+
+uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, int32_t ic, int32_t jc, double pz)
+{
+    const hda_sr_kernel_t *kn = &sr->kern[kern];
+    const hda_sr_krow_t *rw = &sr->krow[kn->row0];
+    const int32_t rows = (int32_t)g->rows, cols = (int32_t)g->cols;
+    const float z = (float)pz, zz = (float)(pz * pz);
+    uint32_t r, added = 0u;
+    if (kn->nrows == 0u) {
+        return 0u;
+    }
+#if HDA_SR_VECTOR_EXT
+    if (ic + kn->di_lo >= 0 && ic + kn->di_hi < rows && jc + kn->dj_lo >= 0 && jc + kn->dj_hi < cols) {
+        /* inside the grid, padding included: whole blocks, no clipping */
+        const lane_f4 Z = LANES_SPLAT(z), ZZ = LANES_SPLAT(zz);
+        const size_t base = (size_t)ic * (size_t)cols + (size_t)jc;
+        kernel_rows(&sr->w[base], &sr->wz[base], &sr->wzz[base], &sr->hits[base], rw, kn->nrows, sr->kw, sr->km, Z,
+                    ZZ);
+        return kn->cells;
+    }
+#endif
+    for (r = 0; r < kn->nrows; r++) {
+        const int32_t i = ic + rw[r].di;
+        int32_t j = jc + rw[r].dj0, n = 4 * (int32_t)rw[r].nb, c0 = 0;
+        size_t off;
+        uint32_t q;
+        if (i < 0 || i >= rows) {
+            continue;
+        }
+        if (j < 0) {
+            c0 = -j; /* clipped on the left */
+            j = 0;
+        }
+        n -= c0;
+        if (n > cols - j) {
+            n = cols - j;
+        }
+        if (n <= 0) {
+            continue;
+        }
+        off = (size_t)i * (size_t)cols + (size_t)j;
+        kernel_cells(&sr->w[off], &sr->wz[off], &sr->wzz[off], &sr->hits[off], (uint32_t)n,
+                     &sr->kw[rw[r].woff + (uint32_t)c0], &sr->km[rw[r].woff + (uint32_t)c0], z, zz);
+        for (q = 0; q < (uint32_t)n; q++) {
+            added += (sr->km[rw[r].woff + (uint32_t)c0 + q] != 0u) ? 1u : 0u;
+        }
+    }
+    return added;
+}
+
+/* Exact splat of one pixel with its own footprint (zones without a kernel): 0 and the pixel counted
+ * in res when it is not used, else the cells added. fp holds the pixel's point on entry. */
+static uint32_t pixel_exact(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_sr_splat_k_t *sk,
+                            int c0, int c1, uint32_t u, double h, hda_sr_footprint_t *fp, double *w_frame,
+                            hda_frame_result_t *res)
+{
+    const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
+    const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
+    double e[4], det;
+    uint32_t kc_i, kc_j, added;
+    if (!pixel_edges(sr, c0, c1, u, h, cfg->footprint_scale, e, &det, fp)) {
+        res->px_off_dem++;
+        return 0u;
+    }
+    if (fp->px + fp->ext_x < g->x0 || fp->px - fp->ext_x > gx1 || fp->py + fp->ext_y < g->y0 ||
+        fp->py - fp->ext_y > gy1) {
+        res->px_off_dem++;
+        return 0u;
+    }
+    if (fp->ext_x > maxext || fp->ext_y > maxext) {
+        res->px_coarse++;
+        return 0u;
+    }
+    footprint_matrix(e, det, fp);
+    if (hda_grid_cell_of(g, fp->px, fp->py, &kc_i, &kc_j) && is_outlier(sr, cfg, kc_i * g->cols + kc_j, fp->pz)) {
+        res->px_outlier++;
+        return 0u;
+    }
+    if (*w_frame < 0.0) {
+        /* frame weight from the first used pixel's footprint area, in cells */
+        const double area = 1.0 / (g->cell * g->cell * fabs(fp->m[0][0] * fp->m[1][1] - fp->m[0][1] * fp->m[1][0]));
+        *w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
+    }
+    added = hda_sr_splat(sr, g, sk, fp, (float)*w_frame);
+    if (added == 0u) {
+        res->px_off_dem++;
+    }
+    return added;
+}
+
+/* The zone state of a pixel's zone, building its kernel from this pixel when the zone has none: the
+ * pixel must have a footprint (else HDA_SR_ZONE_EMPTY is returned and the zone stays empty). */
+static uint16_t zone_state(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_sr_splat_k_t *sk,
+                           uint32_t zi, int c0, int c1, uint32_t u, double h, double ox, double oy, double *w_frame)
+{
+    const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
+    hda_sr_footprint_t fp;
+    double e[4], det;
+    int32_t kid;
+    if (sr->zone[zi] != HDA_SR_ZONE_EMPTY) {
+        return sr->zone[zi];
+    }
+    memset(&fp, 0, sizeof fp);
+    if (!pixel_edges(sr, c0, c1, u, h, cfg->footprint_scale, e, &det, &fp)) {
+        return HDA_SR_ZONE_EMPTY;
+    }
+    if (fp.ext_x > maxext || fp.ext_y > maxext) {
+        sr->zone[zi] = HDA_SR_ZONE_COARSE;
+        return HDA_SR_ZONE_COARSE;
+    }
+    footprint_matrix(e, det, &fp);
+    if (*w_frame < 0.0) {
+        /* frame weight from the first footprint's area, in cells */
+        const double area = 1.0 / (g->cell * g->cell * fabs(fp.m[0][0] * fp.m[1][1] - fp.m[0][1] * fp.m[1][0]));
+        *w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
+    }
+    kid = hda_sr_kernel_build(sr, g, sk, &fp, (float)*w_frame, ox, oy);
+    sr->zone[zi] = (kid < 0) ? (uint16_t)HDA_SR_ZONE_EXACT : (uint16_t)(kid + 1);
+    return sr->zone[zi];
+}
+
+/* Splat of one pixel with its zone's kernel centred on cell (ic, jc): 0 and the pixel counted in res
+ * when it is not used. */
+static uint32_t pixel_zone(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, uint32_t kern, int32_t ic,
+                           int32_t jc, const hda_sr_footprint_t *fp, hda_frame_result_t *res)
+{
+    const hda_sr_kernel_t *kn = &sr->kern[kern];
+    const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
+    uint32_t added;
+    if (fp->px + kn->ext_x < g->x0 || fp->px - kn->ext_x > gx1 || fp->py + kn->ext_y < g->y0 ||
+        fp->py - kn->ext_y > gy1) {
+        res->px_off_dem++;
+        return 0u;
+    }
+    if (ic >= 0 && jc >= 0 && ic < (int32_t)g->rows && jc < (int32_t)g->cols &&
+        is_outlier(sr, cfg, (uint32_t)ic * g->cols + (uint32_t)jc, fp->pz)) {
+        res->px_outlier++;
+        return 0u;
+    }
+    added = hda_sr_kernel_splat(sr, g, kern, ic, jc, fp->pz);
+    if (added == 0u) {
+        res->px_off_dem++;
+    }
+    return added;
+}
+
 static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
                              const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
                              hda_frame_result_t *res)
 {
     const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows;
+    const uint32_t zcols = (cols + (uint32_t)HDA_SR_ZONE_SIDE_PX - 1u) / (uint32_t)HDA_SR_ZONE_SIDE_PX;
     const hda_mat3_t R = hda_q_to_m3(pose->q);
-    const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
-    const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
-    const double cell2 = g->cell * g->cell;
+    const double inv_cell = 1.0 / g->cell, lim = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS + 2.0;
     hda_sr_splat_k_t sk;
     hda_sr_footprint_t fp, fp_central;
     double best_d2 = 1.0e300, w_frame = -1.0;
@@ -802,15 +1135,20 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
     int top = 0;
 
     hda_sr_splat_prepare(&sk, &sensor->cfg, cfg);
+    hda_sr_kernel_reset(sr);
     memset(&fp_central, 0, sizeof fp_central);
+    memset(&fp, 0, sizeof fp);
     corner_row(sr, top, &sensor->cfg, &R, 0u);
     for (v = 0; v < rows; v++) {
+        const uint32_t zrow = (v / (uint32_t)HDA_SR_ZONE_SIDE_PX) * zcols;
         corner_row(sr, 1 - top, &sensor->cfg, &R, v + 1u);
         for (u = 0; u < cols; u++) {
             const uint32_t k = v * cols + u;
             const double r = (double)frame->range[k];
-            uint32_t kc_i, kc_j;
-            double d2, e[4], det;
+            double d2, h;
+            int32_t ic, jc;
+            uint32_t added;
+            uint16_t zs;
             hda_vec3_t d;
             if (frame->flags != NULL && (frame->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
                 res->px_flagged++;
@@ -831,44 +1169,59 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
             fp.px = pose->t.x + r * d.x;
             fp.py = pose->t.y + r * d.y;
             fp.pz = pose->t.z + r * d.z;
-            if (!pixel_edges(sr, top, 1 - top, u, fp.pz - pose->t.z, cfg->footprint_scale, e, &det, &fp)) {
-                res->px_off_dem++;
+            h = fp.pz - pose->t.z;
+            if (!(h < 0.0)) {
+                res->px_off_dem++; /* the plane of the pixel is not below the sensor */
                 continue;
-            }
-            if (fp.px + fp.ext_x < g->x0 || fp.px - fp.ext_x > gx1 || fp.py + fp.ext_y < g->y0 ||
-                fp.py - fp.ext_y > gy1) {
-                res->px_off_dem++;
-                continue;
-            }
-            if (fp.ext_x > maxext || fp.ext_y > maxext) {
-                res->px_coarse++;
-                continue;
-            }
-            footprint_matrix(e, det, &fp);
-            if (hda_grid_cell_of(g, fp.px, fp.py, &kc_i, &kc_j) &&
-                is_outlier(sr, cfg, kc_i * g->cols + kc_j, fp.pz)) {
-                res->px_outlier++;
-                continue;
-            }
-            if (w_frame < 0.0) {
-                /* frame weight from the first used pixel's footprint area, in cells */
-                double area = 1.0 / (cell2 * fabs(fp.m[0][0] * fp.m[1][1] - fp.m[0][1] * fp.m[1][0]));
-                w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
             }
             {
-                const uint32_t added = hda_sr_splat(sr, g, &sk, &fp, (float)w_frame);
-                if (added == 0u) {
+                /* the cell under the point and the phase point nearest to it; no footprint of a
+                 * point beyond lim cells can reach the grid */
+                const double fx = (fp.px - g->x0) * inv_cell, fy = (fp.py - g->y0) * inv_cell;
+                int32_t pi, pj;
+                if (!(fx > -lim && fx < (double)g->cols + lim && fy > -lim && fy < (double)g->rows + lim)) {
                     res->px_off_dem++;
                     continue;
                 }
-                res->cells_hit += added;
+                jc = floor_i(fx);
+                ic = floor_i(fy);
+                pj = (int32_t)((fx - (double)jc) * (double)HDA_SR_PHASES);
+                pi = (int32_t)((fy - (double)ic) * (double)HDA_SR_PHASES);
+                pj = (pj < HDA_SR_PHASES) ? pj : HDA_SR_PHASES - 1;
+                pi = (pi < HDA_SR_PHASES) ? pi : HDA_SR_PHASES - 1;
+                zs = zone_state(sr, g, cfg, &sk,
+                                (zrow + u / (uint32_t)HDA_SR_ZONE_SIDE_PX) * (uint32_t)(HDA_SR_PHASES * HDA_SR_PHASES) +
+                                    (uint32_t)(pi * HDA_SR_PHASES + pj),
+                                top, 1 - top, u, h, ((double)pj + 0.5) / (double)HDA_SR_PHASES - 0.5,
+                                ((double)pi + 0.5) / (double)HDA_SR_PHASES - 0.5, &w_frame);
             }
+            if (zs == HDA_SR_ZONE_EMPTY) {
+                res->px_off_dem++; /* no ground footprint */
+                continue;
+            }
+            if (zs == HDA_SR_ZONE_COARSE) {
+                res->px_coarse++;
+                continue;
+            }
+            added = (zs == HDA_SR_ZONE_EXACT)
+                        ? pixel_exact(sr, g, cfg, &sk, top, 1 - top, u, h, &fp, &w_frame, res)
+                        : pixel_zone(sr, g, cfg, (uint32_t)zs - 1u, ic, jc, &fp, res);
+            if (added == 0u) {
+                continue;
+            }
+            res->cells_hit += added;
             res->px_used++;
             d2 = ((double)u - sensor->cfg.cx) * ((double)u - sensor->cfg.cx) +
                  ((double)v - sensor->cfg.cy) * ((double)v - sensor->cfg.cy);
             if (d2 < best_d2) {
-                best_d2 = d2;
-                fp_central = fp;
+                /* the PSF takes the central pixel's own footprint */
+                double e[4], det;
+                hda_sr_footprint_t fc = fp;
+                if (pixel_edges(sr, top, 1 - top, u, h, cfg->footprint_scale, e, &det, &fc)) {
+                    footprint_matrix(e, det, &fc);
+                    best_d2 = d2;
+                    fp_central = fc;
+                }
             }
         }
         top = 1 - top;

@@ -49,6 +49,33 @@ void hda_sr_splat_prepare(hda_sr_splat_k_t *k, const hda_sensor_cfg_t *sensor, c
 uint32_t hda_sr_splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k, const hda_sr_footprint_t *fp,
                       float w_frame);
 
+/**
+ * Zone kernel of footprint fp (its m, ext_x, ext_y; its centre is not used): the cells of the splat
+ * of that footprint centred at (ox, oy) cells from a cell's centre (|ox|, |oy| < 1/2), as offsets
+ * from that cell, with their weights times w_frame, appended to the frame's pool (sr->kern, krow,
+ * kw). Returns the kernel index, or -1 when the pool is full, the offsets are out of range, or the
+ * footprint is wider than HDA_SR_MAX_FOOTPRINT_CELLS or narrower than two cells (a half extent
+ * below one cell): such a zone splats each pixel exactly.
+ */
+int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k,
+                            const hda_sr_footprint_t *fp, float w_frame, double ox, double oy);
+
+/** Zone states (hda_sr_t.zone): no kernel yet; footprint too coarse; exact splat per pixel. Other
+ *  values are a kernel index plus one. */
+#define HDA_SR_ZONE_EMPTY 0u
+#define HDA_SR_ZONE_COARSE 0xFFFFu
+#define HDA_SR_ZONE_EXACT 0xFFFEu
+
+/** Empty the frame's kernel pool and zone table. */
+void hda_sr_kernel_reset(hda_sr_t *sr);
+
+/**
+ * Splat of kernel `kern` centred on cell (ic, jc) (either may lie outside the grid: the kernel is
+ * clipped to it) at elevation pz: W += w, WZ += w z, WZZ += w z^2 (z = (float)pz, z^2 = (float)(pz^2)), hits += 1 on each of its cells.
+ * Returns the number of cells updated.
+ */
+uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, int32_t ic, int32_t jc, double pz);
+
 /** Current (live) mean elevation of cell k, NaN when it has no hit. */
 float hda_sr_cell_mean(const hda_sr_t *sr, uint32_t k);
 
