@@ -27,6 +27,9 @@ def valid_mask(dem: np.ndarray, hits: np.ndarray | None, min_hits: int = 3, bord
 
 
 def rms_error(dem: np.ndarray, truth: np.ndarray, mask: np.ndarray) -> float:
+    """RMS of dem - truth over the cells of mask where the truth is defined (a map cell beyond the
+    simulated terrain has a NaN truth: it is not scored)."""
+    mask = mask & np.isfinite(truth)
     d = dem[mask].astype(np.float64) - truth[mask].astype(np.float64)
     return float(np.sqrt(np.mean(d * d))) if d.size else float("nan")
 
