@@ -374,8 +374,8 @@ static int ref_footprint(const hda_sensor_cfg_t *s, const hda_pose_t *pose, uint
 
 /* A tilted, turned frame of a plane through hda_push_frame against the zone-kernel model written out
  * here: the pixels of one FPA zone (HDA_SR_ZONE_PX) whose points fall on the same sub-cell phase
- * (HDA_SR_PHASES) take the footprint of the first of them (exact corner rays), centred on the phase
- * point nearest to their own point; every cell tested one by one against it. The same cells, weights
+ * (HDA_SR_PHASES) take the footprint of the zone's centre pixel (exact corner rays), centred on the
+ * phase point nearest to their own point; every cell tested one by one against it. The same cells, weights
  * to 2e-6, the same pixel counts. The frame weight (res_weight_power) is 1 so that it does not hide a
  * footprint error. */
 static void test_frame_matches_reference_footprints(void **state)
@@ -447,8 +447,13 @@ static void test_frame_matches_reference_footprints(void **state)
                     const int key = (((int)(v / ZPX) * ZCOLS + (int)(u / ZPX)) * P + pi) * P + pj;
                     assert_true(key >= 0 && key < NZONE);
                     if (!zone_set[key]) {
+                        /* the footprint of the zone's centre pixel (of its part of the FPA) */
+                        const uint32_t u0 = (u / ZPX) * ZPX, v0 = (v / ZPX) * ZPX;
+                        const uint32_t zu = (u0 + (u0 + ZPX < FC ? u0 + ZPX : FC)) / 2u;
+                        const uint32_t zv = (v0 + (v0 + ZPX < FR ? v0 + ZPX : FR)) / 2u;
                         zone_set[key] = 1;
-                        zone_fp[key] = fp;
+                        assert_true(ref_footprint(&c.sensor, &pose, zu, zv, (double)frange[zv * FC + zu],
+                                                  c.sr.footprint_scale, &zone_fp[key]));
                     }
                     assert_true(zone_fp[key].ext_x >= g->cell && zone_fp[key].ext_y >= g->cell); /* not exact */
                     {

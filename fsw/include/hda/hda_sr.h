@@ -119,10 +119,6 @@ typedef struct hda_sr {
     double psf_frames_weight;           /**< total weight accumulated into psf_acc */
     uint32_t psf_truncated;             /**< frames whose footprint exceeded the PSF kernel */
     double rock_gain;                   /**< peak of the finished DEM's response to the reference rock, (0, 1] */
-    /** Back-projection work: two rows of rotated corner rays of the current frame as ground-plane
-     *  slopes (c.x / c.z, c.y / c.z), row v and row v + 1 of the pixel row being processed. */
-    double bp_corner[2][HDA_FPA_MAX_COLS + 1][2];
-    uint8_t bp_corner_ok[2][HDA_FPA_MAX_COLS + 1]; /**< 1 where that corner ray descends (c.z < -1e-6) */
     /** Zone kernels of the current frame (backproject.c): zone -> kernel index + 1, or one of the
      *  HDA_SR_ZONE_* states; the kernels, their rows and their weights (pools reset per frame). */
     uint16_t zone[HDA_SR_ZONES];

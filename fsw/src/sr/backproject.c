@@ -118,62 +118,27 @@ float hda_sr_cell_mean(const hda_sr_t *sr, uint32_t k)
  *
  * Pixel (u, v) has the corners (u, v), (u+1, v), (u, v+1), (u+1, v+1) (corner (a, b) at pixel
  * position (a - 1/2, b - 1/2)), which adjacent pixels share. Each corner ray c = R n, intersected with
- * the plane z = p.z of the pixel, lands at t.xy + h (c.x / c.z, c.y / c.z) with h = p.z - t.z: so a
- * frame needs, per corner, only the slopes (c.x / c.z, c.y / c.z), computed once per frame, two corner
- * rows at a time (sr->bp_corner), and per pixel the centre ray and h.
+ * the plane z = p.z of the pixel, lands at t.xy + h (c.x / c.z, c.y / c.z) with h = p.z - t.z: a
+ * footprint needs only its corners' slopes (c.x / c.z, c.y / c.z) and h. With zone kernels a frame
+ * computes footprints only for its zones' centre pixels, its central pixel and the pixels it splats
+ * exactly, so the slopes are computed per footprint (pixel_edges_at), not for every corner.
  */
 
-/* Slopes of corner row b into slot `slot` of the work rows. The corner ray of corner (a, b) is the
- * pinhole direction n = ((a - 1/2 - cx) / f, (b - 1/2 - cy) / f, 1) (hda_sensor_dir before its
- * normalisation, which the slopes do not see); it descends when the unit ray's z = (R n).z / |n|
- * is below -1e-6. */
-static void corner_row(hda_sr_t *sr, int slot, const hda_sensor_cfg_t *s, const hda_mat3_t *R, uint32_t b)
+/* Ground edge vectors of a pixel from the ground-plane slopes of its corners g0[0], g0[1] (top, u- and
+ * u+) and g1[0], g1[1] (bottom), for the plane at h = p.z - t.z below the sensor:
+ * e = (eu_x, eu_y, ev_x, ev_y), and the half extents of the back-projection square. 0 when the pixel
+ * has no ground footprint. */
+static int edges_from_slopes(const double (*g0)[2], const double (*g1)[2], double h, double scale, double e[4],
+                             double *det, hda_sr_footprint_t *fp)
 {
-    const uint32_t n = s->cols + 1u;
-    const double invf = 1.0 / s->f, x0 = (-0.5 - s->cx) * invf;
-    const double ny = ((double)b - 0.5 - s->cy) * invf;
-    const double r00 = R->m[0][0], r10 = R->m[1][0], r20 = R->m[2][0];
-    const double bx = R->m[0][1] * ny + R->m[0][2], by = R->m[1][1] * ny + R->m[1][2], bz = R->m[2][1] * ny + R->m[2][2];
-    const double n2y = 1.0 + ny * ny;
-    double(*xy)[2] = sr->bp_corner[slot];
-    uint8_t *ok = sr->bp_corner_ok[slot];
-    uint32_t a;
-    for (a = 0; a < n; a++) {
-        const double nx = x0 + (double)a * invf;
-        const double cz = r20 * nx + bz;
-        if (cz < 0.0 && cz * cz > 1.0e-12 * (nx * nx + n2y)) {
-            const double iz = 1.0 / cz;
-            xy[a][0] = (r00 * nx + bx) * iz;
-            xy[a][1] = (r10 * nx + by) * iz;
-            ok[a] = 1u;
-        } else {
-            xy[a][0] = 0.0; /* corner ray does not descend: no ground footprint */
-            xy[a][1] = 0.0;
-            ok[a] = 0u;
-        }
-    }
-}
-
-/* Ground edge vectors of pixel u of the pixel row whose corner rows are in slots c0 (top) and c1
- * (bottom), for the plane at h = p.z - t.z below the sensor: e = (eu_x, eu_y, ev_x, ev_y), and the
- * half extents of the back-projection square. 0 when the pixel has no ground footprint. */
-static int pixel_edges(const hda_sr_t *sr, int c0, int c1, uint32_t u, double h, double scale, double e[4],
-                       double *det, hda_sr_footprint_t *fp)
-{
-    const double(*g0)[2] = sr->bp_corner[c0];
-    const double(*g1)[2] = sr->bp_corner[c1];
-    if ((sr->bp_corner_ok[c0][u] & sr->bp_corner_ok[c0][u + 1u] & sr->bp_corner_ok[c1][u] &
-         sr->bp_corner_ok[c1][u + 1u]) == 0u) {
-        return 0; /* a corner ray does not descend */
-    }
     if (!(h < 0.0)) {
         return 0; /* the plane of the pixel is not below the sensor */
     }
     /* corners: 0 (u-,v-), 1 (u+,v-), 2 (u-,v+), 3 (u+,v+); e_u, e_v the mean edge vectors */
-    e[0] = 0.5 * h * ((g0[u + 1u][0] - g0[u][0]) + (g1[u + 1u][0] - g1[u][0]));
-    e[1] = 0.5 * h * ((g0[u + 1u][1] - g0[u][1]) + (g1[u + 1u][1] - g1[u][1]));
-    e[2] = 0.5 * h * ((g1[u][0] - g0[u][0]) + (g1[u + 1u][0] - g0[u + 1u][0]));
-    e[3] = 0.5 * h * ((g1[u][1] - g0[u][1]) + (g1[u + 1u][1] - g0[u + 1u][1]));
+    e[0] = 0.5 * h * ((g0[1][0] - g0[0][0]) + (g1[1][0] - g1[0][0]));
+    e[1] = 0.5 * h * ((g0[1][1] - g0[0][1]) + (g1[1][1] - g1[0][1]));
+    e[2] = 0.5 * h * ((g1[0][0] - g0[0][0]) + (g1[1][0] - g0[1][0]));
+    e[3] = 0.5 * h * ((g1[0][1] - g0[0][1]) + (g1[1][1] - g0[1][1]));
     *det = e[0] * e[3] - e[2] * e[1];
     if (!(fabs(*det) > 1.0e-12)) {
         return 0;
@@ -181,6 +146,36 @@ static int pixel_edges(const hda_sr_t *sr, int c0, int c1, uint32_t u, double h,
     fp->ext_x = 0.5 * scale * (fabs(e[0]) + fabs(e[2]));
     fp->ext_y = 0.5 * scale * (fabs(e[1]) + fabs(e[3]));
     return 1;
+}
+
+/* Ground-plane slope (c.x / c.z, c.y / c.z) of corner (a, b): its ray c = R n, n the pinhole direction
+ * ((a - 1/2 - cx) / f, (b - 1/2 - cy) / f, 1) (hda_sensor_dir before its normalisation, which the slopes
+ * do not see); 0 when the ray does not descend (the unit ray's z = (R n).z / |n| at or above -1e-6). */
+static int corner_slope(const hda_sensor_cfg_t *s, const hda_mat3_t *R, uint32_t a, uint32_t b, double xy[2])
+{
+    const double invf = 1.0 / s->f, x0 = (-0.5 - s->cx) * invf;
+    const double ny = ((double)b - 0.5 - s->cy) * invf, nx = x0 + (double)a * invf;
+    const double bx = R->m[0][1] * ny + R->m[0][2], by = R->m[1][1] * ny + R->m[1][2], bz = R->m[2][1] * ny + R->m[2][2];
+    const double cz = R->m[2][0] * nx + bz;
+    if (cz < 0.0 && cz * cz > 1.0e-12 * (nx * nx + (1.0 + ny * ny))) {
+        const double iz = 1.0 / cz;
+        xy[0] = (R->m[0][0] * nx + bx) * iz;
+        xy[1] = (R->m[1][0] * nx + by) * iz;
+        return 1;
+    }
+    return 0;
+}
+
+/* Edges of any pixel (u, v), its corners computed here. */
+static int pixel_edges_at(const hda_sensor_cfg_t *s, const hda_mat3_t *R, uint32_t u, uint32_t v, double h,
+                          double scale, double e[4], double *det, hda_sr_footprint_t *fp)
+{
+    double g0[2][2], g1[2][2];
+    if (!corner_slope(s, R, u, v, g0[0]) || !corner_slope(s, R, u + 1u, v, g0[1]) ||
+        !corner_slope(s, R, u, v + 1u, g1[0]) || !corner_slope(s, R, u + 1u, v + 1u, g1[1])) {
+        return 0;
+    }
+    return edges_from_slopes((const double(*)[2])g0, (const double(*)[2])g1, h, scale, e, det, fp);
 }
 
 /* (a, b) = m (dx, dy): m the inverse of the edge matrix [e_u e_v]. */
@@ -1026,15 +1021,15 @@ uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, i
 
 /* Exact splat of one pixel with its own footprint (zones without a kernel): 0 and the pixel counted
  * in res when it is not used, else the cells added. fp holds the pixel's point on entry. */
-static uint32_t pixel_exact(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_sr_splat_k_t *sk,
-                            int c0, int c1, uint32_t u, double h, hda_sr_footprint_t *fp, double *w_frame,
-                            hda_frame_result_t *res)
+static uint32_t pixel_exact(hda_sr_t *sr, const hda_grid_t *g, const hda_sensor_cfg_t *s, const hda_mat3_t *R,
+                            const hda_sr_cfg_t *cfg, const hda_sr_splat_k_t *sk, uint32_t u, uint32_t v, double h,
+                            hda_sr_footprint_t *fp, double *w_frame, hda_frame_result_t *res)
 {
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
     double e[4], det;
     uint32_t kc_i, kc_j, added;
-    if (!pixel_edges(sr, c0, c1, u, h, cfg->footprint_scale, e, &det, fp)) {
+    if (!pixel_edges_at(s, R, u, v, h, cfg->footprint_scale, e, &det, fp)) {
         res->px_off_dem++;
         return 0u;
     }
@@ -1064,10 +1059,13 @@ static uint32_t pixel_exact(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_
     return added;
 }
 
-/* The zone state of a pixel's zone, building its kernel from this pixel when the zone has none: the
- * pixel must have a footprint (else HDA_SR_ZONE_EMPTY is returned and the zone stays empty). */
-static uint16_t zone_state(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_sr_splat_k_t *sk,
-                           uint32_t zi, int c0, int c1, uint32_t u, double h, double ox, double oy, double *w_frame)
+/* The zone state of zone-phase zi, building its kernel when it has none: the footprint of the zone's
+ * centre pixel (zu, zv) on the plane h of the pixel that asks (HDA_SR_ZONE_EMPTY, and the zone stays
+ * empty, when that pixel's plane is not below the sensor; HDA_SR_ZONE_EXACT when the centre pixel has
+ * no footprint or no kernel is possible). */
+static uint16_t zone_state(hda_sr_t *sr, const hda_grid_t *g, const hda_sensor_cfg_t *s, const hda_mat3_t *R,
+                           const hda_sr_cfg_t *cfg, const hda_sr_splat_k_t *sk, uint32_t zi, uint32_t zu,
+                           uint32_t zv, double h, double ox, double oy, double *w_frame)
 {
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     hda_sr_footprint_t fp;
@@ -1076,9 +1074,13 @@ static uint16_t zone_state(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t
     if (sr->zone[zi] != HDA_SR_ZONE_EMPTY) {
         return sr->zone[zi];
     }
-    memset(&fp, 0, sizeof fp);
-    if (!pixel_edges(sr, c0, c1, u, h, cfg->footprint_scale, e, &det, &fp)) {
+    if (!(h < 0.0)) {
         return HDA_SR_ZONE_EMPTY;
+    }
+    memset(&fp, 0, sizeof fp);
+    if (!pixel_edges_at(s, R, zu, zv, h, cfg->footprint_scale, e, &det, &fp)) {
+        sr->zone[zi] = HDA_SR_ZONE_EXACT;
+        return HDA_SR_ZONE_EXACT;
     }
     if (fp.ext_x > maxext || fp.ext_y > maxext) {
         sr->zone[zi] = HDA_SR_ZONE_COARSE;
@@ -1132,16 +1134,15 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
     hda_sr_footprint_t fp, fp_central;
     double best_d2 = 1.0e300, w_frame = -1.0;
     uint32_t u, v;
-    int top = 0;
 
     hda_sr_splat_prepare(&sk, &sensor->cfg, cfg);
     hda_sr_kernel_reset(sr);
     memset(&fp_central, 0, sizeof fp_central);
     memset(&fp, 0, sizeof fp);
-    corner_row(sr, top, &sensor->cfg, &R, 0u);
     for (v = 0; v < rows; v++) {
         const uint32_t zrow = (v / (uint32_t)HDA_SR_ZONE_SIDE_PX) * zcols;
-        corner_row(sr, 1 - top, &sensor->cfg, &R, v + 1u);
+        const uint32_t zv0 = (v / (uint32_t)HDA_SR_ZONE_SIDE_PX) * (uint32_t)HDA_SR_ZONE_SIDE_PX;
+        const uint32_t zv = (zv0 + ((zv0 + (uint32_t)HDA_SR_ZONE_SIDE_PX < rows) ? zv0 + (uint32_t)HDA_SR_ZONE_SIDE_PX : rows)) / 2u;
         for (u = 0; u < cols; u++) {
             const uint32_t k = v * cols + u;
             const double r = (double)frame->range[k];
@@ -1189,11 +1190,16 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
                 pi = (int32_t)((fy - (double)ic) * (double)HDA_SR_PHASES);
                 pj = (pj < HDA_SR_PHASES) ? pj : HDA_SR_PHASES - 1;
                 pi = (pi < HDA_SR_PHASES) ? pi : HDA_SR_PHASES - 1;
-                zs = zone_state(sr, g, cfg, &sk,
-                                (zrow + u / (uint32_t)HDA_SR_ZONE_SIDE_PX) * (uint32_t)(HDA_SR_PHASES * HDA_SR_PHASES) +
-                                    (uint32_t)(pi * HDA_SR_PHASES + pj),
-                                top, 1 - top, u, h, ((double)pj + 0.5) / (double)HDA_SR_PHASES - 0.5,
-                                ((double)pi + 0.5) / (double)HDA_SR_PHASES - 0.5, &w_frame);
+                {
+                    /* the zone's centre pixel (the centre of its part of the FPA) */
+                    const uint32_t zs_px = (uint32_t)HDA_SR_ZONE_SIDE_PX;
+                    const uint32_t u0 = (u / zs_px) * zs_px, u1 = (u0 + zs_px < cols) ? u0 + zs_px : cols;
+                    zs = zone_state(sr, g, &sensor->cfg, &R, cfg, &sk,
+                                    (zrow + u / zs_px) * (uint32_t)(HDA_SR_PHASES * HDA_SR_PHASES) +
+                                        (uint32_t)(pi * HDA_SR_PHASES + pj),
+                                    (u0 + u1) / 2u, zv, h, ((double)pj + 0.5) / (double)HDA_SR_PHASES - 0.5,
+                                    ((double)pi + 0.5) / (double)HDA_SR_PHASES - 0.5, &w_frame);
+                }
             }
             if (zs == HDA_SR_ZONE_EMPTY) {
                 res->px_off_dem++; /* no ground footprint */
@@ -1204,7 +1210,7 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
                 continue;
             }
             added = (zs == HDA_SR_ZONE_EXACT)
-                        ? pixel_exact(sr, g, cfg, &sk, top, 1 - top, u, h, &fp, &w_frame, res)
+                        ? pixel_exact(sr, g, &sensor->cfg, &R, cfg, &sk, u, v, h, &fp, &w_frame, res)
                         : pixel_zone(sr, g, cfg, (uint32_t)zs - 1u, ic, jc, &fp, res);
             if (added == 0u) {
                 continue;
@@ -1217,14 +1223,13 @@ static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda
                 /* the PSF takes the central pixel's own footprint */
                 double e[4], det;
                 hda_sr_footprint_t fc = fp;
-                if (pixel_edges(sr, top, 1 - top, u, h, cfg->footprint_scale, e, &det, &fc)) {
+                if (pixel_edges_at(&sensor->cfg, &R, u, v, h, cfg->footprint_scale, e, &det, &fc)) {
                     footprint_matrix(e, det, &fc);
                     best_d2 = d2;
                     fp_central = fc;
                 }
             }
         }
-        top = 1 - top;
     }
     if (res->px_used == 0u) {
         return HDA_ERR_NO_DATA;
