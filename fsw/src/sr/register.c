@@ -446,6 +446,17 @@ typedef struct normal_eq {
     uint32_t inliers;
 } normal_eq_t;
 
+/* GCC vector extensions for the normal equations' sums where the target has a vector unit (SSE2,
+ * NEON, AltiVec), as backproject.c (-DHDA_SR_NO_VECTOR_EXT: plain C). Element-wise IEEE operations in
+ * the same order: both forms give the same bits. */
+#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && \
+    (defined(__SSE2__) || defined(__ARM_NEON) || defined(__ALTIVEC__))
+#define HDA_REG_VECTOR_EXT 1
+typedef double reg_d2 __attribute__((vector_size(16)));
+#else
+#define HDA_REG_VECTOR_EXT 0
+#endif
+
 /* Accumulate the normal equations of the frame's level-l samples at pose. The innermost loop of
  * registration: the level's geometry is hoisted out of it, divisions are multiplications by
  * reciprocals, and the 21 + 6 sums are local (packed lower triangle) until the end. */
@@ -468,6 +479,15 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
     double h[21], bb[6], rss = 0.0;
     uint32_t q, used = 0u, inliers = 0u;
     int a, b;
+#if HDA_REG_VECTOR_EXT
+    reg_d2 H2[12], B2[3];
+    for (a = 0; a < 12; a++) {
+        H2[a] = (reg_d2){0.0, 0.0};
+    }
+    for (a = 0; a < 3; a++) {
+        B2[a] = (reg_d2){0.0, 0.0};
+    }
+#endif
     for (a = 0; a < 21; a++) {
         h[a] = 0.0;
     }
@@ -478,7 +498,10 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
         const uint32_t k = pix[q];
         const hda_vec3_t ap = ray_point(&R, s->ray[k], (double)fr->range[k]);
         const double u = ux0 + ap.x * inv_cell, v = vy0 + ap.y * inv_cell;
-        double fu, fv, c0, c1, c2, c3, gx, gy, e, w, J[6], wJ[6];
+        double fu, fv, c0, c1, c2, c3, gx, gy, e, w, J[6];
+#if !HDA_REG_VECTOR_EXT
+        double wJ[6];
+#endif
         const float *p0;
         uint32_t i0, j0;
         if (!(u >= 0.0) || !(v >= 0.0) || u >= umax || v >= vmax) {
@@ -487,9 +510,6 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
         j0 = (uint32_t)u;
         i0 = (uint32_t)v;
         p0 = &t[(size_t)i0 * cols + j0];
-        if (!isfinite(p0[0]) || !isfinite(p0[1]) || !isfinite(p0[cols]) || !isfinite(p0[cols + 1u])) {
-            continue; /* never across no-data */
-        }
         c0 = (double)p0[0];
         c1 = (double)p0[1];
         c2 = (double)p0[cols];
@@ -497,6 +517,9 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
         fu = u - (double)j0;
         fv = v - (double)i0;
         e = pose->t.z + ap.z - ((1.0 - fv) * ((1.0 - fu) * c0 + fu * c1) + fv * ((1.0 - fu) * c2 + fu * c3));
+        if (!isfinite(e)) {
+            continue; /* never across no-data: a NaN corner makes e NaN, even at a bilinear weight of 0 */
+        }
         gx = ((1.0 - fv) * (c1 - c0) + fv * (c3 - c2)) * inv_cell;
         gy = ((1.0 - fu) * (c2 - c0) + fu * (c3 - c1)) * inv_cell;
         /* J = (a x n / scale, n), n = (-gx, -gy, 1) */
@@ -512,6 +535,30 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
         } else {
             w = huber / fabs(e);
         }
+#if HDA_REG_VECTOR_EXT
+        {
+            /* pairs of lanes; element (a, b) of H2 gets wJ[a] J[b] in sample order, as h[] below */
+            const reg_d2 J01 = {J[0], J[1]}, J23 = {J[2], J[3]}, J45 = {J[4], J[5]}, ww = {w, w}, ee = {e, e};
+            const reg_d2 W01 = ww * J01, W23 = ww * J23, W45 = ww * J45;
+            const reg_d2 w0 = {W01[0], W01[0]}, w1 = {W01[1], W01[1]}, w2 = {W23[0], W23[0]};
+            const reg_d2 w3 = {W23[1], W23[1]}, w4 = {W45[0], W45[0]}, w5 = {W45[1], W45[1]};
+            B2[0] += W01 * ee;
+            B2[1] += W23 * ee;
+            B2[2] += W45 * ee;
+            H2[0] += w0 * J01;
+            H2[1] += w1 * J01;
+            H2[2] += w2 * J01;
+            H2[3] += w2 * J23;
+            H2[4] += w3 * J01;
+            H2[5] += w3 * J23;
+            H2[6] += w4 * J01;
+            H2[7] += w4 * J23;
+            H2[8] += w4 * J45;
+            H2[9] += w5 * J01;
+            H2[10] += w5 * J23;
+            H2[11] += w5 * J45;
+        }
+#else
         for (a = 0; a < 6; a++) {
             wJ[a] = w * J[a];
             bb[a] += wJ[a] * e;
@@ -537,9 +584,25 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
         h[18] += wJ[5] * J[3];
         h[19] += wJ[5] * J[4];
         h[20] += wJ[5] * J[5];
+#endif
         rss += w * e * e;
         used++;
     }
+#if HDA_REG_VECTOR_EXT
+    {
+        /* the packed lower triangle from the pairs */
+        static const uint8_t src[21][2] = {{0, 0}, {1, 0}, {1, 1}, {2, 0}, {2, 1}, {3, 0}, {4, 0},
+                                           {4, 1}, {5, 0}, {5, 1}, {6, 0}, {6, 1}, {7, 0}, {7, 1},
+                                           {8, 0}, {9, 0}, {9, 1}, {10, 0}, {10, 1}, {11, 0}, {11, 1}};
+        for (a = 0; a < 21; a++) {
+            h[a] = H2[src[a][0]][src[a][1]];
+        }
+        for (a = 0; a < 3; a++) {
+            bb[2 * a] = B2[a][0];
+            bb[2 * a + 1] = B2[a][1];
+        }
+    }
+#endif
     memset(ne, 0, sizeof *ne);
     q = 0u;
     for (a = 0; a < 6; a++) {
