@@ -16,6 +16,12 @@
 
 #include "sr/sr.h"
 
+#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && defined(__SSE2__)
+#include <emmintrin.h>
+#elif defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && defined(__ARM_NEON)
+#include <arm_neon.h>
+#endif
+
 int hda_sr_check_cfg(const hda_sr_cfg_t *cfg)
 {
     if (cfg == NULL) {
@@ -814,14 +820,39 @@ uint32_t hda_sr_splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t 
 #define SPLAT_KERNEL_MIN_EXT 1.0
 
 #if HDA_SR_VECTOR_EXT
+/* hits[0..3] += inc[0..3] (0 or 1), saturating at 65535: one saturating add where the target has one
+ * (SSE2 paddusw, NEON uqadd), the same in lanes elsewhere. */
+#if defined(__SSE2__)
+static inline void hits_add4(uint16_t *ph, const uint16_t *inc)
+{
+    const __m128i h = _mm_loadl_epi64((const __m128i *)(const void *)ph);
+    const __m128i m = _mm_loadl_epi64((const __m128i *)(const void *)inc);
+    _mm_storel_epi64((__m128i *)(void *)ph, _mm_adds_epu16(h, m));
+}
+#elif defined(__ARM_NEON)
+static inline void hits_add4(uint16_t *ph, const uint16_t *inc)
+{
+    vst1_u16(ph, vqadd_u16(vld1_u16(ph), vld1_u16(inc)));
+}
+#else
+static inline void hits_add4(uint16_t *ph, const uint16_t *inc)
+{
+    const lane_h4 full = {UINT16_MAX, UINT16_MAX, UINT16_MAX, UINT16_MAX};
+    lane_h4 h, M;
+    memcpy(&h, ph, sizeof h);
+    memcpy(&M, inc, sizeof M);
+    h += M & (lane_h4)(h != full);
+    memcpy(ph, &h, sizeof h);
+}
+#endif
+
 /* Every row of kernel kn at map offset base (all inside the grid, padding included): blocks of four
- * cells, weights kw and hit masks km (0xFFFF: the cell is hit). Out of line with its own pointers:
+ * cells, weights kw and hit increments km (1: the cell is hit). Out of line with its own pointers:
  * inlined, gcc rebuilds every address from the context's base each block. */
 __attribute__((noinline)) static void kernel_rows(float *w, float *wz, float *wzz, uint16_t *hits,
                                                   const hda_sr_krow_t *rw, uint32_t nrows, const float *kw,
                                                   const uint16_t *km, lane_f4 z, lane_f4 zz)
 {
-    const lane_h4 full = {UINT16_MAX, UINT16_MAX, UINT16_MAX, UINT16_MAX};
     uint32_t r, q;
     for (r = 0; r < nrows; r++) {
         const ptrdiff_t o = (ptrdiff_t)rw[r].roff;
@@ -831,21 +862,17 @@ __attribute__((noinline)) static void kernel_rows(float *w, float *wz, float *wz
         const uint16_t *mk = km + rw[r].woff;
         for (q = rw[r].nb; q > 0u; q--) {
             lane_f4 W, a, c, e;
-            lane_h4 h, M;
             memcpy(&W, wt, sizeof W);
-            memcpy(&M, mk, sizeof M);
             memcpy(&a, pw, sizeof a);
             memcpy(&c, pwz, sizeof c);
             memcpy(&e, pwzz, sizeof e);
-            memcpy(&h, ph, sizeof h);
             a += W;
             c += W * z;
             e += W * zz;
-            h -= (lane_h4)(h != full) & M; /* +1 below saturation where hit */
             memcpy(pw, &a, sizeof a);
             memcpy(pwz, &c, sizeof c);
             memcpy(pwzz, &e, sizeof e);
-            memcpy(ph, &h, sizeof h);
+            hits_add4(ph, mk);
             wt += 4;
             mk += 4;
             pw += 4;
@@ -957,7 +984,7 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
             const int32_t jq = lo + (int32_t)q;
             const int in = jq <= hi && hr[jq] != 0u;
             sr->kw[sr->n_kw + q] = in ? wr[jq] : 0.0f;
-            sr->km[sr->n_kw + q] = in ? (uint16_t)UINT16_MAX : (uint16_t)0u;
+            sr->km[sr->n_kw + q] = in ? (uint16_t)1u : (uint16_t)0u;
             kn->cells += in ? 1u : 0u;
         }
         sr->n_kw += 4u * nb;
