@@ -77,7 +77,7 @@ typedef struct hda_sr_cfg {
 #define HDA_SR_KERNELS (HDA_SR_ZONES < 65000 ? HDA_SR_ZONES : 65000)
 
 /** Side of the box in which a zone kernel is splatted (hda_sr_kernel_build). */
-#define HDA_SR_KBOX (HDA_SR_MAX_FOOTPRINT_CELLS + 5)
+#define HDA_SR_KBOX (HDA_SR_MAX_FOOTPRINT_CELLS + 8)
 
 /** One row of a zone kernel: nb blocks of four cells from (di, dj0) relative to the centre cell
  *  (roff = di cols + dj0), weights kw[woff ..] and hit masks km[woff ..]. */

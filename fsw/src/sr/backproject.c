@@ -917,23 +917,26 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
     hda_sr_kernel_t *kn;
     hda_sr_footprint_t f;
     hda_grid_t bg;
-    int32_t R, side, i;
+    int32_t Rx, Ry, sx, sy, i;
     uint32_t nb_cells;
     if (!(fp->ext_x <= maxext) || !(fp->ext_y <= maxext) || !(fp->ext_x >= SPLAT_KERNEL_MIN_EXT * cell) ||
         !(fp->ext_y >= SPLAT_KERNEL_MIN_EXT * cell) || !(fabs(ox) < 0.5) || !(fabs(oy) < 0.5) ||
         sr->n_kern >= (uint32_t)HDA_SR_KERNELS) {
         return -1;
     }
-    /* the box: cells -R .. R around the centre cell, whose centre is (ox, oy) cells from the point */
-    R = (int32_t)((fp->ext_x > fp->ext_y ? fp->ext_x : fp->ext_y) / cell) + 2;
-    side = 2 * R + 1;
-    nb_cells = (uint32_t)(side * side);
+    /* the box: cells -Rx .. Rx, -Ry .. Ry around the centre cell, whose centre is (ox, oy) cells from
+     * the point (the square lies within ext of the point; a cell more for hb's edge tolerance) */
+    Rx = (int32_t)(fp->ext_x / cell) + 2;
+    Ry = (int32_t)(fp->ext_y / cell) + 2;
+    sx = 2 * Rx + 1 + 3; /* three columns more: room for the splat's last block of four */
+    sy = 2 * Ry + 1;
+    nb_cells = (uint32_t)(sx * sy);
     memset(&bg, 0, sizeof bg);
-    bg.rows = (uint32_t)side;
-    bg.cols = (uint32_t)side;
+    bg.rows = (uint32_t)sy;
+    bg.cols = (uint32_t)sx;
     bg.cell = cell;
-    bg.x0 = -(ox + (double)R + 0.5) * cell;
-    bg.y0 = -(oy + (double)R + 0.5) * cell;
+    bg.x0 = -(ox + (double)Rx + 0.5) * cell;
+    bg.y0 = -(oy + (double)Ry + 0.5) * cell;
     f = *fp;
     f.px = 0.0;
     f.py = 0.0;
@@ -954,20 +957,20 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
     kn->dj_hi = INT32_MIN;
     kn->ext_x = fp->ext_x;
     kn->ext_y = fp->ext_y;
-    for (i = 0; i < side; i++) {
-        const uint16_t *hr = &sr->kbox_hits[i * side];
-        const float *wr = &sr->kbox_w[i * side];
-        int32_t lo = -1, hi = -1, j;
+    for (i = 0; i < sy; i++) {
+        const uint16_t *hr = &sr->kbox_hits[i * sx];
+        const float *wr = &sr->kbox_w[i * sx];
+        int32_t lo = 0, hi = sx - 1;
         uint32_t nb, q;
         hda_sr_krow_t *row;
-        for (j = 0; j < side; j++) {
-            if (hr[j] != 0u) {
-                lo = (lo < 0) ? j : lo;
-                hi = j;
-            }
+        while (lo < sx && hr[lo] == 0u) {
+            lo++;
         }
-        if (lo < 0) {
-            continue;
+        if (lo == sx) {
+            continue; /* no cell of this row */
+        }
+        while (hr[hi] == 0u) {
+            hi--; /* stops at lo at the latest */
         }
         nb = (uint32_t)(hi - lo + 4) / 4u;
         if (sr->n_krow >= (uint32_t)HDA_SR_KERNEL_ROWS || 4u * nb > (uint32_t)HDA_SR_KERNEL_WEIGHTS - sr->n_kw) {
@@ -975,17 +978,28 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
             return -1;
         }
         row = &sr->krow[sr->n_krow++];
-        row->di = i - R;
-        row->dj0 = lo - R;
+        row->di = i - Ry;
+        row->dj0 = lo - Rx;
         row->roff = (int32_t)row->di * (int32_t)g->cols + row->dj0;
         row->nb = nb;
         row->woff = sr->n_kw;
-        for (q = 0; q < 4u * nb; q++) {
-            const int32_t jq = lo + (int32_t)q;
-            const int in = jq <= hi && hr[jq] != 0u;
-            sr->kw[sr->n_kw + q] = in ? wr[jq] : 0.0f;
-            sr->km[sr->n_kw + q] = in ? (uint16_t)1u : (uint16_t)0u;
-            kn->cells += in ? 1u : 0u;
+        {
+            /* the row's cells lo .. hi, then zeros to the end of its last block */
+            float *dw = &sr->kw[sr->n_kw];
+            uint16_t *dm = &sr->km[sr->n_kw];
+            const uint32_t n = (uint32_t)(hi - lo + 1);
+            uint32_t cells = 0u;
+            for (q = 0; q < n; q++) {
+                const uint16_t in = (hr[lo + (int32_t)q] != 0u) ? (uint16_t)1u : (uint16_t)0u;
+                dw[q] = (in != 0u) ? wr[lo + (int32_t)q] : 0.0f;
+                dm[q] = in;
+                cells += in;
+            }
+            for (; q < 4u * nb; q++) {
+                dw[q] = 0.0f;
+                dm[q] = 0u;
+            }
+            kn->cells += cells;
         }
         sr->n_kw += 4u * nb;
         kn->nrows++;
