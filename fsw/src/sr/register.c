@@ -827,9 +827,11 @@ static int gauss_newton(const hda_reg_t *reg, const hda_reg_work_t *work, const 
     memset(&ne, 0, sizeof ne);
     for (l = levels; l-- > 0u;) {
         const double huber = c->huber_k_m * (double)(1u << l);
+        double last_step = HUGE_VAL;
         converged = 0;
         for (it = 0u; it < c->max_iter; it++) {
             hda_vec3_t dw, dv;
+            double step;
             accumulate(reg, work, env, frame, cur, l, scale, huber, &ne);
             total++;
             if (ne.n < HDA_REG_MIN_SAMPLES) {
@@ -853,6 +855,14 @@ static int gauss_newton(const hda_reg_t *reg, const hda_reg_work_t *work, const 
                 converged = 1;
                 break;
             }
+            /* a coarse level only starts the next one: once its steps stop shrinking (a cycle of
+             * steps as the sample set changes across the map's edge) it has given what it can */
+            step = sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2] + delta[3] * delta[3] +
+                        delta[4] * delta[4] + delta[5] * delta[5]);
+            if (l > 0u && !(step < last_step)) {
+                break;
+            }
+            last_step = step;
         }
     }
     *iterations = total;
