@@ -80,10 +80,11 @@ typedef struct hda_sr_cfg {
 #define HDA_SR_KBOX (HDA_SR_MAX_FOOTPRINT_CELLS + 8)
 
 /** One row of a zone kernel: nb blocks of four cells from (di, dj0) relative to the centre cell
- *  (roff = di cols + dj0), weights kw[woff ..] and hit masks km[woff ..]. */
+ *  (roff = di cols + dj0), of which the first n reach its last hit cell; weights kw[woff ..] and hit
+ *  increments km[woff ..] (1: hit, 0: not). */
 typedef struct hda_sr_krow {
     int32_t di, dj0, roff;
-    uint32_t nb;
+    uint32_t nb, n;
     uint32_t woff;
 } hda_sr_krow_t;
 

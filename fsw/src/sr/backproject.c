@@ -982,6 +982,7 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
         row->dj0 = lo - Rx;
         row->roff = (int32_t)row->di * (int32_t)g->cols + row->dj0;
         row->nb = nb;
+        row->n = (uint32_t)(hi - lo + 1);
         row->woff = sr->n_kw;
         {
             /* the row's cells lo .. hi, then zeros to the end of its last block */
@@ -1033,7 +1034,7 @@ uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, i
 #endif
     for (r = 0; r < kn->nrows; r++) {
         const int32_t i = ic + rw[r].di;
-        int32_t j = jc + rw[r].dj0, n = 4 * (int32_t)rw[r].nb, c0 = 0;
+        int32_t j = jc + rw[r].dj0, n = (int32_t)rw[r].n, c0 = 0;
         size_t off;
         uint32_t q;
         if (i < 0 || i >= rows) {
