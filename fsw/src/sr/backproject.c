@@ -884,16 +884,23 @@ __attribute__((noinline)) static void kernel_rows(float *w, float *wz, float *wz
 }
 #endif
 
-/* The same cell by cell, n cells (the form without vector extensions, and clipped rows). */
-static void kernel_cells(float *pw, float *pwz, float *pwzz, uint16_t *ph, uint32_t n, const float *wt,
-                         const uint16_t *mk, float z, float zz)
+/* The same cell by cell, n cells (the form without vector extensions, and clipped rows): cells not
+ * hit have weight +0.0f and increment 0, which change nothing (no accumulator is ever -0.0), as in the
+ * lanes. */
+static uint32_t kernel_cells(float *restrict pw, float *restrict pwz, float *restrict pwzz, uint16_t *restrict ph,
+                             uint32_t n, const float *restrict wt, const uint16_t *restrict mk, float z, float zz)
 {
-    uint32_t j;
+    uint32_t j, hit = 0u;
     for (j = 0; j < n; j++) {
-        if (mk[j] != 0u) {
-            cell_add(&pw[j], &pwz[j], &pwzz[j], &ph[j], wt[j], z, zz);
-        }
+        const float wv = wt[j];
+        const uint32_t h = ph[j], m = mk[j];
+        pw[j] += wv;
+        pwz[j] += wv * z;
+        pwzz[j] += wv * zz;
+        ph[j] = (uint16_t)(h + ((h < UINT16_MAX) ? m : 0u));
+        hit += m;
     }
+    return hit; /* the cells hit */
 }
 
 void hda_sr_kernel_reset(hda_sr_t *sr)
@@ -1036,7 +1043,6 @@ uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, i
         const int32_t i = ic + rw[r].di;
         int32_t j = jc + rw[r].dj0, n = (int32_t)rw[r].n, c0 = 0;
         size_t off;
-        uint32_t q;
         if (i < 0 || i >= rows) {
             continue;
         }
@@ -1052,11 +1058,8 @@ uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, i
             continue;
         }
         off = (size_t)i * (size_t)cols + (size_t)j;
-        kernel_cells(&sr->w[off], &sr->wz[off], &sr->wzz[off], &sr->hits[off], (uint32_t)n,
-                     &sr->kw[rw[r].woff + (uint32_t)c0], &sr->km[rw[r].woff + (uint32_t)c0], z, zz);
-        for (q = 0; q < (uint32_t)n; q++) {
-            added += (sr->km[rw[r].woff + (uint32_t)c0 + q] != 0u) ? 1u : 0u;
-        }
+        added += kernel_cells(&sr->w[off], &sr->wz[off], &sr->wzz[off], &sr->hits[off], (uint32_t)n,
+                              &sr->kw[rw[r].woff + (uint32_t)c0], &sr->km[rw[r].woff + (uint32_t)c0], z, zz);
     }
     return added;
 }
