@@ -399,6 +399,21 @@ typedef int16_t lane_s4 __attribute__((vector_size(8)));
 #define LANES_MUL(a, b) ((a) * (b))
 #define LANE(v, l) ((v)[l])
 
+/* W, W z and W z^2 of four cells added to the three float accumulators from pw, pwz, pwzz on. */
+static inline void lanes_add(float *pw, float *pwz, float *pwzz, lane_f4 W, lane_f4 z, lane_f4 zz)
+{
+    lane_f4 a, c, e;
+    memcpy(&a, pw, sizeof a);
+    memcpy(&c, pwz, sizeof c);
+    memcpy(&e, pwzz, sizeof e);
+    a += W;
+    c += W * z;
+    e += W * zz;
+    memcpy(pw, &a, sizeof a);
+    memcpy(pwz, &c, sizeof c);
+    memcpy(pwzz, &e, sizeof e);
+}
+
 /* One block of four cells from o on: lanes l < rem add weight W[l]. */
 static void block4(float *pw, float *pwz, float *pwzz, uint16_t *ph, lane_f4 W, lane_f4 z, lane_f4 zz, int32_t rem)
 {
@@ -407,20 +422,11 @@ static void block4(float *pw, float *pwz, float *pwzz, uint16_t *ph, lane_f4 W, 
     const lane_s4 idx16 = {0, 1, 2, 3};
     const lane_i4 rv = {rem, rem, rem, rem};
     const lane_s4 rv16 = {(int16_t)rem, (int16_t)rem, (int16_t)rem, (int16_t)rem};
-    lane_f4 a, c, e;
     lane_h4 h;
     W = (lane_f4)((lane_i4)W & (idx < rv));
-    memcpy(&a, pw, sizeof a);
-    memcpy(&c, pwz, sizeof c);
-    memcpy(&e, pwzz, sizeof e);
+    lanes_add(pw, pwz, pwzz, W, z, zz);
     memcpy(&h, ph, sizeof h);
-    a += W;
-    c += W * z;
-    e += W * zz;
     h -= (lane_h4)(h != full) & (lane_h4)(idx16 < rv16); /* +1 below saturation, lanes < rem */
-    memcpy(pw, &a, sizeof a);
-    memcpy(pwz, &c, sizeof c);
-    memcpy(pwzz, &e, sizeof e);
     memcpy(ph, &h, sizeof h);
 }
 
@@ -433,20 +439,11 @@ static void row_accumulate(float *pw, float *pwz, float *pwzz, uint16_t *ph, uin
     const lane_h4 one = {1u, 1u, 1u, 1u}, zero = {0u, 0u, 0u, 0u};
     uint32_t b = (n - 1u) >> 2; /* full blocks */
     for (; b > 0u; b--) {
-        lane_f4 a, c, e;
         lane_h4 h;
-        memcpy(&a, pw, sizeof a);
-        memcpy(&c, pwz, sizeof c);
-        memcpy(&e, pwzz, sizeof e);
+        lanes_add(pw, pwz, pwzz, W, z, zz);
         memcpy(&h, ph, sizeof h);
-        a += W;
-        c += W * z;
-        e += W * zz;
         h += one;
         h += (lane_h4)(h == zero); /* saturating: 65535 + 1 wraps to 0, back to 65535 */
-        memcpy(pw, &a, sizeof a);
-        memcpy(pwz, &c, sizeof c);
-        memcpy(pwzz, &e, sizeof e);
         memcpy(ph, &h, sizeof h);
         W *= R;
         R *= q16;
@@ -861,17 +858,9 @@ __attribute__((noinline)) static void kernel_rows(float *w, float *wz, float *wz
         const float *wt = kw + rw[r].woff;
         const uint16_t *mk = km + rw[r].woff;
         for (q = rw[r].nb; q > 0u; q--) {
-            lane_f4 W, a, c, e;
+            lane_f4 W;
             memcpy(&W, wt, sizeof W);
-            memcpy(&a, pw, sizeof a);
-            memcpy(&c, pwz, sizeof c);
-            memcpy(&e, pwzz, sizeof e);
-            a += W;
-            c += W * z;
-            e += W * zz;
-            memcpy(pw, &a, sizeof a);
-            memcpy(pwz, &c, sizeof c);
-            memcpy(pwzz, &e, sizeof e);
+            lanes_add(pw, pwz, pwzz, W, z, zz);
             hits_add4(ph, mk);
             wt += 4;
             mk += 4;
