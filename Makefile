@@ -313,3 +313,44 @@ report: setup
 	@scripts/report.sh
 
 .PHONY: fuzz fuzz-build fuzz-replay fuzz-corpus report
+
+# ================================================================ processor in the loop (issue 18)
+# make pil        the bare-metal image build/pil/hda_fsw.elf: the flight application and the library, the
+#                 same sources as hda_fsw, over fsw/src/port/baremetal/ (start-up, PL011, PMU) for
+#                 qemu-system-aarch64 -M virt -cpu cortex-a53; picolibc for libm and memcpy (Debian
+#                 picolibc-aarch64-linux-gnu), no stdio, no heap
+# make demo-pil   the default lunar scenario through the image under qemu (-icount shift=0) over the serial
+#                 link, scored like any run, with the per-call AArch64 instruction counts (sil/pil.py)
+PIL_CC := aarch64-linux-gnu-gcc
+PIL_O := build/pil
+PIL_BM := fsw/src/port/baremetal
+PIL_IMAGE := $(PIL_O)/hda_fsw.elf
+PIL_ARCH := -mcpu=cortex-a53 -fno-pie -fno-stack-protector --specs=picolibc.specs
+PIL_CFLAGS := $(WARN) $(BASEFLAGS) -O2 -g $(PIL_ARCH) $(INC)
+PIL_SRCS := $(LIB_SRCS) fsw/src/app/fsw.c $(sort $(wildcard $(PIL_BM)/*.c))
+PIL_OBJS := $(PIL_SRCS:%.c=$(PIL_O)/obj/%.o) $(PIL_O)/obj/$(PIL_BM)/start.o
+# the application's library calls go through the port's counters (fsw/src/port/baremetal/calls.h)
+PIL_WRAP := -Wl,--wrap=hda_push_frame,--wrap=hda_finish_dem,--wrap=hda_run_haa
+
+$(PIL_O)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(PIL_CC) $(PIL_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(PIL_O)/obj/%.o: %.S
+	@mkdir -p $(dir $@)
+	$(PIL_CC) -mcpu=cortex-a53 $(DEPFLAGS) -c $< -o $@
+
+$(PIL_IMAGE): $(PIL_OBJS) $(PIL_BM)/link.ld
+	$(PIL_CC) $(PIL_ARCH) -nostartfiles -static -no-pie -T $(PIL_BM)/link.ld $(PIL_WRAP) -Wl,--gc-sections \
+	    -Wl,-Map,$(PIL_O)/hda_fsw.map -o $@ $(PIL_OBJS) -lc -lgcc
+	@aarch64-linux-gnu-size $@
+
+pil:
+	@scripts/setup.sh --pil
+	@$(MAKE) --no-print-directory $(PIL_IMAGE)
+
+demo-pil: setup all pil
+	@$(PY) -m sil demo --kind lunar --link pil --out out/demo-pil $(DEMO_PIL_ARGS)
+
+-include $(shell find $(PIL_O) -name '*.d' 2>/dev/null)
+.PHONY: pil demo-pil

@@ -1,6 +1,6 @@
 """The main job: generate the default scenario, run it over a link, print the metrics table.
 
-python -m sil demo [--kind lunar|gantry] [--seed N] [--link serial|can|inproc] [--out DIR]
+python -m sil demo [--kind lunar|gantry] [--seed N] [--link serial|can|inproc|pil] [--out DIR]
 
 The scenario is cached in DIR (regenerated when missing); the run writes
 DIR/metrics.json, DIR/report.md and the figures, and prints the table of
@@ -18,7 +18,7 @@ from . import scenario as scn
 def add_arguments(p):
     p.add_argument("--kind", choices=["lunar", "gantry"], default="lunar")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--link", choices=["serial", "can", "inproc"], default="serial")
+    p.add_argument("--link", choices=["serial", "can", "inproc", "pil"], default="serial")
     p.add_argument("--out", default=None, help="output directory (default out/demo-KIND)")
     p.add_argument("--realtime", action="store_true", help="pace the frames at the scenario frame rate")
 

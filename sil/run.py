@@ -121,6 +121,9 @@ class InprocFlight:
 def open_flight(link: str, exe=None):
     if link == "inproc":
         return InprocFlight()
+    if link == "pil":  # the bare-metal image under qemu, over the serial link (sil/pil.py, issue 18)
+        from .pil import PilClient
+        return PilClient()
     from .link.client import FswClient
     return FswClient(link=link, exe=exe)
 
@@ -236,6 +239,8 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
               else float("nan")})
     if fault_rep is not None:  # FAULTS
         m["faults"] = fault_rep
+    if hasattr(fl, "pil_metrics"):  # PIL: AArch64 instruction counts of the library calls
+        m.update(fl.pil_metrics())
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -433,7 +438,7 @@ def add_arguments(p):
     src.add_argument("--scenario", help="scenario .npz (python -m sil scenario)")
     src.add_argument("--kind", choices=["lunar", "gantry"], help="generate a scenario of this kind")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--link", choices=["serial", "can", "inproc"], default="serial")
+    p.add_argument("--link", choices=["serial", "can", "inproc", "pil"], default="serial")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--realtime", action="store_true", help="pace frames at the scenario frame rate")
     p.add_argument("--poses", choices=["prior", "truth"], default="prior",

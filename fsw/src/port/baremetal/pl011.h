@@ -1,0 +1,34 @@
+/* Polled PL011 UART driver (ARM PrimeCell UART, qemu-system-aarch64 -M virt: 0x09000000, 24 MHz
+ * UARTCLK). No interrupts: the application loop reads the receive FIFO until it is empty and writes by
+ * waiting for room in the transmit FIFO, each wait bounded. */
+#ifndef HDA_PORT_BAREMETAL_PL011_H
+#define HDA_PORT_BAREMETAL_PL011_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define HDA_PL011_BASE 0x09000000u
+
+/** Spins on a full transmit FIFO before a byte is given up (the write then fails). */
+#ifndef HDA_PL011_TX_SPIN_MAX
+#define HDA_PL011_TX_SPIN_MAX 10000000u
+#endif
+
+/** 8N1, FIFOs on, receive and transmit enabled, interrupts masked (115200 baud divisors; QEMU ignores the
+ * rate). */
+void hda_pl011_init(void);
+
+/** Bytes waiting in the receive FIFO, at most cap, into buf; returns how many (0: none). Bytes received
+ * with a framing, parity, break or overrun error are dropped and counted. */
+size_t hda_pl011_read(uint8_t *buf, size_t cap);
+
+/** Write n bytes; returns 0, or -1 when the transmit FIFO stayed full for HDA_PL011_TX_SPIN_MAX polls. */
+int hda_pl011_write(const uint8_t *data, size_t n);
+
+/** Write a NUL-terminated string (diagnostics before the link protocol runs, or after a fault). */
+void hda_pl011_puts(const char *s);
+
+/** Receive errors seen (framing, parity, break, overrun). */
+uint32_t hda_pl011_rx_errors(void);
+
+#endif
