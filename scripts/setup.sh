@@ -2,7 +2,10 @@
 # Host set-up for `make test` / `make demo`: idempotent, quick when done.
 #  - CMocka (Debian libcmocka-dev) when its header is missing;
 #  - the Python virtual environment .venv from the pinned sil/requirements.txt;
-#  - with --bench: also valgrind (callgrind and <valgrind/callgrind.h>, for make bench-instr).
+#  - with --bench: also valgrind (callgrind and <valgrind/callgrind.h>, for make bench-instr);
+#  - the processor-in-the-loop tools (issue 18: gcc-aarch64-linux-gnu, picolibc-aarch64-linux-gnu,
+#    qemu-system-arm): with --pil they are required (make pil / demo-pil); otherwise they are installed when
+#    possible and their absence is only reported (the PIL test then skips).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -35,6 +38,18 @@ if [ "${1:-}" = "--bench" ]; then
     { command -v valgrind >/dev/null 2>&1 && [ -f /usr/include/valgrind/callgrind.h ]; } || need_pkgs+=(valgrind)
 fi
 [ ${#need_pkgs[@]} -eq 0 ] || apt_install "${need_pkgs[@]}"
+
+pil_pkgs=()
+command -v aarch64-linux-gnu-gcc >/dev/null 2>&1 || pil_pkgs+=(gcc-aarch64-linux-gnu)
+[ -f /usr/lib/picolibc/aarch64-linux-gnu/picolibc.specs ] || pil_pkgs+=(picolibc-aarch64-linux-gnu)
+command -v qemu-system-aarch64 >/dev/null 2>&1 || pil_pkgs+=(qemu-system-arm)
+if [ ${#pil_pkgs[@]} -gt 0 ]; then
+    if [ "${1:-}" = "--pil" ]; then
+        apt_install "${pil_pkgs[@]}"
+    elif ! (apt_install "${pil_pkgs[@]}") >&2; then
+        echo "setup: processor-in-the-loop tools not installed (${pil_pkgs[*]}): the PIL test will be skipped" >&2
+    fi
+fi
 
 stamp=.venv/.requirements.stamp
 if [ ! -x .venv/bin/python ] || [ ! -f "$stamp" ] || ! cmp -s sil/requirements.txt "$stamp"; then

@@ -86,6 +86,14 @@ class PilClient(FswClient):
             return
         super()._on_packet(pkt)
 
+    def close(self, timeout=5.0):
+        """FswClient.close, then wait for the reader thread: it must not outlive the pty, or its next read
+        could land on a descriptor number that a later client's openpty has reused (and take its packets)."""
+        super().close(timeout)
+        th = getattr(getattr(self, "tr", None), "thread", None)
+        if th is not None:
+            th.join(timeout=timeout)
+
     def pil_metrics(self) -> dict:
         """metrics.json's `pil`: instruction counts on the emulated Cortex-A53 (-icount shift=0: one
         PMCCNTR_EL0 tick per instruction; instr32 is the INST_RETIRED event count mod 2^32, which brackets the
