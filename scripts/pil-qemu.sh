@@ -4,7 +4,8 @@
 #   scripts/pil-qemu.sh --link serial:PATH [--quiet]
 # PATH is the tty (the harness's pseudo-terminal) that becomes the PL011 UART of the virt machine.
 # -icount shift=0: deterministic instruction-counted time, one guest instruction per virtual nanosecond
-# (the PMU counts of the port are then instruction counts); sleep=off: no real-time pacing.
+# while the core runs (the PMU counts of the port are then instruction counts); sleep=on (the default): while
+# the core waits in WFI for the link, virtual time follows real time, so the link's timeouts mean what they say.
 # HDA_PIL_IMAGE overrides the image (default build/pil/hda_fsw.elf); HDA_PIL_QEMU the emulator.
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -22,6 +23,6 @@ done
 [ -n "$tty" ] || { echo "usage: pil-qemu.sh --link serial:PATH [--quiet]" >&2; exit 2; }
 [ -f "$image" ] || { echo "pil-qemu: $image not built (make pil)" >&2; exit 1; }
 exec "$qemu" -M virt -cpu cortex-a53 -m 256M -nodefaults -display none -monitor none -no-reboot \
-    -icount shift=0,align=off,sleep=off \
+    -icount shift=0,align=off,sleep=on \
     -chardev serial,id=uart0,path="$tty" -serial chardev:uart0 \
     -kernel "$image"

@@ -1,12 +1,14 @@
 /* hda_fsw on bare metal (qemu-system-aarch64 -M virt -cpu cortex-a53): the same application loop as
  * fsw/src/port/posix/main.c over a polled PL011 UART instead of a tty. The serial link only (COBS + space
  * packets, docs/icd.md); the default application configuration. One single-threaded loop: read what the
- * receive FIFO holds, feed it to the application, drive its timeouts from the generic timer. Returns to
+ * receive FIFO holds, feed it to the application, drive its timeouts from the generic timer; with nothing
+ * received, wait in WFI for a byte or 10 ms (idle.h), as the POSIX loop waits in poll(). Returns to
  * start.S (which powers the machine off through PSCI) after a SHUTDOWN telecommand. */
 #include <stdint.h>
 
 #include "app/fsw.h"
 #include "port/baremetal/counter.h"
+#include "port/baremetal/idle.h"
 #include "port/baremetal/pl011.h"
 
 void hda_bm_main(void);
@@ -58,6 +60,7 @@ void hda_bm_main(void)
     hda_fsw_cfg_t cfg;
     hda_pl011_init();
     hda_counter_init();
+    hda_idle_init();
     hda_fsw_cfg_default(&cfg);
     if (hda_fsw_init(&cfg, out_uart, NULL, hda_counter_ms()) != 0) {
         hda_pl011_puts("hda_fsw: bad configuration\n");
@@ -69,6 +72,7 @@ void hda_bm_main(void)
             hda_fsw_rx(buf, n, hda_counter_ms());
         } else {
             hda_fsw_poll(hda_counter_ms());
+            hda_idle_wait(10u); /* the POSIX loop's 10 ms poll */
         }
     }
 }

@@ -12,6 +12,8 @@
 #define UART_IMSC 0x038u /* interrupt mask set/clear */
 #define UART_ICR 0x044u  /* interrupt clear */
 
+#define IMSC_RXIM (1u << 4) /* receive */
+#define IMSC_RTIM (1u << 6) /* receive timeout */
 #define FR_RXFE (1u << 4) /* receive FIFO empty */
 #define FR_TXFF (1u << 5) /* transmit FIFO full */
 #define DR_ERR_MASK 0xF00u
@@ -85,5 +87,9 @@ void hda_pl011_puts(const char *s)
     }
     (void)hda_pl011_write((const uint8_t *)s, n);
 }
+
+int hda_pl011_rx_ready(void) { return (*reg(UART_FR) & FR_RXFE) == 0u; }
+
+void hda_pl011_enable_rx_irq(void) { *reg(UART_IMSC) = IMSC_RXIM | IMSC_RTIM; }
 
 uint32_t hda_pl011_rx_errors(void) { return s_rx_errors; }

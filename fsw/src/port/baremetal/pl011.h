@@ -1,6 +1,6 @@
 /* Polled PL011 UART driver (ARM PrimeCell UART, qemu-system-aarch64 -M virt: 0x09000000, 24 MHz
- * UARTCLK). No interrupts: the application loop reads the receive FIFO until it is empty and writes by
- * waiting for room in the transmit FIFO, each wait bounded. */
+ * UARTCLK). Polled: the application loop reads the receive FIFO until it is empty and writes by waiting for
+ * room in the transmit FIFO, each wait bounded. The receive interrupt only wakes an idle core (idle.h). */
 #ifndef HDA_PORT_BAREMETAL_PL011_H
 #define HDA_PORT_BAREMETAL_PL011_H
 
@@ -27,6 +27,12 @@ int hda_pl011_write(const uint8_t *data, size_t n);
 
 /** Write a NUL-terminated string (diagnostics before the link protocol runs, or after a fault). */
 void hda_pl011_puts(const char *s);
+
+/** 1 when the receive FIFO holds a byte. */
+int hda_pl011_rx_ready(void);
+
+/** Unmask the receive and receive-timeout interrupts (for WFI wake-up, fsw/src/port/baremetal/idle.h). */
+void hda_pl011_enable_rx_irq(void);
 
 /** Receive errors seen (framing, parity, break, overrun). */
 uint32_t hda_pl011_rx_errors(void);
