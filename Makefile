@@ -322,11 +322,11 @@ report: setup
 # make demo-pil   the default lunar scenario through the image under qemu (-icount shift=0) over the serial
 #                 link, scored like any run, with the per-call AArch64 instruction counts (sil/pil.py)
 PIL_CC := aarch64-linux-gnu-gcc
-PIL_O := build/pil
+PIL_O ?= build/pil
 PIL_BM := fsw/src/port/baremetal
 PIL_IMAGE := $(PIL_O)/hda_fsw.elf
 PIL_ARCH := -mcpu=cortex-a53 -fno-pie -fno-stack-protector --specs=picolibc.specs
-PIL_CFLAGS := $(WARN) $(BASEFLAGS) -O2 -g $(PIL_ARCH) $(INC)
+PIL_CFLAGS := $(WARN) $(BASEFLAGS) -O2 -g $(PIL_ARCH) $(INC) $(PIL_EXTRA_CFLAGS)
 PIL_SRCS := $(LIB_SRCS) fsw/src/app/fsw.c $(sort $(wildcard $(PIL_BM)/*.c))
 PIL_OBJS := $(PIL_SRCS:%.c=$(PIL_O)/obj/%.o) $(PIL_O)/obj/$(PIL_BM)/start.o
 # the application's library calls go through the port's counters (fsw/src/port/baremetal/calls.h)
@@ -354,3 +354,20 @@ demo-pil: setup all pil
 
 -include $(shell find $(PIL_O) -name '*.d' 2>/dev/null)
 .PHONY: pil demo-pil
+
+# make pil-libm: glibc (host) and picolibc (the bare-metal image's libm) on the same arguments, bit for bit
+PIL_PROBE := $(PIL_O)/libm_probe.elf
+$(PIL_O)/obj/tests/pil/libm_probe.o: tests/pil/libm_probe.c
+	@mkdir -p $(dir $@)
+	$(PIL_CC) $(PIL_CFLAGS) -DHDA_BAREMETAL -c $< -o $@
+$(PIL_PROBE): $(PIL_O)/obj/tests/pil/libm_probe.o $(PIL_O)/obj/$(PIL_BM)/start.o $(PIL_O)/obj/$(PIL_BM)/pl011.o
+	$(PIL_CC) $(PIL_ARCH) -nostartfiles -static -no-pie -T $(PIL_BM)/link.ld -Wl,--gc-sections -o $@ $^ -lc -lgcc
+$(B)/libm_probe: tests/pil/libm_probe.c
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(BASEFLAGS) -O2 $< -o $@ -lm
+pil-libm: $(PIL_PROBE) $(B)/libm_probe
+	@$(B)/libm_probe > $(PIL_O)/libm_host.txt
+	@timeout 120 qemu-system-aarch64 -M virt -cpu cortex-a53 -m 256M -nodefaults -display none -monitor none \
+	    -no-reboot -serial stdio -kernel $(PIL_PROBE) < /dev/null > $(PIL_O)/libm_pil.txt
+	@$(PY) -m sil.pil libm $(PIL_O)/libm_host.txt $(PIL_O)/libm_pil.txt
+.PHONY: pil-libm

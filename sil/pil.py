@@ -119,6 +119,20 @@ class PilClient(FswClient):
             "calls": len(self.calls)}}
 
 
+def print_counts(p: dict, file=None):
+    """The PIL lines of the run's table: instructions on the emulated Cortex-A53."""
+    def mi(v):
+        return "-" if v is None else f"{v / 1e6:.2f} M"
+    print(f"{'AArch64 instructions (PIL)':<28}{'':>12}", file=file)
+    print(f"{'  push_frame mean':<28}{mi(p['push_frame_instr_mean']):>12}", file=file)
+    print(f"{'  push_frame p99':<28}{mi(p['push_frame_instr_p99']):>12}", file=file)
+    print(f"{'  push_frame max':<28}{mi(p['push_frame_instr_max']):>12}  (frame {p['push_frame_instr_max_frame']})",
+          file=file)
+    print(f"{'  finish_dem':<28}{mi(p['finish_dem_instr']):>12}", file=file)
+    print(f"{'  run_haa':<28}{mi(p['run_haa_instr']):>12}", file=file)
+    print(f"{'  one tick = one instruction':<28}{str(p['ticks_equal_inst_retired']):>12}", file=file)
+
+
 def compare_maps(a_path, b_path) -> dict:
     """Per map: cells, cells whose bits differ, the largest difference (NaN in both counts as equal)."""
     a, b = np.load(a_path), np.load(b_path)
@@ -139,6 +153,31 @@ def compare_maps(a_path, b_path) -> dict:
     return out
 
 
+def compare_libm(host_txt, pil_txt) -> dict:
+    """Per function of tests/pil/libm_probe.c: evaluations, results whose bits differ, the largest
+    difference in units in the last place (of the host's result)."""
+    def rows(path):
+        out = []
+        for ln in Path(path).read_text().splitlines():
+            f = ln.split()
+            if len(f) == 4:
+                out.append((f[0], f[1], f[2], f[3]))
+        return out
+    h, p = rows(host_txt), rows(pil_txt)
+    if len(h) != len(p) or any(a[:3] != b[:3] for a, b in zip(h, p)):
+        raise ValueError("the two probes did not evaluate the same arguments")
+    res = {}
+    for (name, _, _, rh), (_, _, _, rp) in zip(h, p):
+        d = res.setdefault(name, {"n": 0, "differ": 0, "max_ulp": 0.0})
+        d["n"] += 1
+        if rh != rp:
+            a = struct.unpack(">d", bytes.fromhex(rh))[0]
+            b = struct.unpack(">d", bytes.fromhex(rp))[0]
+            d["differ"] += 1
+            d["max_ulp"] = max(d["max_ulp"], abs(a - b) / float(np.spacing(abs(a))))
+    return res
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m sil.pil", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -146,11 +185,19 @@ def main(argv=None) -> int:
     c.add_argument("a")
     c.add_argument("b")
     sub.add_parser("check", help="say whether the PIL path can run here")
+    lm = sub.add_parser("libm", help="compare the libm probes of the host and the image (make pil-libm)")
+    lm.add_argument("host")
+    lm.add_argument("pil")
     args = p.parse_args(argv)
     if args.cmd == "check":
         reason = unavailable_reason()
         print("pil: ready" if reason is None else f"pil: {reason}")
         return 0 if reason is None else 1
+    if args.cmd == "libm":
+        for name, d in compare_libm(args.host, args.pil).items():
+            print(f"{name:<6} {d['n']:>6} evaluations, {d['differ']:>5} differ ({100.0 * d['differ'] / d['n']:.2f} %), "
+                  f"max {d['max_ulp']:.0f} ulp")
+        return 0
     res = compare_maps(args.a, args.b)
     same = True
     for name, d in res.items():

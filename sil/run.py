@@ -431,6 +431,9 @@ def print_table(m: dict, file=None):
     print(f"{'pose error ground RMS (m)':<28}{m['pose_error_ground_rms_m']:>12.4f}", file=file)
     print(f"{'DEM RMS error (m)':<28}{m['dem_rms_error_m']:>12.4f}", file=file)
     print(f"{'frames/s ('+m['link']+')':<28}{m['frames_per_s']:>12.1f}", file=file)
+    if "pil" in m:  # PIL: AArch64 instruction counts of the library calls (sil/pil.py)
+        from .pil import print_counts
+        print_counts(m["pil"], file=file)
 
 
 def add_arguments(p):
