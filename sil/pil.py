@@ -17,6 +17,7 @@ metrics.json then holds `pil` (per-frame counts and their mean / p99 / max, fini
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import struct
@@ -58,11 +59,14 @@ def decode_call_count(body: bytes) -> dict:
 
 
 def count_stats(counts) -> dict:
-    a = np.asarray(counts, dtype=np.float64)
+    """mean, p99 and max; p99 is the nearest rank (the ceil(0.99 n)-th smallest), as bench/cg_calls.py
+    computes it for the callgrind counts, so the two tables compare like with like."""
+    a = np.sort(np.asarray(counts, dtype=np.float64))
     if a.size == 0:
         return {"mean": float("nan"), "p99": float("nan"), "max": float("nan"), "argmax": -1}
-    return {"mean": float(a.mean()), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
-            "argmax": int(np.argmax(a))}
+    rank = max(1, int(math.ceil(0.99 * a.size)))
+    return {"mean": float(a.mean()), "p99": float(a[rank - 1]), "max": float(a[-1]),
+            "argmax": int(np.argmax(np.asarray(counts, dtype=np.float64)))}
 
 
 class PilClient(FswClient):

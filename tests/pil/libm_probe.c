@@ -45,7 +45,7 @@ static void line(const char *name, double x, double y, double r)
 {
     char s[64];
     size_t n = 0;
-    while (name[n] != '\0' && n < 8u) {
+    while (n < 8u && name[n] != '\0') {
         s[n] = name[n];
         n++;
     }

@@ -94,7 +94,7 @@ def test_run_scenario_pil_equals_inproc(image, lunar_small, tmp_path):
     assert p["push_frame_numbers"] == list(range(1, n + 1))
     a = np.asarray(p["push_frame_instr"], dtype=float)
     assert p["push_frame_instr_mean"] == pytest.approx(a.mean())
-    assert p["push_frame_instr_p99"] == pytest.approx(np.percentile(a, 99))
+    assert p["push_frame_instr_p99"] == np.sort(a)[int(np.ceil(0.99 * n)) - 1]  # nearest rank, as bench/cg_calls.py
     assert p["push_frame_instr_max"] == a.max()
     assert p["finish_dem_instr"] > 0 and p["run_haa_instr"] > 0 and p["ticks_equal_inst_retired"]
     assert on_disk["hazards_detected_pct"] == m_ref["hazards_detected_pct"]
