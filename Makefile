@@ -6,6 +6,7 @@
 #   make check           nm / header / cppcheck checks of the flight library
 #   make cross-test      unit tests on aarch64 and big-endian powerpc under qemu-user
 #   make cross-arm       numeric core freestanding for arm-none-eabi (Cortex-R5)
+#   make pil / demo-pil  bare-metal image for qemu-system-aarch64 / the lunar demo through it (PIL)
 #   make bench           timing benchmarks; make bench-instr: callgrind instruction counts
 #
 # Overrides: CROSS_COMPILE=aarch64-linux-gnu-, CC, CFLAGS (optimisation/debug),
@@ -91,7 +92,7 @@ tests: $(TEST_BINS)
 benches: $(BENCH_BINS)
 
 help:
-	@sed -n '3,14p' Makefile
+	@sed -n '3,15p' Makefile
 
 $(B)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
