@@ -22,6 +22,8 @@ while [ $# -gt 0 ]; do
 done
 [ -n "$tty" ] || { echo "usage: pil-qemu.sh --link serial:PATH [--quiet]" >&2; exit 2; }
 [ -f "$image" ] || { echo "pil-qemu: $image not built (make pil)" >&2; exit 1; }
+# the emulator is not under test: no sanitizer runtime preloaded into it (make test SAN=1 preloads libasan)
+unset LD_PRELOAD ASAN_OPTIONS UBSAN_OPTIONS
 exec "$qemu" -M virt -cpu cortex-a53 -m 256M -nodefaults -display none -monitor none -no-reboot \
     -icount shift=0,align=off,sleep=on \
     -chardev serial,id=uart0,path="$tty" -serial chardev:uart0 \
