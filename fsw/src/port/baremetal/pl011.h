@@ -15,7 +15,9 @@
 #endif
 
 /** 8N1, FIFOs on, receive and transmit enabled, interrupts masked (115200 baud divisors; QEMU ignores the
- * rate). */
+ * rate). Turning the FIFOs on empties them: a byte received before this call (QEMU holds one while the FIFOs
+ * are off) is lost; the serial link's sender starts every packet with a 0x00 delimiter (docs/icd.md 3.1),
+ * so the loss of that byte costs nothing. */
 void hda_pl011_init(void);
 
 /** Bytes waiting in the receive FIFO, at most cap, into buf; returns how many (0: none). Bytes received
