@@ -121,6 +121,9 @@ class InprocFlight:
 def open_flight(link: str, exe=None):
     if link == "inproc":
         return InprocFlight()
+    if link == "pil":  # the bare-metal image under qemu, over the serial link (sil/pil.py, issue 18)
+        from .pil import PilClient
+        return PilClient()
     from .link.client import FswClient
     return FswClient(link=link, exe=exe)
 
@@ -236,6 +239,8 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
               else float("nan")})
     if fault_rep is not None:  # FAULTS
         m["faults"] = fault_rep
+    if hasattr(fl, "pil_metrics"):  # PIL: AArch64 instruction counts of the library calls
+        m.update(fl.pil_metrics())
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -426,6 +431,9 @@ def print_table(m: dict, file=None):
     print(f"{'pose error ground RMS (m)':<28}{m['pose_error_ground_rms_m']:>12.4f}", file=file)
     print(f"{'DEM RMS error (m)':<28}{m['dem_rms_error_m']:>12.4f}", file=file)
     print(f"{'frames/s ('+m['link']+')':<28}{m['frames_per_s']:>12.1f}", file=file)
+    if "pil" in m:  # PIL: AArch64 instruction counts of the library calls (sil/pil.py)
+        from .pil import print_counts
+        print_counts(m["pil"], file=file)
 
 
 def add_arguments(p):
@@ -433,7 +441,7 @@ def add_arguments(p):
     src.add_argument("--scenario", help="scenario .npz (python -m sil scenario)")
     src.add_argument("--kind", choices=["lunar", "gantry"], help="generate a scenario of this kind")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--link", choices=["serial", "can", "inproc"], default="serial")
+    p.add_argument("--link", choices=["serial", "can", "inproc", "pil"], default="serial")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--realtime", action="store_true", help="pace frames at the scenario frame rate")
     p.add_argument("--poses", choices=["prior", "truth"], default="prior",
