@@ -85,7 +85,10 @@ def test_run_scenario_pil_equals_inproc(image, lunar_small, tmp_path):
     m_pil = R.run_scenario(lunar_small, link="pil", out_dir=tmp_path / "pil", **opts)
     m_ref = R.run_scenario(lunar_small, link="inproc", out_dir=tmp_path / "inproc", **opts)
     cmp = pil.compare_maps(tmp_path / "pil" / "maps.npz", tmp_path / "inproc" / "maps.npz")
-    assert cmp and all(d["differ"] == 0 for d in cmp.values()), cmp
+    # the maps bit for bit; the poses within a few ulp: picolibc's sin / cos / atan2 differ from glibc's in
+    # the last place on a few per cent of arguments (make pil-libm, docs/performance.md)
+    assert cmp and all(d["differ"] == 0 for k, d in cmp.items() if k != "poses"), cmp
+    assert cmp["poses"]["differ"] == 0 or cmp["poses"]["max_abs_diff"] < 1e-9, cmp["poses"]
     assert m_pil["sites"] == m_ref["sites"]
     on_disk = json.loads((tmp_path / "pil" / "metrics.json").read_text())
     p = on_disk["pil"]
