@@ -89,7 +89,10 @@ def test_run_scenario_pil_equals_inproc(image, lunar_small, tmp_path):
     # the last place on a few per cent of arguments (make pil-libm, docs/performance.md)
     assert cmp and all(d["differ"] == 0 for k, d in cmp.items() if k != "poses"), cmp
     assert cmp["poses"]["differ"] == 0 or cmp["poses"]["max_abs_diff"] < 1e-9, cmp["poses"]
-    assert m_pil["sites"] == m_ref["sites"]
+    # the same sites; divert distance and score follow the vehicle's pose, so within the poses' ulps
+    assert [(a["row"], a["col"]) for a in m_pil["sites"]] == [(b["row"], b["col"]) for b in m_ref["sites"]]
+    for a, b in zip(m_pil["sites"], m_ref["sites"]):
+        assert all(abs(a[k] - b[k]) < 1e-9 for k in a), (a, b)
     on_disk = json.loads((tmp_path / "pil" / "metrics.json").read_text())
     p = on_disk["pil"]
     n = lunar_small.n_frames
