@@ -29,9 +29,20 @@ EXTERNAL_ALLOWANCE = 4096
 # across files). The function pointers of the code: the ISO-TP send callback
 # (t->send = the application's can_send) and the application's output callback
 # (s_app.out = the POSIX port's out_fd).
+# A "file:function" key (the function's name without a gcc clone suffix such as .isra.0) takes
+# precedence over its file's key: fsw.c makes each kind of indirect call in one never-inlined
+# wrapper (link_*, cmd_call), so that the call graph has no false cycle through them.
+APP = "fsw/src/app/fsw.c"
 INDIRECT = {
-    "fsw/src/link/isotp.c": ["fsw/src/app/fsw.c:can_send"],
-    "fsw/src/app/fsw.c": ["fsw/src/port/posix/main.c:out_fd"],
+    "fsw/src/link/isotp.c": [APP + ":can_send"],
+    APP: ["fsw/src/port/posix/main.c:out_fd"],
+    APP + ":link_rx_byte": [APP + ":serial_rx_byte", APP + ":can_rx_byte"],
+    APP + ":link_poll": [APP + ":serial_poll", APP + ":can_poll"],
+    APP + ":link_send": [APP + ":serial_send", APP + ":can_send_pkt"],
+    APP + ":link_room": [APP + ":serial_room", APP + ":can_room"],
+    APP + ":link_busy": [APP + ":serial_busy", APP + ":can_busy"],
+    APP + ":cmd_call": [APP + ":" + f for f in ("cmd_configure", "cmd_reset", "cmd_frame", "cmd_finish", "cmd_haa",
+                                                "cmd_load_dem", "cmd_map_request", "cmd_status", "cmd_shutdown")],
 }
 # The signal handler (on_signal) can interrupt any function: its frame is
 # added to the worst case.
@@ -79,6 +90,10 @@ def main():
         if "__indirect_call" in edges[src]:
             edges[src].discard("__indirect_call")
             f = files_of.get(src)
+            fn_key = "%s:%s" % (f, src.split(":")[-1].split(".")[0])
+            if fn_key in INDIRECT:
+                edges[src].update(INDIRECT[fn_key])
+                continue
             if f not in INDIRECT:
                 print("stack: FAIL unresolved indirect call in %s (%s): add its targets to INDIRECT" % (src, f))
                 fail = True

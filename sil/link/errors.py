@@ -13,7 +13,7 @@ STATUS = {
     -68: "HDA_ERR_DEM_EMPTY",
     -80: "HDA_ERR_CRC", -81: "HDA_ERR_LENGTH", -82: "HDA_ERR_APID", -83: "HDA_ERR_FRAMING",
     -84: "HDA_ERR_OVERFLOW", -85: "HDA_ERR_SEQUENCE", -86: "HDA_ERR_VERSION", -87: "HDA_ERR_MSG",
-    -88: "HDA_ERR_TIMEOUT", -89: "HDA_ERR_IO",
+    -88: "HDA_ERR_TIMEOUT", -89: "HDA_ERR_IO", -90: "HDA_ERR_BUSY", -91: "HDA_ERR_ABORTED",
 }
 CODE = {v: k for k, v in STATUS.items()}
 
@@ -27,6 +27,8 @@ ERR_VERSION = -86
 ERR_MSG = -87
 ERR_TIMEOUT = -88
 ERR_IO = -89
+ERR_BUSY = -90
+ERR_ABORTED = -91
 
 
 def status_name(code):

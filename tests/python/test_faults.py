@@ -87,11 +87,13 @@ def test_drop(lunar_small):
 
 
 def test_drop_row_chunk(lunar_small):
-    """Frames split in 3 row chunks: a missing chunk abandons the partial frame (HDA_ERR_SEQUENCE)."""
+    """Frames split in 3 row chunks: a missing chunk abandons the partial frame (HDA_ERR_SEQUENCE for the
+    out-of-order chunk, HDA_ERR_ABORTED for a partial frame dropped by the next frame's first chunk)."""
     m, f = _run(lunar_small, "drop=0.15,split=3,seed=1")
     assert f["injected"]["drop"] >= 1
     assert f["counter_deltas"]["rej_sequence"] >= 1
-    assert f["rejects"].get("HDA_ERR_SEQUENCE", 0) == f["counter_deltas"]["rej_sequence"]
+    assert (f["rejects"].get("HDA_ERR_SEQUENCE", 0) + f["rejects"].get("HDA_ERR_ABORTED", 0)
+            == f["counter_deltas"]["rej_sequence"])
     assert 0 < f["frames_served"] < f["frames_sent"]
     assert f["frame_status"] == {"HDA_OK": f["frames_served"]}  # never a frame assembled from wrong rows
 

@@ -62,7 +62,9 @@ typedef enum hda_status {
     HDA_ERR_VERSION = -86,        /**< unsupported packet version or header flag */
     HDA_ERR_MSG = -87,            /**< message body malformed */
     HDA_ERR_TIMEOUT = -88,        /**< partial message abandoned after a timeout */
-    HDA_ERR_IO = -89              /**< port-layer I/O error */
+    HDA_ERR_IO = -89,             /**< port-layer I/O error */
+    HDA_ERR_BUSY = -90,           /**< refused: a map downlink is running (ICD 4.5) */
+    HDA_ERR_ABORTED = -91         /**< ended before completion by a later command or transfer */
 } hda_status_t;
 
 /** @brief Name of a status code ("HDA_OK", "HDA_ERR_NULL", ...); never NULL. */

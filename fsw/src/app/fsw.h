@@ -30,6 +30,23 @@
 #define HDA_FSW_TXQ_BYTES (4u * 65536u)
 #endif
 
+/** Plausibility window of the next frame of a map (docs/icd.md 4.2): its number at most
+ *  this many above the last frame's, its time tag later by at most this many ms. */
+#ifndef HDA_FSW_FRAME_GAP_MAX
+#define HDA_FSW_FRAME_GAP_MAX 300u
+#endif
+#ifndef HDA_FSW_TIME_GAP_MAX_MS
+#define HDA_FSW_TIME_GAP_MAX_MS 10000u
+#endif
+/** Consecutive frames, each in the window of the one before but all outside the map's, that
+ *  replace a map of a single frame (its anchor was the outlier). */
+#ifndef HDA_FSW_RESYNC_FRAMES
+#define HDA_FSW_RESYNC_FRAMES 2u
+#endif
+#if HDA_FSW_RESYNC_FRAMES < 2u
+#error "HDA_FSW_RESYNC_FRAMES must be at least 2"
+#endif
+
 /** Write n bytes to the link; return 0 when all were written. */
 typedef int (*hda_fsw_out_fn)(void *user, const uint8_t *data, size_t n);
 
@@ -40,12 +57,14 @@ typedef struct hda_fsw_cfg {
     uint32_t can_fd;          /**< 1 = CAN FD 64-byte frames (default), 0 = classic 8 */
     uint32_t isotp_timeout_ms;/**< N_Cr / N_Bs, default 1000 */
     uint32_t byte_timeout_ms; /**< silence that abandons a partial COBS frame / SLCAN line, default 500 */
-    uint32_t frame_timeout_ms;/**< silence that abandons a partly received multi-packet frame, default 5000 */
+    uint32_t frame_timeout_ms;/**< time without a block that abandons a partial FRAME / LOAD_DEM, default 5000 */
+    uint32_t frame_gap_max;   /**< plausibility window: frame number gap, default HDA_FSW_FRAME_GAP_MAX */
+    uint32_t time_gap_max_ms; /**< plausibility window: time tag gap, default HDA_FSW_TIME_GAP_MAX_MS */
 } hda_fsw_cfg_t;
 
 void hda_fsw_cfg_default(hda_fsw_cfg_t *cfg);
 
-/** Initialise the (single, static) application. Returns HDA_OK or HDA_ERR_RANGE. */
+/** Initialise the (single, static) application. Returns HDA_OK, HDA_ERR_NULL or HDA_ERR_RANGE. */
 int hda_fsw_init(const hda_fsw_cfg_t *cfg, hda_fsw_out_fn out, void *user, uint32_t now_ms);
 
 /** Feed bytes read from the link. */

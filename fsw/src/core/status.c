@@ -44,6 +44,8 @@ const char *hda_status_str(int status)
     case HDA_ERR_MSG: return "HDA_ERR_MSG";
     case HDA_ERR_TIMEOUT: return "HDA_ERR_TIMEOUT";
     case HDA_ERR_IO: return "HDA_ERR_IO";
+    case HDA_ERR_BUSY: return "HDA_ERR_BUSY";
+    case HDA_ERR_ABORTED: return "HDA_ERR_ABORTED";
     default: return "HDA_ERR_UNKNOWN";
     }
 }

@@ -143,6 +143,7 @@ int hda_isotp_on_frame(hda_isotp_t *t, const hda_can_frame_t *f, uint32_t now_ms
         }
         if (interrupted) {
             t->err_framing++; /* counted; the new message is served */
+            t->rx_restarts++;
         }
         memcpy(t->rx_buf, f->data + off, n);
         t->rx_active = 0;
@@ -159,6 +160,7 @@ int hda_isotp_on_frame(hda_isotp_t *t, const hda_can_frame_t *f, uint32_t now_ms
         }
         if (t->rx_active) {
             t->err_framing++; /* interrupted by a new first frame: restart */
+            t->rx_restarts++;
             rx_abort(t);
         }
         n = ((size_t)(f->data[0] & 0xFu) << 8) | f->data[1];
@@ -310,6 +312,7 @@ int hda_isotp_poll(hda_isotp_t *t, uint32_t now_ms)
     }
     if (t->tx_state == HDA_ISOTP_TX_WAIT_FC && time_reached(now_ms, t->tx_deadline)) {
         t->err_timeout++;
+        t->tx_timeouts++;
         t->tx_state = HDA_ISOTP_TX_IDLE;
         rc = HDA_ERR_TIMEOUT;
     }

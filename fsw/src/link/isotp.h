@@ -71,6 +71,8 @@ typedef struct hda_isotp {
     uint32_t err_framing;   /**< malformed PCI, unexpected CF/FC, interrupted reception */
     uint32_t err_tx;        /**< transfers aborted by the peer (FC overflow) or by send errors */
     uint32_t ignored_cf;    /**< CFs of an abandoned reception, dropped silently */
+    uint32_t rx_restarts;   /**< receptions dropped for a new first frame (also in err_framing) */
+    uint32_t tx_timeouts;   /**< transfers dropped for want of a flow control, N_Bs (also in err_timeout) */
 } hda_isotp_t;
 
 /** rx_buf / tx_buf are caller-owned. Returns HDA_OK, HDA_ERR_NULL or HDA_ERR_RANGE. */
