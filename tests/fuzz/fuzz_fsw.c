@@ -1,7 +1,7 @@
 /* The hda_fsw application's byte input path, hda_fsw_rx(), with its real
  * static context, over the serial (COBS) or the CAN (SLCAN + ISO-TP) link.
  *
- * Byte 0: bit 0 CAN link, bit 1 classic CAN (8-byte frames).
+ * Byte 0: bit 0 CAN link, bit 1 classic CAN (8-byte frames), bit 2 single-packet mode (below).
  * Then records, kind = byte % 9:
  *   0 raw:      [n] [n bytes] straight into hda_fsw_rx
  *   1 packet:   [apid sel] [len u16] [body] -> space packet (good CRC) -> link framing
@@ -12,13 +12,26 @@
  *   6 load dem: LOAD_DEM of a synthetic DEM in [k] row chunks
  *   7 haa:      RUN_HAA with default parameters, 2 fields perturbed
  *   8 map:      MAP_REQUEST [map] [tile] [tile bytes u16]
- * Oracle: every byte the application sends is well-formed telemetry (COBS +
- * space packet with a good CRC, or SLCAN lines), the counters add up, and the
- * application never stops answering: a STATUS request at the end is answered. */
+ * The harness sends the flow control for every telemetry first frame on CAN (as the ground does).
+ *
+ * Oracles:
+ *  - every byte the application sends is well-formed telemetry (COBS + space packet with a good
+ *    CRC, or SLCAN lines) and it never stops answering: a STATUS request at the end is answered;
+ *  - each telecommand gets exactly one ACK or REJECT (none only when telemetry was dropped,
+ *    tx_drops, on CAN). Checked on inputs without raw-byte or raw flow-control records, whose
+ *    bytes could carry any header;
+ *  - the tiles of a download are consistent: each tile's geometry agrees with its tiling, and the
+ *    ACK of a request for all tiles follows exactly its tiles 0 .. info - 1 of one tiling (info =
+ *    n_tiles when it completed);
+ *  - single-packet mode: after CONFIGURE and three normal frames, ONE record of the input (raw
+ *    bytes, a packet of any APID but CONFIGURE / FINISH_DEM / LOAD_DEM, a time step, or a frame
+ *    with any header), then a normal stream: the order state moved by no more than the
+ *    plausibility window, and the next two frames of the stream are accepted (HDA_OK). */
 #include "fuzz_hda.h"
 #include "app/fsw.h"
 #include "hda/hda_status.h"
 #include "link/cobs.h"
+#include "link/isotp.h"
 #include "link/slcan.h"
 #include "link/spp.h"
 
@@ -33,6 +46,65 @@ static uint8_t enc[HDA_COBS_MAX_ENCODED(HDA_SPP_MAX_PACKET) + 2u];
 static uint8_t tm_buf[HDA_SPP_MAX_PACKET];
 static hda_cobs_dec_t tm_cobs;
 static hda_slcan_dec_t tm_slcan;
+static hda_isotp_t tm_tp; /* the ground's ISO-TP receiver of the telemetry */
+static uint8_t tm_tp_rx[HDA_SPP_MAX_PACKET], tm_tp_tx[64];
+
+/* oracle state, per input */
+#define SEQ_N HDA_SPP_SEQ_MOD
+static uint8_t s_sent[SEQ_N];      /* telecommands sent with this sequence count */
+static uint8_t s_answers[SEQ_N];   /* ACKs and REJECTs that carry it */
+static uint8_t s_all_tiles[SEQ_N]; /* 1 + map id: a MAP_REQUEST for all tiles */
+static int32_t s_status[SEQ_N];    /* status of the last ACK */
+static int s_strict;               /* no raw bytes: the one-answer oracle applies */
+static uint32_t s_fc_due;          /* telemetry first frames waiting for our flow control */
+static struct {
+    uint8_t map;
+    uint16_t n_tiles, rpt, len; /* len: tiles 0 .. len - 1 seen in order */
+} s_run;
+
+static void on_map_tile(const uint8_t *b, size_t bl)
+{
+    hda_msg_map_tile_t t;
+    const uint8_t *d;
+    uint32_t elem;
+    FZ_CHECK(hda_msg_decode_map_tile(b, bl, &t, &d) == HDA_OK);
+    elem = hda_msg_map_elem(t.map);
+    FZ_CHECK(elem != 0u && t.elem == elem);
+    FZ_CHECK(t.n_tiles > 0u && t.tile < t.n_tiles && t.nrows > 0u && (uint32_t)t.row0 + t.nrows <= t.rows);
+    FZ_CHECK(bl == HDA_MSG_MAP_TILE_HDR_LEN + (size_t)t.nrows * t.cols * elem);
+    if (t.tile + 1u < t.n_tiles) {
+        FZ_CHECK(t.row0 == (uint32_t)t.tile * t.nrows);
+        FZ_CHECK((uint32_t)t.nrows * (t.tile + 1u) < t.rows);
+    } else {
+        FZ_CHECK((uint32_t)t.row0 + t.nrows == t.rows);
+        FZ_CHECK(t.tile == 0u || t.row0 % t.tile == 0u);
+        FZ_CHECK(t.tile == 0u || t.nrows <= t.row0 / t.tile);
+    }
+    if (t.tile == 0u) {
+        s_run.map = t.map;
+        s_run.n_tiles = t.n_tiles;
+        s_run.rpt = t.nrows;
+        s_run.len = 1;
+    } else if (s_run.len > 0u && t.map == s_run.map && t.n_tiles == s_run.n_tiles && t.tile == s_run.len &&
+               t.row0 == (uint32_t)t.tile * s_run.rpt) {
+        s_run.len++;
+    } else {
+        s_run.len = 0;
+    }
+}
+
+static void on_answer(uint16_t seq)
+{
+    if (seq >= SEQ_N) {
+        return; /* 0xFFFF: a transfer or bytes without a header */
+    }
+    if (s_answers[seq] < 255u) {
+        s_answers[seq]++;
+    }
+    if (s_strict) {
+        FZ_CHECK(s_sent[seq] && s_answers[seq] == 1u);
+    }
+}
 
 static void check_tm_packet(const uint8_t *p, size_t n)
 {
@@ -43,6 +115,31 @@ static void check_tm_packet(const uint8_t *p, size_t n)
     FZ_CHECK(h.type == HDA_SPP_TYPE_TM && h.apid >= HDA_APID_ACK && h.apid <= HDA_APID_REJECT);
     if (h.apid == HDA_APID_STATUS) {
         s_status_seen++;
+    } else if (h.apid == HDA_APID_MAP_TILE) {
+        on_map_tile(b, bl);
+    } else if (h.apid == HDA_APID_REJECT) {
+        hda_msg_reject_t r;
+        FZ_CHECK(hda_msg_decode_reject(b, bl, &r) == HDA_OK);
+        on_answer(r.seq);
+    } else if (h.apid == HDA_APID_ACK) {
+        hda_msg_ack_t a;
+        FZ_CHECK(hda_msg_decode_ack(b, bl, &a) == HDA_OK);
+        on_answer(a.seq);
+        if (a.seq < SEQ_N) {
+            s_status[a.seq] = a.status;
+            if (s_all_tiles[a.seq] && a.apid == HDA_APID_MAP_REQUEST &&
+                hda_fsw_counters()[HDA_CNT_TX_DROPS] == 0u) {
+                /* the tiles just before the ACK of a download are its own, complete when it is */
+                if (a.status == HDA_OK) {
+                    FZ_CHECK(s_run.len == a.info && s_run.n_tiles == a.info && s_run.map == s_all_tiles[a.seq] - 1u);
+                } else if (a.status == HDA_ERR_ABORTED && a.info > 0u) {
+                    FZ_CHECK(s_run.len == a.info && s_run.map == s_all_tiles[a.seq] - 1u);
+                } else {
+                    FZ_CHECK(a.status == HDA_ERR_ABORTED || a.info == 0u);
+                }
+                s_run.len = 0;
+            }
+        }
     }
 }
 
@@ -63,15 +160,68 @@ static int out_fn(void *user, const uint8_t *d, size_t n)
             FZ_CHECK(rc >= 0);
             if (rc == 1) {
                 FZ_CHECK(f.id == HDA_CAN_ID_TM && (f.fd == (uint8_t)s_can_fd || f.len <= 8u));
+                /* (flow control frames are the FSW's for our telecommands, which go out unpaced) */
+                rc = ((f.data[0] >> 4) == 3u) ? 0 : hda_isotp_on_frame(&tm_tp, &f, s_now);
+                FZ_CHECK(rc >= 0);
+                if (rc == 1) {
+                    check_tm_packet(tm_tp.rx_buf, tm_tp.rx_len);
+                }
             }
         }
     }
     return 0;
 }
 
+static void pump_fc(void);
+
+/* The ground receiver's flow control: sent by pump_fc once the FSW call has returned. */
+static int tm_tp_send(void *user, const hda_can_frame_t *f)
+{
+    (void)user;
+    FZ_CHECK((f->data[0] >> 4) == 3u);
+    s_fc_due++;
+    return 0;
+}
+
 static void rx(const uint8_t *d, size_t n)
 {
     hda_fsw_rx(d, n, s_now);
+    pump_fc();
+}
+
+static void poll_fsw(void)
+{
+    hda_fsw_poll(s_now);
+    pump_fc();
+}
+
+/* Flow control (CTS, BS 0, STmin 0) for each telemetry first frame the FSW sent. Bounded. */
+static void pump_fc(void)
+{
+    static int depth;
+    int guard;
+    if (depth > 0 || s_link != HDA_LINK_CAN) {
+        return;
+    }
+    depth++;
+    for (guard = 0; guard < 100000 && s_fc_due > 0u; guard++) {
+        hda_can_frame_t f;
+        char line[HDA_SLCAN_MAX_LINE + 1u];
+        size_t m = 0;
+        s_fc_due--;
+        memset(&f, 0, sizeof f);
+        f.id = HDA_CAN_ID_TC;
+        f.fd = (uint8_t)s_can_fd;
+        f.brs = f.fd;
+        f.len = f.fd ? 3u : 8u;
+        f.data[0] = 0x30u;
+        if (f.len > 3u) {
+            memset(f.data + 3, 0xCC, f.len - 3u);
+        }
+        FZ_CHECK(hda_slcan_encode(&f, line, sizeof line, &m) == HDA_OK);
+        hda_fsw_rx((const uint8_t *)line, m, s_now);
+    }
+    depth--;
 }
 
 static void can_frame(const uint8_t *d, size_t n)
@@ -97,9 +247,16 @@ static void send_tc(uint16_t apid, const uint8_t *b, size_t bl)
 {
     size_t n = 0, m = 0;
     FZ_CHECK(hda_spp_encode(HDA_SPP_TYPE_TC, apid, s_seq, b, bl, pkt, sizeof pkt, &n) == HDA_OK);
+    s_sent[s_seq] = 1u;
+    s_all_tiles[s_seq] = 0u;
+    if (apid == HDA_APID_MAP_REQUEST && bl == HDA_MSG_MAP_REQ_LEN && b[2] == 0xFFu && b[3] == 0xFFu) {
+        s_all_tiles[s_seq] = (uint8_t)(1u + b[0]);
+    }
     s_seq = (uint16_t)((s_seq + 1u) % HDA_SPP_SEQ_MOD);
     if (s_link == HDA_LINK_SERIAL) {
-        FZ_CHECK(hda_cobs_encode(pkt, n, enc, sizeof enc - 1u, &m) == HDA_OK);
+        enc[0] = 0u; /* a leading delimiter, as the ground sends: ends any partial frame */
+        FZ_CHECK(hda_cobs_encode(pkt, n, enc + 1, sizeof enc - 2u, &m) == HDA_OK);
+        m++;
         enc[m++] = 0u;
         rx(enc, m);
         return;
@@ -307,13 +464,183 @@ static void rec_haa(fz_t *z)
     send_tc(HDA_APID_RUN_HAA, body, w.n);
 }
 
+/* One record of the input (kinds of the header comment). */
+static void record(fz_t *z, uint8_t kind)
+{
+    switch (kind % 9u) {
+    case 0: {
+        size_t n = fz_u8(z);
+        const uint8_t *p = fz_bytes(z, &n);
+        s_strict = 0;
+        rx(p, n);
+        break;
+    }
+    case 1: {
+        uint8_t sel = fz_u8(z);
+        uint16_t apid = (sel < 200u) ? tc_apids[sel % N_TC] : (uint16_t)(fz_u16(z) & HDA_SPP_APID_MAX);
+        size_t n = fz_u16(z);
+        const uint8_t *p = fz_bytes(z, &n);
+        if (n > HDA_SPP_MAX_BODY) {
+            n = HDA_SPP_MAX_BODY;
+        }
+        send_tc(apid, p, n);
+        break;
+    }
+    case 2:
+        s_now += fz_u16(z);
+        poll_fsw();
+        break;
+    case 3: {
+        uint8_t fc[3];
+        fc[0] = 0x30u;
+        fc[1] = fz_u8(z);
+        fc[2] = fz_u8(z);
+        if (s_link == HDA_LINK_CAN) {
+            s_strict = 0;
+            can_frame(fc, 3u);
+        }
+        break;
+    }
+    case 4: rec_config(z); break;
+    case 5: rec_frame(z); break;
+    case 6: rec_load_dem(z); break;
+    case 7: rec_haa(z); break;
+    default: {
+        hda_msg_map_req_t q;
+        hda_wr_t w;
+        q.map = (uint8_t)(1u + fz_u8(z) % 6u);
+        q.tile = fz_u8(z);
+        if (q.tile == 0xFFu) {
+            q.tile = 0xFFFFu;
+        }
+        q.tile_bytes = fz_u16(z);
+        hda_wr_init(&w, body, sizeof body);
+        (void)hda_msg_encode_map_req(&w, &q);
+        send_tc(HDA_APID_MAP_REQUEST, body, w.n);
+        break;
+    }
+    }
+}
+
+/* A normal frame of the stream (one packet): the status of its ACK. */
+static int32_t normal_frame(uint32_t number, double time_s)
+{
+    hda_msg_frame_hdr_t h;
+    hda_wr_t w;
+    uint32_t u, v;
+    uint16_t seq = s_seq;
+    memset(&h, 0, sizeof h);
+    h.number = number;
+    h.time_s = time_s;
+    h.cols = FZ_NC;
+    h.rows = FZ_NR;
+    h.nrows = FZ_NR;
+    h.format = HDA_RANGE_F32;
+    h.range_scale = 1.0;
+    h.prior = fz_nadir(0.0, 0.0, FZ_H);
+    hda_wr_init(&w, body, sizeof body);
+    FZ_CHECK(hda_msg_encode_frame_hdr(&w, &h) == HDA_OK);
+    for (v = 0; v < FZ_NR; v++) {
+        for (u = 0; u < FZ_NC; u++) {
+            hda_wr_f32(&w, fz_flat_range(u, v, FZ_H));
+        }
+    }
+    s_status[seq] = 1;
+    send_tc(HDA_APID_FRAME, body, w.n);
+    FZ_CHECK(s_answers[seq] == 1u);
+    return s_status[seq];
+}
+
+/* The hostile record of the single-packet mode: anything but a packet that legitimately ends the
+ * map (CONFIGURE, FINISH_DEM, LOAD_DEM). */
+static void hostile(fz_t *z)
+{
+    uint8_t kind = fz_u8(z);
+    if (kind % 9u == 1u) {
+        uint8_t sel = fz_u8(z);
+        uint16_t apid = (sel < 200u) ? tc_apids[sel % N_TC] : (uint16_t)(fz_u16(z) & HDA_SPP_APID_MAX);
+        size_t n = fz_u16(z);
+        const uint8_t *p = fz_bytes(z, &n);
+        if (apid == HDA_APID_CONFIGURE || apid == HDA_APID_FINISH_DEM || apid == HDA_APID_LOAD_DEM) {
+            apid = HDA_APID_FRAME;
+        }
+        send_tc(apid, p, n > HDA_SPP_MAX_BODY ? HDA_SPP_MAX_BODY : n);
+    } else if (kind % 9u == 5u) {
+        /* a frame with any number and time tag */
+        hda_msg_frame_hdr_t h;
+        hda_wr_t w;
+        uint32_t k;
+        memset(&h, 0, sizeof h);
+        h.number = fz_u32(z);
+        h.time_s = fz_f64(z, 0.4);
+        h.cols = FZ_NC;
+        h.rows = FZ_NR;
+        h.nrows = (uint16_t)(1u + fz_u8(z) % FZ_NR);
+        h.format = HDA_RANGE_F32;
+        h.range_scale = 1.0;
+        h.prior = fz_pose(z);
+        hda_wr_init(&w, body, sizeof body);
+        FZ_CHECK(hda_msg_encode_frame_hdr(&w, &h) == HDA_OK);
+        for (k = 0; k < (uint32_t)h.nrows * FZ_NC; k++) {
+            hda_wr_f32(&w, fz_flat_range(k % FZ_NC, k / FZ_NC, FZ_H));
+        }
+        send_tc(HDA_APID_FRAME, body, w.n);
+    } else if (kind % 9u == 0u || kind % 9u == 2u) {
+        record(z, kind);
+    } else {
+        rec_haa(z);
+    }
+}
+
+static int same_map_config(void)
+{
+    const hda_ctx_t *x = hda_fsw_ctx();
+    return x->magic == HDA_CTX_MAGIC && x->cfg.sensor.cols == FZ_NC && x->cfg.sensor.rows == FZ_NR &&
+           (x->state == HDA_STATE_EMPTY || x->state == HDA_STATE_ACCUM);
+}
+
+static void single_packet(fz_t *z)
+{
+    const hda_ctx_t *x = hda_fsw_ctx();
+    hda_config_t c = fz_small_config();
+    hda_wr_t w;
+    uint32_t n, n1;
+    double t1;
+    c.reg.enable = fz_u8(z) & 1u;
+    hda_wr_init(&w, body, sizeof body);
+    FZ_CHECK(hda_msg_encode_config(&w, &c) == HDA_OK);
+    send_tc(HDA_APID_CONFIGURE, body, w.n);
+    for (n = 1; n <= 3u; n++) {
+        FZ_CHECK(normal_frame(n, 0.1 * n) == HDA_OK);
+    }
+    hostile(z);
+    /* end whatever the hostile packet left half done on the line, as the ground's next packet does */
+    rx((const uint8_t *)(s_link == HDA_LINK_SERIAL ? "\0" : "\r"), 1u);
+    if (!same_map_config()) {
+        return; /* e.g. a RUN_HAA cannot end a map; only packets that may, were left out */
+    }
+    n1 = (x->state == HDA_STATE_ACCUM) ? x->last_number : 0u;
+    t1 = (x->state == HDA_STATE_ACCUM) ? x->last_time_s : 0.0;
+    if (x->state == HDA_STATE_ACCUM && x->frames > 3u) {
+        /* the hostile frame was accepted: then it lay in the plausibility window */
+        FZ_CHECK(n1 > 3u && n1 - 3u <= HDA_FSW_FRAME_GAP_MAX);
+        FZ_CHECK(t1 > 0.3 && t1 - 0.3 <= 1e-3 * HDA_FSW_TIME_GAP_MAX_MS);
+    } else if (x->state == HDA_STATE_ACCUM) {
+        FZ_CHECK(n1 == 3u && t1 == 0.1 * 3u); /* refused: the order state did not move */
+    }
+    /* the stream goes on after the last frame of the map and is accepted */
+    FZ_CHECK(normal_frame(n1 + 1u, t1 + 0.1) == HDA_OK);
+    FZ_CHECK(normal_frame(n1 + 2u, t1 + 0.2) == HDA_OK);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static uint8_t tm_slcan_dummy;
     hda_fsw_cfg_t c;
     fz_t z;
     uint8_t b0;
     int records = 0;
+    uint32_t k;
+    int guard;
     const uint32_t *cnt;
     fz_init(&z, data, size);
     b0 = fz_u8(&z);
@@ -326,73 +653,49 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     s_seq = 0;
     s_frame_no = 0;
     s_status_seen = 0;
-    (void)tm_slcan_dummy;
+    s_strict = 1;
+    s_fc_due = 0;
+    memset(s_sent, 0, sizeof s_sent);
+    memset(s_answers, 0, sizeof s_answers);
+    memset(s_all_tiles, 0, sizeof s_all_tiles);
+    memset(&s_run, 0, sizeof s_run);
     hda_cobs_dec_init(&tm_cobs, tm_buf, sizeof tm_buf);
     hda_slcan_dec_init(&tm_slcan);
+    {
+        hda_isotp_cfg_t ic;
+        memset(&ic, 0, sizeof ic);
+        ic.rx_id = HDA_CAN_ID_TM;
+        ic.tx_id = HDA_CAN_ID_TC;
+        ic.fd = (uint8_t)s_can_fd;
+        ic.brs = ic.fd;
+        ic.frame_len = ic.fd ? 64u : 8u;
+        ic.timeout_ms = 0x7FFFFFFFu;
+        FZ_CHECK(hda_isotp_init(&tm_tp, &ic, tm_tp_rx, sizeof tm_tp_rx, tm_tp_tx, sizeof tm_tp_tx, tm_tp_send, NULL) ==
+                 HDA_OK);
+    }
     memset(hda_fsw_ctx(), 0, sizeof(hda_ctx_t)); /* each input starts from power-on */
     FZ_CHECK(hda_fsw_init(&c, out_fn, NULL, s_now) == HDA_OK);
-    while (fz_left(&z) > 0u && records < 64) {
-        uint8_t kind = fz_u8(&z);
-        records++;
-        switch (kind % 9u) {
-        case 0: {
-            size_t n = fz_u8(&z);
-            const uint8_t *p = fz_bytes(&z, &n);
-            rx(p, n);
-            break;
-        }
-        case 1: {
-            uint8_t sel = fz_u8(&z);
-            uint16_t apid = (sel < 200u) ? tc_apids[sel % N_TC] : (uint16_t)(fz_u16(&z) & HDA_SPP_APID_MAX);
-            size_t n = fz_u16(&z);
-            const uint8_t *p = fz_bytes(&z, &n);
-            send_tc(apid, p, n);
-            break;
-        }
-        case 2:
-            s_now += fz_u16(&z);
-            hda_fsw_poll(s_now);
-            break;
-        case 3: {
-            uint8_t fc[3];
-            fc[0] = 0x30u;
-            fc[1] = fz_u8(&z);
-            fc[2] = fz_u8(&z);
-            if (s_link == HDA_LINK_CAN) {
-                can_frame(fc, 3u);
-            }
-            break;
-        }
-        case 4: rec_config(&z); break;
-        case 5: rec_frame(&z); break;
-        case 6: rec_load_dem(&z); break;
-        case 7: rec_haa(&z); break;
-        default: {
-            hda_msg_map_req_t q;
-            hda_wr_t w;
-            q.map = (uint8_t)(1u + fz_u8(&z) % 6u);
-            q.tile = fz_u8(&z);
-            if (q.tile == 0xFFu) {
-                q.tile = 0xFFFFu;
-            }
-            q.tile_bytes = fz_u16(&z);
-            hda_wr_init(&w, body, sizeof body);
-            (void)hda_msg_encode_map_req(&w, &q);
-            send_tc(HDA_APID_MAP_REQUEST, body, w.n);
-            break;
-        }
+    if (b0 & 4u) {
+        single_packet(&z);
+    } else {
+        while (fz_left(&z) > 0u && records < 64) {
+            records++;
+            record(&z, fz_u8(&z));
         }
     }
     /* Let every partial transfer time out, drain telemetry, then it still answers. */
     s_now += 10000u;
-    hda_fsw_poll(s_now);
-    if (s_link == HDA_LINK_CAN) {
-        uint8_t fc[3] = { 0x30u, 0u, 0u };
-        int guard;
-        for (guard = 0; guard < 64 && hda_fsw_tx_pending(); guard++) {
-            can_frame(fc, 3u);
-            s_now += 1u;
-            hda_fsw_poll(s_now);
+    poll_fsw();
+    for (guard = 0; guard < 1000 && hda_fsw_tx_pending(); guard++) {
+        s_now += 1u;
+        poll_fsw();
+    }
+    FZ_CHECK(!hda_fsw_tx_pending());
+    cnt = hda_fsw_counters();
+    /* each telecommand had exactly one answer (on CAN none, when telemetry was dropped) */
+    for (k = 0; k < SEQ_N; k++) {
+        if (s_sent[k] && s_strict) {
+            FZ_CHECK(s_answers[k] == 1u || (s_link == HDA_LINK_CAN && cnt[HDA_CNT_TX_DROPS] > 0u && s_answers[k] == 0u));
         }
     }
     s_status_seen = 0;
@@ -401,17 +704,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         rx((const uint8_t *)"\r", 1u);
     }
     send_tc(HDA_APID_STATUS_REQUEST, NULL, 0);
-    if (s_link == HDA_LINK_SERIAL) {
-        FZ_CHECK(s_status_seen == 1u);
-    }
-    cnt = hda_fsw_counters();
+    FZ_CHECK(s_status_seen == 1u);
     FZ_CHECK(cnt[HDA_CNT_RX_PACKETS] >= 1u);
     if (getenv("FUZZ_DEBUG") != NULL) { /* what a seed reached */
-        int k;
-        fprintf(stderr, "fsw: state %u frames %u counters:", (unsigned)hda_fsw_ctx()->state,
-                (unsigned)hda_fsw_ctx()->frames);
-        for (k = 0; k < HDA_CNT_N; k++) {
-            fprintf(stderr, " %u", (unsigned)cnt[k]);
+        int i;
+        fprintf(stderr, "fsw: state %u frames %u strict %d counters:", (unsigned)hda_fsw_ctx()->state,
+                (unsigned)hda_fsw_ctx()->frames, s_strict);
+        for (i = 0; i < HDA_CNT_N; i++) {
+            fprintf(stderr, " %u", (unsigned)cnt[i]);
         }
         fprintf(stderr, "\n");
     }

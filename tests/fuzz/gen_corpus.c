@@ -242,7 +242,23 @@ static void gen_fsw(void)
                                            3, 0, 0, 0, 6, 'O', '\r', 'V', '\r', 'C', '\r' };
     static const uint8_t timeouts[] = { 0x00, 0, 3, 0x05, 0x40, 0x41, 2, 0x27, 0x10, 4, 0, 5, 0x8F, 0, 0, 0, 0,
                                         0, 0, 0, 0, 7, 2, 0x13, 0x88, 1, 8, 0, 0 };
+    /* no raw record (the one-answer oracle applies): load a DEM, download it, a RESET, one tile */
+    static const uint8_t strict_serial[] = { 0x00, 4, 0, 6, 0x10, 0, 8, 0, 0xFF, 0x01, 0x00, 1, 1, 0, 4, 0, 0, 0, 0,
+                                             8, 0, 3, 0x01, 0x00, 8, 3, 0xFF, 0, 0 };
+    static const uint8_t strict_can[] = { 0x01, 4, 0, 6, 0x10, 0, 8, 0, 0xFF, 0x01, 0x00, 1, 1, 0, 4, 0, 0, 0, 0,
+                                          8, 0, 3, 0x01, 0x00, 8, 3, 0xFF, 0, 0 };
+    /* single-packet mode: a frame numbered 2^32 - 1 at 1e300 s; a time step; a RESET of mode 7 */
+    static const uint8_t one_frame_serial[] = { 0x04, 0, 5, 0xFF, 0xFF, 0xFF, 0xFF, 198, 15, 0, 0, 0, 0, 0, 0, 0 };
+    static const uint8_t one_frame_can[] = { 0x05, 1, 5, 0xFF, 0xFF, 0xFF, 0xFF, 198, 15, 0, 0, 0, 0, 0, 0, 0 };
+    static const uint8_t one_time[] = { 0x04, 1, 2, 0x30, 0x00 };
+    static const uint8_t one_reset[] = { 0x06, 0, 1, 1, 0, 4, 0, 0, 0, 7 };
     size_t n = 0;
+    put("fsw", "strict_serial", strict_serial, sizeof strict_serial);
+    put("fsw", "strict_can", strict_can, sizeof strict_can);
+    put("fsw", "one_frame_serial", one_frame_serial, sizeof one_frame_serial);
+    put("fsw", "one_frame_can", one_frame_can, sizeof one_frame_can);
+    put("fsw", "one_time", one_time, sizeof one_time);
+    put("fsw", "one_reset_classic", one_reset, sizeof one_reset);
     put("fsw", "serial_frames_haa_map", serial_map, sizeof serial_map);
     put("fsw", "serial_load_dem", serial_load, sizeof serial_load);
     put("fsw", "can_fd", can_fd, sizeof can_fd);
