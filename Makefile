@@ -304,7 +304,9 @@ ifeq ($(SAN),1)
 # MAKEFLAGS emptied: tests that run `make build/host/libhda.so` must not inherit SAN=1
 # libstdc++ preloaded with libasan: ASan's __cxa_throw interceptor needs it at start-up
 # (matplotlib's C++ extensions otherwise abort in an ASan CHECK)
-PYTEST_ENV += MAKEFLAGS= MAKELEVEL= LD_PRELOAD="$(shell $(CC) -print-file-name=libasan.so) $(shell $(CC) -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+# HDA_TIMEOUT_SCALE: the harness's failure-detection timeouts (sil/link/client.py) stretched for the
+# slower sanitized build, so that its outcome does not depend on the load of the machine
+PYTEST_ENV += HDA_TIMEOUT_SCALE=4 MAKEFLAGS= MAKELEVEL= LD_PRELOAD="$(shell $(CC) -print-file-name=libasan.so) $(shell $(CC) -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
               UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 endif
 

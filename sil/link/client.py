@@ -32,6 +32,24 @@ DEFAULT_EXE = Path(os.environ.get("HDA_FSW", REPO / "build" / "host" / "hda_fsw"
 CAN_ID_TC = 0x6A0
 CAN_ID_TM = 0x6A8
 
+# Every wait below ends on an event (a packet, an ACK, a flow control); the timeouts only tell a dead
+# peer from a slow one. A slow build or a loaded machine stretches the time between events, so all of
+# them are multiplied by HDA_TIMEOUT_SCALE (`make test SAN=1` sets 4; default 1): a test's outcome does
+# not depend on how busy the machine is, only how long a genuine failure takes to report.
+TIMEOUT_SCALE = max(1.0, float(os.environ.get("HDA_TIMEOUT_SCALE") or 1.0))
+# the harness's ISO-TP N_Bs / N_Cr (waiting for the FSW's flow control, for its consecutive frames): the
+# FSW answers a first frame only after the command before it has run (a CONFIGURE at 1024 x 1024 takes
+# seconds under the sanitizers)
+ISOTP_TIMEOUT_MS = int(15000 * TIMEOUT_SCALE)
+# the FSW's own N_Cr / N_Bs in the SIL (its --isotp-timeout, at most 60000 ms): python-can's flow
+# control and consecutive frames can lag on a loaded host
+FSW_ISOTP_TIMEOUT_MS = min(60000, int(10000 * TIMEOUT_SCALE))
+
+
+def scaled(seconds):
+    """A failure-detection timeout in seconds, stretched by HDA_TIMEOUT_SCALE."""
+    return float(seconds) * TIMEOUT_SCALE
+
 
 def default_scale(ranges_m, fmt=msg.RANGE_U16):
     """Smallest 1 mm * 2^k that holds the largest finite range in the format's counts."""
@@ -98,8 +116,8 @@ class _CanTransport:
         else:
             self.bus = can.Bus(interface="slcan", channel="hdafd://%d" % fd, sleep_after_open=0, bitrate=1_000_000)
         params = dict(stmin=0, blocksize=0, tx_data_length=64 if fd_mode else 8, max_frame_size=spp.MAX_PACKET + 64,
-                      can_fd=fd_mode, bitrate_switch=fd_mode, tx_padding=0xCC, rx_flowcontrol_timeout=2000,
-                      rx_consecutive_frame_timeout=2000, blocking_send=False)
+                      can_fd=fd_mode, bitrate_switch=fd_mode, tx_padding=0xCC, rx_flowcontrol_timeout=ISOTP_TIMEOUT_MS,
+                      rx_consecutive_frame_timeout=ISOTP_TIMEOUT_MS, blocking_send=False)
         addr = isotp.Address(isotp.AddressingMode.Normal_11bits, txid=tc_id, rxid=tm_id)
         self.errors = []
         self.stack = isotp.CanStack(self.bus, address=addr, params=params, error_handler=self.errors.append,
@@ -122,7 +140,7 @@ class _CanTransport:
         # can-isotp queues; wait until it has gone out so packets keep their order and timing
         self.stack.send(bytes(pkt))
         t0 = time.monotonic()
-        while self.stack.transmitting() and time.monotonic() - t0 < 30.0:
+        while self.stack.transmitting() and time.monotonic() - t0 < scaled(30.0):
             time.sleep(0.0005)
 
     def send_frame(self, arb_id, data, fd=None):
@@ -145,14 +163,17 @@ class _CanTransport:
 class FswClient:
     """hda_fsw over a pseudo-terminal. link: 'serial' or 'can' (SLCAN + ISO-TP, CAN FD unless can_fd=False)."""
 
-    def __init__(self, link="serial", exe=None, can_fd=True, timeout=20.0, stderr=None, isotp_timeout_ms=10000):
+    def __init__(self, link="serial", exe=None, can_fd=True, timeout=20.0, stderr=None, isotp_timeout_ms=None):
         if link not in ("serial", "can"):
             raise ValueError("link must be 'serial' or 'can'")
         exe = Path(exe) if exe else DEFAULT_EXE
         if not exe.exists():
             raise FileNotFoundError("%s not built (make app)" % exe)
         self.link = link
-        self.timeout = timeout
+        self.timeout_s = float(timeout)     # as given
+        self.timeout = scaled(timeout)      # as waited for
+        if isotp_timeout_ms is None:
+            isotp_timeout_ms = FSW_ISOTP_TIMEOUT_MS
         self.seq = 0
         self.rx = queue.Queue()
         self.rejects = []
@@ -212,7 +233,7 @@ class FswClient:
         return self.wait_ack(apid, seq, timeout, check)
 
     def wait_ack(self, apid, seq, timeout=None, check=True):
-        deadline = time.monotonic() + (timeout or self.timeout)
+        deadline = time.monotonic() + (scaled(timeout) if timeout else self.timeout)
         tms = []
         while True:
             left = deadline - time.monotonic()
@@ -235,7 +256,7 @@ class FswClient:
 
     def wait_reject(self, timeout=5.0):
         """The next REJECT event (a dict), skipping other telemetry."""
-        deadline = time.monotonic() + timeout
+        deadline = time.monotonic() + scaled(timeout)
         while time.monotonic() < deadline:
             try:
                 a, _, body = self.rx.get(timeout=0.1)
@@ -295,10 +316,11 @@ class FswClient:
         return pose
 
     def finish_dem(self):
-        return self.transact(msg.FINISH_DEM, b"", timeout=max(self.timeout, 60.0))[0]
+        return self.transact(msg.FINISH_DEM, b"", timeout=max(self.timeout_s, 60.0))[0]
 
     def run_haa(self, params=None):
-        ack, tms = self.transact(msg.RUN_HAA, msg.encode_haa(params), timeout=max(self.timeout, 60.0), check=False)
+        ack, tms = self.transact(msg.RUN_HAA, msg.encode_haa(params), timeout=max(self.timeout_s, 60.0),
+                                 check=False)
         sites = None
         for a, b in tms:
             if a == msg.SITES:
@@ -324,7 +346,7 @@ class FswClient:
         mid = msg.MAP_NAMES[name] if isinstance(name, str) else int(name)
         # a 1024 x 1024 float map is 4 MiB: over the SLCAN pty (hex text, python-can reading a byte at a
         # time) that is minutes, so the CAN link waits longer for the ACK that ends the stream
-        wait = max(self.timeout, 60.0 if self.link == "serial" else 900.0)
+        wait = max(self.timeout_s, 60.0 if self.link == "serial" else 900.0)
         ack, tms = self.transact(msg.MAP_REQUEST, msg.encode_map_request(mid, msg.ALL_TILES, tile_bytes),
                                  timeout=wait)
         out = None
@@ -358,6 +380,7 @@ class FswClient:
                     self.transact(msg.SHUTDOWN, timeout=timeout)
                 except LinkError:
                     pass
+                timeout = scaled(timeout)
                 try:
                     self.proc.wait(timeout=timeout)
                 except subprocess.TimeoutExpired:

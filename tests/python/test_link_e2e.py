@@ -112,3 +112,73 @@ def test_bad_packets_rejected_and_counted(link):
         # still fully working after all that
         pose = c.push_frame(1, 0.1, link_scene.render(0.0, 0.0), dict(t=(0, 0, link_scene.ALT), q=link_scene.Q_NADIR))
         assert pose["status"] == 0 and pose["px_used"] > 0
+
+
+def _collect_until_acks(c, want):
+    """Telemetry until an ACK has come for every (apid, seq) in want (event-driven: the client's
+    scaled timeout only bounds a failure). Returns [(apid, body dict or None)] in arrival order."""
+    import time
+    from sil.link.client import scaled
+    got, seen = [], set()
+    deadline = time.monotonic() + scaled(60.0)
+    while not want <= seen:
+        assert time.monotonic() < deadline, "no ACK for %s" % sorted(want - seen)
+        try:
+            a, _, body = c.rx.get(timeout=0.5)
+        except Exception:  # noqa: BLE001 - queue.Empty
+            continue
+        if a == msg.ACK:
+            ack = msg.decode_ack(body)
+            seen.add((ack["apid"], ack["seq"]))
+            got.append((a, ack))
+        elif a == msg.MAP_TILE:
+            got.append((a, msg.decode_map_tile(body)))
+        else:
+            got.append((a, None))
+    return got
+
+
+@pytest.mark.parametrize("link", ["serial", "can"])
+def test_command_mid_download_one_ack_each(link):
+    """A MAP_REQUEST for all tiles and a RESET sent back to back: each gets exactly one ACK, whichever
+    arrives first at the FSW; the tiles before the download's ACK are its own (ICD 4.5). Over CAN at
+    256 x 256 the RESET lands mid-stream (ACK HDA_ERR_ABORTED), over serial the map is usually out
+    before the RESET is read (ACK HDA_OK): both are correct, the test accepts either."""
+    grid = 256
+    cfg = dict(link_scene.CONFIG, grid=dict(x0=-12.8, y0=-12.8, cell=0.1, rows=grid, cols=grid))
+    with FswClient(link=link, timeout=20) as c:
+        c.configure(cfg)
+        dem = np.tile(np.arange(grid, dtype=np.float32)[:, None] * 0.01, (1, grid))
+        c.load_dem(dem)
+        c.drain()
+        s_map, s_rst = c.seq, (c.seq + 1) % spp.SEQ_MOD
+        c.send_packet(c.packet(msg.MAP_REQUEST, msg.encode_map_request(msg.MAP_NAMES["dem"], msg.ALL_TILES, 0)))
+        c.send_packet(c.packet(msg.RESET, msg.encode_reset()))
+        got = _collect_until_acks(c, {(msg.MAP_REQUEST, s_map), (msg.RESET, s_rst)})
+        st = c.status()  # anything still queued has come out before the STATUS
+        acks = [b for a, b in got if a == msg.ACK]
+        assert len([b for b in acks if (b["apid"], b["seq"]) == (msg.MAP_REQUEST, s_map)]) == 1
+        assert len([b for b in acks if (b["apid"], b["seq"]) == (msg.RESET, s_rst)]) == 1
+        i_ack = next(i for i, (a, b) in enumerate(got) if a == msg.ACK and b["seq"] == s_map)
+        dl_ack = got[i_ack][1]
+        tiles = [b for a, b in got[:i_ack] if a == msg.MAP_TILE]
+        assert dl_ack["status"] in (0, -91), dl_ack  # HDA_OK or HDA_ERR_ABORTED
+        assert len(tiles) == (tiles[0]["n_tiles"] if dl_ack["status"] == 0 else dl_ack["info"])
+        for k, t in enumerate(tiles):
+            assert (t["tile"], t["row0"], t["nrows"], t["n_tiles"]) == (k, 16 * k, 16, 16)
+        assert [b for a, b in got if a == msg.ACK and b["seq"] == s_rst][0]["status"] == 0
+        assert st["state"] == 1 and st["counters"]["tx_drops"] == 0
+
+
+def test_bogus_frame_does_not_wedge_the_map():
+    """Issue 16: a frame with time tag 1e300 s or number 2^32 - 1 is refused (outside the plausibility
+    window, ICD 4.2) and the normal stream goes on."""
+    prior = dict(t=(0, 0, link_scene.ALT), q=link_scene.Q_NADIR)
+    img = link_scene.render(0.0, 0.0)
+    with FswClient(link="serial", timeout=20) as c:
+        c.configure(link_scene.CONFIG)
+        assert c.push_frame(1, 0.1, img, prior)["status"] == 0
+        assert c.push_frame(2, 1e300, img, prior)["status"] == -42  # HDA_ERR_FRAME_ORDER
+        assert c.push_frame(0xFFFFFFFF, 0.2, img, prior)["status"] == -42
+        assert c.push_frame(2, 0.2, img, prior)["status"] == 0
+        assert c.status()["frames"] == 2
