@@ -109,12 +109,15 @@ class _CanTransport:
         self.on_packet = on_packet
         self.fd_mode = fd_mode
         self.tc_id, self.tm_id = tc_id, tm_id
+        from .slcan_fast import FastSlcanBus
+        # python-can's slcan bus, with a buffered line reader (slcan_fast.py: its own reads the pty a
+        # byte at a time)
         if fd_mode:
             timing = can.BitTimingFd(f_clock=80_000_000, nom_brp=1, nom_tseg1=63, nom_tseg2=16, nom_sjw=16,
                                      data_brp=1, data_tseg1=11, data_tseg2=4, data_sjw=4)
-            self.bus = can.Bus(interface="slcan", channel="hdafd://%d" % fd, sleep_after_open=0, timing=timing)
+            self.bus = FastSlcanBus(channel="hdafd://%d" % fd, sleep_after_open=0, timing=timing)
         else:
-            self.bus = can.Bus(interface="slcan", channel="hdafd://%d" % fd, sleep_after_open=0, bitrate=1_000_000)
+            self.bus = FastSlcanBus(channel="hdafd://%d" % fd, sleep_after_open=0, bitrate=1_000_000)
         params = dict(stmin=0, blocksize=0, tx_data_length=64 if fd_mode else 8, max_frame_size=spp.MAX_PACKET + 64,
                       can_fd=fd_mode, bitrate_switch=fd_mode, tx_padding=0xCC, rx_flowcontrol_timeout=ISOTP_TIMEOUT_MS,
                       rx_consecutive_frame_timeout=ISOTP_TIMEOUT_MS, blocking_send=False)

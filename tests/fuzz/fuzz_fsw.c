@@ -56,6 +56,7 @@ static uint8_t s_answers[SEQ_N];   /* ACKs and REJECTs that carry it */
 static uint8_t s_all_tiles[SEQ_N]; /* 1 + map id: a MAP_REQUEST for all tiles */
 static int32_t s_status[SEQ_N];    /* status of the last ACK */
 static int s_strict;               /* no raw bytes: the one-answer oracle applies */
+static int s_single;               /* single-packet mode */
 static uint32_t s_fc_due;          /* telemetry first frames waiting for our flow control */
 static struct {
     uint8_t map;
@@ -472,7 +473,12 @@ static void record(fz_t *z, uint8_t kind)
         size_t n = fz_u8(z);
         const uint8_t *p = fz_bytes(z, &n);
         s_strict = 0;
-        rx(p, n);
+        hda_fsw_rx(p, n, s_now);
+        if (s_single) {
+            /* the hostile bytes end here, before the ground's next line (its flow control) */
+            rx((const uint8_t *)(s_link == HDA_LINK_SERIAL ? "\0" : "\r"), 1u);
+        }
+        pump_fc();
         break;
     }
     case 1: {
@@ -654,6 +660,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     s_frame_no = 0;
     s_status_seen = 0;
     s_strict = 1;
+    s_single = (b0 & 4u) != 0u;
     s_fc_due = 0;
     memset(s_sent, 0, sizeof s_sent);
     memset(s_answers, 0, sizeof s_answers);
