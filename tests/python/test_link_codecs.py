@@ -194,3 +194,55 @@ def test_messages_roundtrip():
     t = msg.decode_map_tile(bytes.fromhex(m["map_tile"]))
     assert t["data"].tolist() == [[0, 1, 2], [3, 4, 5]]
     assert msg.quantise([0.0, np.nan, 1.0, 1e9], 0.001).tolist() == [0, 0, 1000, 0]
+
+
+# ---------------------------------------------------------------- message descriptions (msg_desc.h)
+def _c_fields(macro):
+    """[(type, member)] of one X-macro list of fsw/src/link/msg_desc.h."""
+    import re
+    text = (ROOT / "fsw" / "src" / "link" / "msg_desc.h").read_text()
+    body = text.split("#define %s(X)" % macro, 1)[1].split("\n\n", 1)[0]
+    return re.findall(r"X\((U32|F64),\s*([\w.]+)\)", body)
+
+
+_PY_TYPE = {"I": "U32", "d": "F64"}
+
+
+def _py_flat(fields, group=None):
+    out = []
+    for name, t in fields:
+        full = name if group is None else "%s.%s" % (group, name)
+        if t in ("3d", "4d"):
+            out += [("F64", "%s.%s" % (full, c)) for c in ("xyz" if t == "3d" else "wxyz")]
+        else:
+            out.append((_PY_TYPE[t], full))
+    return out
+
+
+def test_python_config_layout_is_the_c_description():
+    """sil/link/msg.py's CONFIGURE and RUN_HAA layouts are the field lists that msg.c walks: the same
+    members, types and order (issue 16: the two sides are described once and cannot drift)."""
+    py_cfg = [f for g, fl in msg.CONFIG_GROUPS for f in _py_flat(fl, g)]
+    assert py_cfg == _c_fields("HDA_MSG_CONFIG_FIELDS")
+    assert _py_flat(msg.HAA_FIELDS) == _c_fields("HDA_MSG_HAA_FIELDS")
+    assert len(py_cfg) == 38 and len(_c_fields("HDA_MSG_HAA_FIELDS")) == 20
+
+
+def test_python_defaults_are_the_library_defaults():
+    """msg.config_default() / haa_default() equal hda_config_default / hda_haa_params_default of the
+    library, member by member."""
+    from sil import fswlib, haa_binding
+    if not Path(fswlib.os.environ.get("HDA_LIB", fswlib.DEFAULT_LIB)).exists():
+        pytest.skip("libhda.so not built")
+    c = fswlib.default_config()
+    for g, fl in msg.CONFIG_GROUPS:
+        for k, _ in fl:
+            assert getattr(getattr(c, g), k) == msg.config_default()[g][k], (g, k)
+    p = haa_binding.default_params()
+    for k, t in msg.HAA_FIELDS:
+        want = msg.haa_default()[k]
+        got = getattr(p, k)
+        if t in ("3d", "4d"):
+            got = tuple(getattr(got, a) for a in ("xyz" if t == "3d" else "wxyz"))
+            want = tuple(float(v) for v in want)
+        assert got == want, k

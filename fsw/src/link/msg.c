@@ -1,8 +1,10 @@
 /* Message body codecs, big-endian, field by field (docs/icd.md section 4). */
+#include <stddef.h>
 #include <string.h>
 
 #include "hda/hda_status.h"
 #include "link/msg.h"
+#include "link/msg_desc.h"
 
 static int wr_done(const hda_wr_t *w) { return w->err != 0 ? w->err : HDA_OK; }
 
@@ -36,50 +38,74 @@ void hda_msg_get_pose(hda_rd_t *r, hda_pose_t *p)
     p->q.z = hda_rd_f64(r);
 }
 
+/* ------------------------------------------------------------ messages described as data */
+/* CONFIGURE and RUN_HAA are walked from their field lists (msg_desc.h): encode, decode and the
+ * length all come from the one description. */
+typedef enum { FT_U32 = 0, FT_F64 = 1 } field_type_t;
+#define FIELD_SIZE_U32 4u
+#define FIELD_SIZE_F64 8u
+
+typedef struct msg_field {
+    uint8_t type;  /**< field_type_t */
+    size_t off;    /**< offsetof the member in its structure */
+} msg_field_t;
+
+#define CONFIG_FIELD(t, m) { FT_##t, offsetof(hda_config_t, m) },
+#define HAA_FIELD(t, m) { FT_##t, offsetof(hda_haa_params_t, m) },
+static const msg_field_t k_config_fields[] = { HDA_MSG_CONFIG_FIELDS(CONFIG_FIELD) };
+static const msg_field_t k_haa_fields[] = { HDA_MSG_HAA_FIELDS(HAA_FIELD) };
+#define N_FIELDS(a) (sizeof(a) / sizeof((a)[0]))
+
+/* Compile-time checks: each member has the size of its wire type, and the lengths of the ICD. */
+#define FIELD_LEN(t, m) +FIELD_SIZE_##t
+#define CONFIG_SIZE_OK(t, m) unsigned int : (sizeof(((hda_config_t *)0)->m) == FIELD_SIZE_##t ? 1 : -1);
+#define HAA_SIZE_OK(t, m) unsigned int : (sizeof(((hda_haa_params_t *)0)->m) == FIELD_SIZE_##t ? 1 : -1);
+struct msg_desc_checks {
+    unsigned int config_len_ok : ((0u HDA_MSG_CONFIG_FIELDS(FIELD_LEN)) == HDA_MSG_CONFIG_LEN ? 1 : -1);
+    unsigned int haa_len_ok : ((0u HDA_MSG_HAA_FIELDS(FIELD_LEN)) == HDA_MSG_HAA_LEN ? 1 : -1);
+    HDA_MSG_CONFIG_FIELDS(CONFIG_SIZE_OK)
+    HDA_MSG_HAA_FIELDS(HAA_SIZE_OK)
+};
+
+static void put_fields(hda_wr_t *w, const void *s, const msg_field_t *f, size_t n)
+{
+    const uint8_t *base = (const uint8_t *)s;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (f[i].type == FT_U32) {
+            uint32_t v;
+            memcpy(&v, base + f[i].off, sizeof v);
+            hda_wr_u32(w, v);
+        } else {
+            double v;
+            memcpy(&v, base + f[i].off, sizeof v);
+            hda_wr_f64(w, v);
+        }
+    }
+}
+
+static void get_fields(hda_rd_t *r, void *s, const msg_field_t *f, size_t n)
+{
+    uint8_t *base = (uint8_t *)s;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (f[i].type == FT_U32) {
+            uint32_t v = hda_rd_u32(r);
+            memcpy(base + f[i].off, &v, sizeof v);
+        } else {
+            double v = hda_rd_f64(r);
+            memcpy(base + f[i].off, &v, sizeof v);
+        }
+    }
+}
+
 /* ------------------------------------------------------------ configure */
 int hda_msg_encode_config(hda_wr_t *w, const hda_config_t *c)
 {
     if (w == NULL || c == NULL) {
         return HDA_ERR_NULL;
     }
-    hda_wr_u32(w, c->sensor.cols);
-    hda_wr_u32(w, c->sensor.rows);
-    hda_wr_f64(w, c->sensor.f);
-    hda_wr_f64(w, c->sensor.cx);
-    hda_wr_f64(w, c->sensor.cy);
-    hda_wr_f64(w, c->sensor.range_min);
-    hda_wr_f64(w, c->sensor.range_max);
-    hda_wr_f64(w, c->sensor.beam_sigma_px);
-    hda_wr_f64(w, c->grid.x0);
-    hda_wr_f64(w, c->grid.y0);
-    hda_wr_f64(w, c->grid.cell);
-    hda_wr_u32(w, c->grid.rows);
-    hda_wr_u32(w, c->grid.cols);
-    hda_wr_u32(w, c->sr.outlier_min_hits);
-    hda_wr_f64(w, c->sr.outlier_abs_m);
-    hda_wr_f64(w, c->sr.outlier_k_sigma);
-    hda_wr_f64(w, c->sr.min_weight);
-    hda_wr_f64(w, c->sr.footprint_scale);
-    hda_wr_u32(w, c->sr.filter_iters);
-    hda_wr_f64(w, c->sr.filter_gain);
-    hda_wr_u32(w, c->sr.filter_min_hits);
-    hda_wr_f64(w, c->sr.res_weight_power);
-    hda_wr_u32(w, c->reg.enable);
-    hda_wr_u32(w, c->reg.anchor_frames);
-    hda_wr_u32(w, c->reg.min_hits);
-    hda_wr_u32(w, c->reg.levels);
-    hda_wr_u32(w, c->reg.max_iter);
-    hda_wr_u32(w, c->reg.pixel_stride);
-    hda_wr_f64(w, c->reg.tol_rot_rad);
-    hda_wr_f64(w, c->reg.tol_trans_m);
-    hda_wr_f64(w, c->reg.huber_k_m);
-    hda_wr_f64(w, c->reg.degeneracy_ratio);
-    hda_wr_f64(w, c->reg.max_correction_m);
-    hda_wr_f64(w, c->reg.max_correction_rad);
-    hda_wr_f64(w, c->reg.min_inlier_frac);
-    hda_wr_f64(w, c->reg.pred_rw_m);
-    hda_wr_f64(w, c->reg.pred_rw_rad);
-    hda_wr_f64(w, c->reg.noise_sigma_m);
+    put_fields(w, c, k_config_fields, N_FIELDS(k_config_fields));
     return wr_done(w);
 }
 
@@ -94,44 +120,7 @@ int hda_msg_decode_config(const uint8_t *b, size_t n, hda_config_t *c)
     }
     memset(c, 0, sizeof *c);
     hda_rd_init(&r, b, n);
-    c->sensor.cols = hda_rd_u32(&r);
-    c->sensor.rows = hda_rd_u32(&r);
-    c->sensor.f = hda_rd_f64(&r);
-    c->sensor.cx = hda_rd_f64(&r);
-    c->sensor.cy = hda_rd_f64(&r);
-    c->sensor.range_min = hda_rd_f64(&r);
-    c->sensor.range_max = hda_rd_f64(&r);
-    c->sensor.beam_sigma_px = hda_rd_f64(&r);
-    c->grid.x0 = hda_rd_f64(&r);
-    c->grid.y0 = hda_rd_f64(&r);
-    c->grid.cell = hda_rd_f64(&r);
-    c->grid.rows = hda_rd_u32(&r);
-    c->grid.cols = hda_rd_u32(&r);
-    c->sr.outlier_min_hits = hda_rd_u32(&r);
-    c->sr.outlier_abs_m = hda_rd_f64(&r);
-    c->sr.outlier_k_sigma = hda_rd_f64(&r);
-    c->sr.min_weight = hda_rd_f64(&r);
-    c->sr.footprint_scale = hda_rd_f64(&r);
-    c->sr.filter_iters = hda_rd_u32(&r);
-    c->sr.filter_gain = hda_rd_f64(&r);
-    c->sr.filter_min_hits = hda_rd_u32(&r);
-    c->sr.res_weight_power = hda_rd_f64(&r);
-    c->reg.enable = hda_rd_u32(&r);
-    c->reg.anchor_frames = hda_rd_u32(&r);
-    c->reg.min_hits = hda_rd_u32(&r);
-    c->reg.levels = hda_rd_u32(&r);
-    c->reg.max_iter = hda_rd_u32(&r);
-    c->reg.pixel_stride = hda_rd_u32(&r);
-    c->reg.tol_rot_rad = hda_rd_f64(&r);
-    c->reg.tol_trans_m = hda_rd_f64(&r);
-    c->reg.huber_k_m = hda_rd_f64(&r);
-    c->reg.degeneracy_ratio = hda_rd_f64(&r);
-    c->reg.max_correction_m = hda_rd_f64(&r);
-    c->reg.max_correction_rad = hda_rd_f64(&r);
-    c->reg.min_inlier_frac = hda_rd_f64(&r);
-    c->reg.pred_rw_m = hda_rd_f64(&r);
-    c->reg.pred_rw_rad = hda_rd_f64(&r);
-    c->reg.noise_sigma_m = hda_rd_f64(&r);
+    get_fields(&r, c, k_config_fields, N_FIELDS(k_config_fields));
     return rd_done(&r);
 }
 
@@ -235,26 +224,7 @@ int hda_msg_encode_haa(hda_wr_t *w, const hda_haa_params_t *p)
     if (w == NULL || p == NULL) {
         return HDA_ERR_NULL;
     }
-    hda_wr_f64(w, p->radius_m);
-    hda_wr_f64(w, p->h_tol_m);
-    hda_wr_f64(w, p->slope_tol_rad);
-    hda_wr_u32(w, p->c_req);
-    hda_wr_u32(w, p->step);
-    hda_wr_f64(w, p->margin_m);
-    hda_wr_f64(w, p->vehicle_pos.x);
-    hda_wr_f64(w, p->vehicle_pos.y);
-    hda_wr_f64(w, p->vehicle_pos.z);
-    hda_wr_f64(w, p->vehicle_att.w);
-    hda_wr_f64(w, p->vehicle_att.x);
-    hda_wr_f64(w, p->vehicle_att.y);
-    hda_wr_f64(w, p->vehicle_att.z);
-    hda_wr_f64(w, p->divert_max_m);
-    hda_wr_f64(w, p->w_rough);
-    hda_wr_f64(w, p->w_slope);
-    hda_wr_f64(w, p->w_margin);
-    hda_wr_f64(w, p->w_divert);
-    hda_wr_u32(w, p->n_sites);
-    hda_wr_u32(w, p->h_tol_psf);
+    put_fields(w, p, k_haa_fields, N_FIELDS(k_haa_fields));
     return wr_done(w);
 }
 
@@ -269,26 +239,7 @@ int hda_msg_decode_haa(const uint8_t *b, size_t n, hda_haa_params_t *p)
     }
     memset(p, 0, sizeof *p);
     hda_rd_init(&r, b, n);
-    p->radius_m = hda_rd_f64(&r);
-    p->h_tol_m = hda_rd_f64(&r);
-    p->slope_tol_rad = hda_rd_f64(&r);
-    p->c_req = hda_rd_u32(&r);
-    p->step = hda_rd_u32(&r);
-    p->margin_m = hda_rd_f64(&r);
-    p->vehicle_pos.x = hda_rd_f64(&r);
-    p->vehicle_pos.y = hda_rd_f64(&r);
-    p->vehicle_pos.z = hda_rd_f64(&r);
-    p->vehicle_att.w = hda_rd_f64(&r);
-    p->vehicle_att.x = hda_rd_f64(&r);
-    p->vehicle_att.y = hda_rd_f64(&r);
-    p->vehicle_att.z = hda_rd_f64(&r);
-    p->divert_max_m = hda_rd_f64(&r);
-    p->w_rough = hda_rd_f64(&r);
-    p->w_slope = hda_rd_f64(&r);
-    p->w_margin = hda_rd_f64(&r);
-    p->w_divert = hda_rd_f64(&r);
-    p->n_sites = hda_rd_u32(&r);
-    p->h_tol_psf = hda_rd_u32(&r);
+    get_fields(&r, p, k_haa_fields, N_FIELDS(k_haa_fields));
     return rd_done(&r);
 }
 
