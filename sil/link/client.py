@@ -65,7 +65,11 @@ def default_scale(ranges_m, fmt=msg.RANGE_U16):
 
 class _SerialTransport:
     def __init__(self, fd, on_packet):
-        self.fd = fd
+        # The reader owns a duplicate of the master fd and closes it itself when it ends. Reading the
+        # caller's fd number instead let a reader that was late to stop read from the NEXT client's
+        # pty once os.openpty() had handed out the same number again: it stole that client's first
+        # telemetry (under load, the CAN fixture of test_link_e2e lost its first flow control).
+        self.fd = os.dup(fd)
         self.on_packet = on_packet
         self.deframer = cobs.Deframer()
         self.stop = False
@@ -74,16 +78,19 @@ class _SerialTransport:
         self.thread.start()
 
     def _reader(self):
-        while not self.stop:
-            try:
-                data = os.read(self.fd, 65536)
-            except OSError:
-                break
-            if not data:
-                break
-            self.bytes_in += len(data)
-            for pkt in self.deframer.feed(data):
-                self.on_packet(pkt)
+        try:
+            while not self.stop:
+                try:
+                    data = os.read(self.fd, 65536)
+                except OSError:
+                    break
+                if not data:
+                    break
+                self.bytes_in += len(data)
+                for pkt in self.deframer.feed(data):
+                    self.on_packet(pkt)
+        finally:
+            os.close(self.fd)
 
     def write(self, data):
         view = memoryview(data)
@@ -402,3 +409,7 @@ class FswClient:
                         os.close(fd)
                     except OSError:
                         pass
+                # the serial reader ends on the pty's hang-up (both ends closed above) and closes its fd
+                th = getattr(self.tr, "thread", None)
+                if isinstance(self.tr, _SerialTransport) and th is not None:
+                    th.join(timeout=scaled(5.0))

@@ -182,3 +182,14 @@ def test_bogus_frame_does_not_wedge_the_map():
         assert c.push_frame(0xFFFFFFFF, 0.2, img, prior)["status"] == -42
         assert c.push_frame(2, 0.2, img, prior)["status"] == 0
         assert c.status()["frames"] == 2
+
+
+def test_serial_reader_ended_by_close():
+    """After close() the serial reader thread has ended (it reads its own duplicate of the pty fd and
+    closes it): a reader that outlived its client read the next client's pty once os.openpty() reused
+    the fd number, and stole that client's first telemetry (the CAN fixture above, under load)."""
+    with FswClient(link="serial", timeout=20) as c:
+        assert c.status()["state"] == 0
+        tr = c.tr
+        assert tr.fd not in (c.master, c.slave)
+    assert not tr.thread.is_alive()
