@@ -56,7 +56,9 @@ class Result(C.Structure):
                 ("aim_y", C.c_double), ("n_evaluated", C.c_uint32), ("n_safe", C.c_uint32),
                 ("n_candidates", C.c_uint32), ("n_rock", C.c_uint32), ("n_hole", C.c_uint32),
                 ("n_slope", C.c_uint32), ("n_lowconf", C.c_uint32), ("n_outside", C.c_uint32),
-                ("h_tol_used_m", C.c_double)]
+                ("h_tol_used_m", C.c_double), ("margin_used_m", C.c_double),
+                ("slope_tol_used_rad", C.c_double), ("p_detect", C.c_double), ("ref_peak_m", C.c_double),
+                ("sigma_dem_m", C.c_double), ("sigma_dem_p50_m", C.c_double), ("sigma_slope_rad", C.c_double), ("op_met", C.c_uint32)]
 
 
 class HaaError(RuntimeError):

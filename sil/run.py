@@ -41,15 +41,16 @@ def paper_figures(kind: str) -> dict:
 # Flight configuration used by the runs: hda_config_default() plus these
 # (docs/algorithms.md explains each choice).
 FLIGHT_OVERRIDES: dict = {}
-# Flight HAA parameters beyond the scenario's criteria (radius, h_tol, slope): the elevation
-# tolerance is the criterion's, scaled onboard by the finished DEM's rock gain (h_tol_psf), plus a
-# safety margin (docs/accuracy.md, docs/algorithms.md).
-FLIGHT_HAA = {"c_req": 2, "step": 1, "margin_m": 0.10, "h_tol_psf": 1, "divert_max_m": 30.0, "n_sites": 5}
-# Per scenario kind (the mission's HAA configuration): the gantry DEM is sharp (3-7 cm pixels), so a
-# 0.05 m margin covers its blur; its slope tolerance is lowered by 0.5 degree, the DEM's slope error at
-# the crater walls and ramp edges (docs/accuracy.md).
-FLIGHT_HAA_KIND = {"lunar": {}, "gantry": {"margin_m": 0.05}}
-FLIGHT_SLOPE_MARGIN_DEG = {"lunar": 0.0, "gantry": 0.5}
+# Flight HAA parameters beyond the scenario's criteria (radius, h_tol, slope): the same for every
+# scenario kind. h_tol_psf 2 makes the flight derive its elevation tolerance, margin and slope
+# tolerance onboard from the design-reference hazard (a rock h_tol high, height / diameter
+# HDA_HAA_REF_HD_RATIO, flagged with probability HDA_HAA_DETECT_PROB) and the finished map's own PSF
+# and per-cell noise (docs/algorithms.md, "Operating point from a detection requirement"); the harness
+# only selects that policy. margin_m is an extra allowance added onboard (none).
+FLIGHT_HAA = {"c_req": 2, "step": 1, "margin_m": 0.0, "h_tol_psf": 2, "divert_max_m": 30.0, "n_sites": 5}
+# No per-kind settings (issue 15): kept as empty tables for callers that still pass a kind.
+FLIGHT_HAA_KIND: dict = {"lunar": {}, "gantry": {}}
+FLIGHT_SLOPE_MARGIN_DEG: dict = {"lunar": 0.0, "gantry": 0.0}
 
 
 def flight_config(sc, overrides=None) -> dict:
@@ -233,7 +234,8 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
               "haa": {k: (list(v) if isinstance(v, tuple) else v) for k, v in params.items()},
               "sites": sites, "link_status": status,
               "h_tol_used_m": float(haa_res.get("h_tol_used_m", float("nan"))) if isinstance(haa_res, dict)
-              else float("nan")})
+              else float("nan"),
+              "operating_point": operating_point(haa_res, params)})
     if fault_rep is not None:  # FAULTS
         m["faults"] = fault_rep
     if out_dir is not None:
@@ -246,6 +248,24 @@ def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior",
             m["figures"] = runplots.plot_run(sc, maps, sites, out, truth_safe=truth_safe_map)
         (out / "report.md").write_text(report_md(m))
     return m
+
+
+OP_FIELDS = ("h_tol_used_m", "margin_used_m", "slope_tol_used_rad", "p_detect", "ref_peak_m", "sigma_dem_m",
+             "sigma_dem_p50_m", "sigma_slope_rad", "op_met")
+
+
+def operating_point(haa_res, params) -> dict:
+    """The operating point the flight applied, as its result reports it. Over the serial and CAN links the
+    SITES telemetry carries only h_tol_used_m (docs/icd.md); the other fields are then None."""
+    r = haa_res if isinstance(haa_res, dict) else {}
+    op = {k: (float(r[k]) if k in r else None) for k in OP_FIELDS}
+    if op["slope_tol_used_rad"] is not None:
+        op["slope_tol_used_deg"] = math.degrees(op["slope_tol_used_rad"])
+    if op["sigma_slope_rad"] is not None:
+        op["sigma_slope_deg"] = math.degrees(op["sigma_slope_rad"])
+    op["op_met"] = bool(op["op_met"]) if op["op_met"] is not None else None
+    op["policy"] = {0: "as given", 1: "PSF-compensated h_tol", 2: "requirement-derived"}.get(int(params.get("h_tol_psf", 0)))
+    return op
 
 
 def _jsonable(o):

@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "hda/hda.h"
+#include "sr/quality.h"
 #include "sr/reg.h"
 #include "sr/sr.h"
 
@@ -274,6 +275,30 @@ int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, size_t 
     return HDA_OK;
 }
 
+/* Requirement-derived operating point (h_tol_psf 2): measure the finished map's quality, derive the
+ * tolerances and margin (docs/algorithms.md), write them into p (the given margin is added). */
+static int haa_oppoint(hda_ctx_t *ctx, hda_haa_params_t *p, hda_haa_oppoint_t *op)
+{
+    static hda_haa_mapq_t q; /* 4 KiB: kept off the stack; single-threaded library */
+    int st = hda_haa_check_params(p, &ctx->cfg.grid);
+    if (st != HDA_OK) {
+        return st;
+    }
+    st = hda_sr_quality(&ctx->sr, &ctx->cfg.grid, &ctx->cfg.sr, p->h_tol_m / HDA_HAA_REF_HD_RATIO, p->c_req, &q);
+    if (st != HDA_OK) {
+        return st;
+    }
+    st = hda_haa_oppoint(&q, p->h_tol_m, HDA_HAA_REF_HD_RATIO, HDA_HAA_DETECT_PROB, p->radius_m,
+                         ctx->cfg.grid.cell, p->slope_tol_rad, op);
+    if (st != HDA_OK) {
+        return st;
+    }
+    p->h_tol_m = op->h_tol_m;
+    p->margin_m += op->margin_m;
+    p->slope_tol_rad = op->slope_tol_rad;
+    return HDA_OK;
+}
+
 int hda_run_haa(hda_ctx_t *ctx, const hda_haa_params_t *params, hda_haa_result_t *res)
 {
     int st;
@@ -287,13 +312,29 @@ int hda_run_haa(hda_ctx_t *ctx, const hda_haa_params_t *params, hda_haa_result_t
         return HDA_ERR_STATE;
     }
     {
-        /* PSF-compensated threshold: the DEM keeps rock_gain of a reference rock's height */
         hda_haa_params_t p = *params;
+        hda_haa_oppoint_t op;
+        memset(&op, 0, sizeof op);
         if (p.h_tol_psf == 1u && isfinite(p.h_tol_m)) {
+            /* PSF-compensated threshold: the DEM keeps rock_gain of a reference rock's height */
             p.h_tol_m *= ctx->sr.rock_gain;
+        } else if (p.h_tol_psf == HDA_HAA_OP_REQUIREMENT) {
+            /* operating point from the detection requirement and this map's measured quality */
+            st = haa_oppoint(ctx, &p, &op);
+            if (st != HDA_OK) {
+                return st;
+            }
         }
         st = hda_haa_run(&ctx->haa, &ctx->cfg.grid, ctx->sr.dem, ctx->sr.hits, &p, ctx->class_map,
                          ctx->safe_map, &ctx->haa_result);
+        if (st == HDA_OK && p.h_tol_psf == HDA_HAA_OP_REQUIREMENT) {
+            ctx->haa_result.p_detect = op.p_detect;
+            ctx->haa_result.ref_peak_m = op.ref_peak_m;
+            ctx->haa_result.sigma_dem_m = op.sigma_dem_m;
+            ctx->haa_result.sigma_dem_p50_m = op.sigma_dem_p50_m;
+            ctx->haa_result.sigma_slope_rad = op.sigma_slope_rad;
+            ctx->haa_result.op_met = op.met;
+        }
     }
     if (st != HDA_OK) {
         return st;

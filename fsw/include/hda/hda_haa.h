@@ -51,9 +51,17 @@ typedef struct hda_haa_params {
     double w_margin;        /**< score weight of safe neighbours (>= 0) */
     double w_divert;        /**< score weight of divert distance (>= 0) */
     uint32_t n_sites;       /**< number of sites wanted, 1..HDA_MAX_SITES */
-    uint32_t h_tol_psf;     /**< 1: hda_run_haa scales h_tol by the DEM's rock gain (PSF-compensated
-                                 threshold, docs/algorithms.md); 0: h_tol as given */
+    uint32_t h_tol_psf;     /**< operating point of hda_run_haa (docs/algorithms.md): 0 h_tol, margin and
+                                 slope tolerance as given; 1 h_tol scaled by the DEM's rock gain
+                                 (PSF-compensated threshold); 2 (HDA_HAA_OP_REQUIREMENT) tolerance,
+                                 margin and slope tolerance derived onboard from the design-reference
+                                 hazard (a rock h_tol_m high, HDA_HAA_REF_HD_RATIO) and the map's own PSF
+                                 and per-cell noise, so that the hazard is flagged with probability
+                                 HDA_HAA_DETECT_PROB; margin_m is then added to the derived margin */
 } hda_haa_params_t;
+
+/** h_tol_psf value of the requirement-derived operating point. */
+#define HDA_HAA_OP_REQUIREMENT 2u
 
 typedef struct hda_haa_site {
     double x, y, z;        /**< footprint centre in L, m */
@@ -75,7 +83,80 @@ typedef struct hda_haa_result {
     uint32_t n_candidates;                 /**< safe footprints within the divert limit */
     uint32_t n_rock, n_hole, n_slope, n_lowconf, n_outside; /**< cells with each label */
     double h_tol_used_m;                   /**< elevation tolerance applied (h_tol, or h_tol x rock gain) */
+    double margin_used_m;                  /**< safety margin applied, m */
+    double slope_tol_used_rad;             /**< slope tolerance applied, rad */
+    /* requirement-derived operating point (h_tol_psf 2; zero otherwise): */
+    double p_detect;                       /**< predicted probability that the reference hazard is flagged */
+    double ref_peak_m;                     /**< expected feature height of the reference hazard in the DEM, m */
+    double sigma_dem_m;                    /**< RMS over the cells of the DEM's noise standard deviation, m */
+    double sigma_dem_p50_m;                /**< its median over the cells, m */
+    double sigma_slope_rad;                /**< standard deviation of a footprint's slope estimate, rad */
+    uint32_t op_met;                       /**< 1: the stated probability is reached; 0: not reachable on this map */
 } hda_haa_result_t;
+
+/* ---------------------------------------------------------- operating point
+ * The requirement (docs/algorithms.md, "Operating point from a detection
+ * requirement"): the design-reference hazard is a rock as high as the elevation
+ * tolerance h_tol_m of the criteria, a paraboloid cap with height / diameter
+ * HDA_HAA_REF_HD_RATIO; it must be flagged with probability HDA_HAA_DETECT_PROB. */
+#ifndef HDA_HAA_REF_HD_RATIO
+#define HDA_HAA_REF_HD_RATIO 0.65
+#endif
+#ifndef HDA_HAA_DETECT_PROB
+#define HDA_HAA_DETECT_PROB 0.999
+#endif
+/** Bins of the per-cell noise histogram and their width, m (the last bin holds everything above). */
+#ifndef HDA_HAA_NOISE_BINS
+#define HDA_HAA_NOISE_BINS 1024
+#endif
+#ifndef HDA_HAA_NOISE_BIN_M
+#define HDA_HAA_NOISE_BIN_M 0.0001
+#endif
+/** Samples of the step response into the object (cells from the edge). */
+#ifndef HDA_HAA_EDGE_N
+#define HDA_HAA_EDGE_N 64
+#endif
+/** Smallest elevation tolerance and slope tolerance applied when the requirement cannot be met. */
+#define HDA_HAA_H_TOL_FLOOR_M 0.01
+#define HDA_HAA_SLOPE_TOL_FLOOR_RAD 0.01
+#if (HDA_HAA_NOISE_BINS < 2) || (HDA_HAA_NOISE_BINS > 65536) || (HDA_HAA_EDGE_N < 2) || (HDA_HAA_EDGE_N > 1024)
+#error "HDA_HAA_NOISE_BINS in [2, 65536], HDA_HAA_EDGE_N in [2, 1024]"
+#endif
+
+/** The map's measured quality, as the operating point needs it (filled by the SR stage). */
+typedef struct hda_haa_mapq {
+    double ref_gain;          /**< expected DEM peak of the reference hazard per metre of its height, (0, 2] */
+    double noise_gain;        /**< variance gain of the inverse filter for the map's noise (1: not filtered) */
+    double psf_peak;          /**< central value of the unit-sum PSF, (0, 1] (noise correlation area = 1 / it) */
+    double noise_bin_m;       /**< width of a histogram bin, m */
+    uint32_t noise_hist[HDA_HAA_NOISE_BINS]; /**< cells by standard error of the raw cell mean */
+    double noise_ms_m2;       /**< mean over the histogram's cells of that standard error squared, m^2 */
+    double edge[HDA_HAA_EDGE_N]; /**< DEM response at the k-th cell inside a unit step (worst direction) */
+} hda_haa_mapq_t;
+
+/** Operating point derived from a requirement and a map's quality. */
+typedef struct hda_haa_oppoint {
+    double h_tol_m;           /**< elevation tolerance to apply */
+    double margin_m;          /**< margin to apply */
+    double slope_tol_rad;     /**< slope tolerance to apply */
+    double p_detect;          /**< probability that the reference hazard reaches h_tol_m (mean over the cells) */
+    double ref_peak_m;        /**< expected feature height of the reference hazard in the DEM */
+    double sigma_dem_m;       /**< RMS of the DEM noise standard deviation over the cells */
+    double sigma_dem_p50_m;   /**< its median over the cells */
+    double sigma_slope_rad;   /**< standard deviation of a footprint's slope */
+    uint32_t met;             /**< 1 when p_detect >= the required probability and the tolerances are above their floors */
+} hda_haa_oppoint_t;
+
+/**
+ * Operating point at which a reference rock h_ref_m high (paraboloid cap, height / diameter hd_ratio) is
+ * flagged with probability p_req on a map of quality q, for footprints of radius_m on cells of cell_m and
+ * the criterion's slope tolerance slope_tol_rad. Pure; equations in docs/algorithms.md.
+ * HDA_OK (out filled; out->met says whether the requirement is reachable), HDA_ERR_NULL, HDA_ERR_HAA_TOL
+ * (h_ref_m, hd_ratio, p_req or slope_tol_rad invalid), HDA_ERR_HAA_RADIUS, HDA_ERR_CELL_SIZE,
+ * HDA_ERR_HAA_QUALITY (q not finite, out of range, or no cell in its histogram).
+ */
+int hda_haa_oppoint(const hda_haa_mapq_t *q, double h_ref_m, double hd_ratio, double p_req, double radius_m,
+                    double cell_m, double slope_tol_rad, hda_haa_oppoint_t *out);
 
 /* ------------------------------------------------------------------ workspace
  * Fixed memory of the HAA (docs/algorithms.md, "HAA"). The caller owns it;

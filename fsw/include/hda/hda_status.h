@@ -51,6 +51,8 @@ typedef enum hda_status {
     HDA_ERR_HAA_SITES = -66,      /**< number of sites invalid */
     HDA_ERR_HAA_DIVERT = -67,     /**< divert limit invalid */
     HDA_ERR_DEM_EMPTY = -68,      /**< no DEM cell has data */
+    HDA_ERR_HAA_QUALITY = -69,    /**< the map carries no usable measured quality (PSF, hit spread) for the
+                                       requirement-derived operating point */
 
     /* Link / message errors (-80 .. -99). */
     HDA_ERR_CRC = -80,            /**< CRC mismatch */

@@ -33,6 +33,7 @@ const char *hda_status_str(int status)
     case HDA_ERR_HAA_WEIGHTS: return "HDA_ERR_HAA_WEIGHTS";
     case HDA_ERR_HAA_SITES: return "HDA_ERR_HAA_SITES";
     case HDA_ERR_HAA_DIVERT: return "HDA_ERR_HAA_DIVERT";
+    case HDA_ERR_HAA_QUALITY: return "HDA_ERR_HAA_QUALITY";
     case HDA_ERR_DEM_EMPTY: return "HDA_ERR_DEM_EMPTY";
     case HDA_ERR_CRC: return "HDA_ERR_CRC";
     case HDA_ERR_LENGTH: return "HDA_ERR_LENGTH";

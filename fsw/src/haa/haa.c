@@ -134,7 +134,7 @@ int hda_haa_check_params(const hda_haa_params_t *p, const hda_grid_t *g)
         !(p->w_rough + p->w_slope + p->w_margin + p->w_divert > 0.0)) {
         return HDA_ERR_HAA_WEIGHTS;
     }
-    if (p->h_tol_psf > 1u) {
+    if (p->h_tol_psf > HDA_HAA_OP_REQUIREMENT) {
         return HDA_ERR_HAA_TOL;
     }
     if (p->n_sites < 1u || p->n_sites > (uint32_t)HDA_MAX_SITES) {
@@ -167,6 +167,8 @@ int haa_run(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const uint
     w->mode = (mode != 0u) ? 1u : 0u;
     memset(res, 0, sizeof *res);
     res->h_tol_used_m = p->h_tol_m;
+    res->margin_used_m = p->margin_m;
+    res->slope_tol_used_rad = p->slope_tol_rad;
     res->aim_x = ax;
     res->aim_y = ay;
     /* step 1: footprint shape */
