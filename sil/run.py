@@ -348,13 +348,14 @@ def truth_dem_in_map_frame(sc, e_r: np.ndarray, e_t: np.ndarray) -> np.ndarray:
     return np.where(bad, np.nan, acc / 4.0).astype(np.float32)
 
 
-def truth_in_map_frame(sc, poses):
-    """Truth DEM and maps on the flight grid in the map frame (anchor_transform)."""
+def truth_in_map_frame(sc, poses, with_extra=False):
+    """Truth DEM and maps on the flight grid in the map frame (anchor_transform); with_extra: also the
+    classification's per-cell heights and per-node slopes (sil.truth.classify's third output)."""
     e_r, e_t = anchor_transform(sc, poses)
     dem = truth_dem_in_map_frame(sc, e_r, e_t)
     g, h = sc.grid, sc.haa
-    cls, safe, _ = tr.classify(dem, None, g.cell, float(h["radius"]), float(h["h_tol"]), float(h["slope_deg"]))
-    return dem, cls, safe
+    cls, safe, extra = tr.classify(dem, None, g.cell, float(h["radius"]), float(h["h_tol"]), float(h["slope_deg"]))
+    return (dem, cls, safe, extra) if with_extra else (dem, cls, safe)
 
 
 def score(sc, maps: dict, poses: np.ndarray, sites: list, frame: str = "map") -> dict:
@@ -364,11 +365,16 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list, frame: str = "map") ->
     error of the navigation prior counts as map error."""
     grid = sc.grid
     offset = anchor_offset(sc, poses)
+    g_, h_ = sc.grid, sc.haa
     if frame == "map":
-        t_dem, t_cls, t_safe = truth_in_map_frame(sc, poses)
+        t_dem, t_cls, t_safe, t_extra = truth_in_map_frame(sc, poses, with_extra=True)
     else:
         t_dem, t_cls, t_safe = sc.truth_dem, sc.truth_class, sc.truth_safe
+        t_extra = tr.classify(t_dem, None, g_.cell, float(h_["radius"]), float(h_["h_tol"]), float(h_["slope_deg"]))[2]
     m = dict(tr.metrics(maps["safe"], t_safe))
+    # FN by how far the missed hazard exceeds its limit (rocks 0.30-0.35 m vs larger, slopes within 0.5 deg)
+    m["fn_split"] = tr.fn_split(maps["safe"], t_safe, t_extra, g_.cell, float(h_["radius"]), float(h_["h_tol"]),
+                                float(h_["slope_deg"]))
     m["score_frame"] = frame
     m["_truth_safe_map"] = t_safe  # for the figures (popped before metrics.json)
     m["anchor_offset_m"] = [float(v) for v in offset]
@@ -418,12 +424,34 @@ def report_md(m: dict) -> str:
         lines.append(f"| {label} | {m[k]:.3f} | {paper_figures(m['scenario']['kind'])[k]:g} |")
     lines += [f"| top site truly safe | {m['top_site_truly_safe']} | |",
               f"| sites truly safe | {sum(m['sites_truly_safe'])}/{m['n_sites']} | |",
-              f"| pose error, ground RMS (m) | {m['pose_error_ground_rms_m']:.4f} | |",
+              f"| pose error relative to the anchor (registration), ground RMS (m) | "
+              f"{m['pose_error_rel_ground_rms_m']:.4f} ({m['pose_error_rel_ground_px_rms']:.3f} px) | |",
+              f"| pose error absolute (dominated by the anchor's prior error), ground RMS (m) | "
+              f"{m['pose_error_ground_rms_m']:.4f} | |",
               f"| DEM RMS error (m) | {m['dem_rms_error_m']:.4f} (before filter {m['dem_raw_rms_error_m']:.4f}) | |",
               f"| frames | {m['frames']} at {m['frames_per_s']:.1f} frames/s | |", "",
               f"Registration: {m['reg_status_counts']}. Scored nodes {m['scored']}: "
               f"{m['truth_hazardous']} truth-hazardous, {m['truth_safe']} truth-safe; "
               f"{m['false_negative']} false negatives, {m['false_positive']} false positives.", ""]
+    fs = m.get("fn_split")
+    if fs:
+        lines += ["False negatives by how far the missed hazard exceeds its limit (% of scored nodes):", "",
+                  "| rocks 0.30-0.35 m | rocks > 0.35 m | slopes within 0.5 deg | steeper slopes | "
+                  "nodes: just over the limit / larger | largest missed rock / slope |",
+                  "|---|---|---|---|---|---|",
+                  f"| {fs['fn_rock_near']} ({fs['fn_rock_near_pct']:.4f}) | {fs['fn_rock_large']} "
+                  f"({fs['fn_rock_large_pct']:.4f}) | {fs['fn_slope_near']} ({fs['fn_slope_near_pct']:.4f}) | "
+                  f"{fs['fn_slope_steep']} ({fs['fn_slope_steep_pct']:.4f}) | {fs['fn_near']} / {fs['fn_large']} | "
+                  f"{fs['max_missed_height_m']:.3f} m / {fs['max_missed_slope_deg']:.2f} deg |", ""]
+    op = m.get("operating_point")
+    if op and op.get("policy"):
+        def f(v, fmt):
+            return "n/a" if v is None else format(v, fmt)
+        lines += [f"Operating point ({op['policy']}): elevation tolerance {f(op.get('h_tol_used_m'), '.4f')} m, "
+                  f"margin {f(op.get('margin_used_m'), '.4f')} m, slope tolerance "
+                  f"{f(op.get('slope_tol_used_deg'), '.3f')} deg; predicted detection probability of the "
+                  f"reference hazard {f(op.get('p_detect'), '.5f')} (requirement met: {op.get('op_met')}); "
+                  f"DEM noise RMS {f(op.get('sigma_dem_m'), '.4f')} m.", ""]
     if m.get("realtime"):
         lines.append(f"Real time at {1e3 / m['frame_period_ms']:.1f} Hz: latency from each frame's slot start to its "
                      f"pose, median {m['latency_p50_ms']:.1f} ms, 95th percentile {m['latency_p95_ms']:.1f} ms, "
@@ -443,7 +471,13 @@ def print_table(m: dict, file=None):
         print(f"{label:<28}{m[k]:>12.3f}{paper_figures(m['scenario']['kind'])[k]:>10g}", file=file)
     print(f"{'top site truly safe':<28}{str(m['top_site_truly_safe']):>12}", file=file)
     print(f"{'sites truly safe':<28}{sum(m['sites_truly_safe']):>9}/{m['n_sites']:<2}", file=file)
-    print(f"{'pose error ground RMS (m)':<28}{m['pose_error_ground_rms_m']:>12.4f}", file=file)
+    print(f"{'rel. pose error ground (m)':<28}{m['pose_error_rel_ground_rms_m']:>12.4f}", file=file)
+    print(f"{'abs. pose error ground (m)':<28}{m['pose_error_ground_rms_m']:>12.4f}  (anchor prior error)", file=file)
+    fs = m.get("fn_split")
+    if fs:
+        print(f"{'FN just over limit (%)':<28}{fs['fn_near_pct']:>12.4f}", file=file)
+        print(f"{'FN larger hazards (%)':<28}{fs['fn_large_pct']:>12.4f}  (largest missed rock "
+              f"{fs['max_missed_height_m']:.3f} m, slope {fs['max_missed_slope_deg']:.2f} deg)", file=file)
     print(f"{'DEM RMS error (m)':<28}{m['dem_rms_error_m']:>12.4f}", file=file)
     print(f"{'frames/s ('+m['link']+')':<28}{m['frames_per_s']:>12.1f}", file=file)
 
@@ -451,7 +485,7 @@ def print_table(m: dict, file=None):
 def add_arguments(p):
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--scenario", help="scenario .npz (python -m sil scenario)")
-    src.add_argument("--kind", choices=["lunar", "gantry"], help="generate a scenario of this kind")
+    src.add_argument("--kind", choices=["lunar", "lunar2", "gantry"], help="generate a scenario of this kind")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--link", choices=["serial", "can", "inproc"], default="serial")
     p.add_argument("--out", required=True, help="output directory")

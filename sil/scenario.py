@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -31,23 +32,37 @@ def rng_for(seed: int, stream: int) -> np.random.Generator:
 
 DEFAULT_GRID = {
     "lunar": {"rows": 1024, "cols": 1024, "cell": 0.07},
+    "lunar2": {"rows": 1024, "cols": 1024, "cell": 0.07},
     "gantry": {"rows": 512, "cols": 512, "cell": 0.03},
 }
 DEFAULT_HAA = {"radius": 1.5, "h_tol": 0.30, "slope_deg": 10.0}
 SENSOR_OVERRIDES = {
     "lunar": {},
+    # lunar family B (docs/scenarios.md): non-square 112 x 96 FPA, narrower beam
+    "lunar2": {"cols": 112, "rows": 96, "beam_sigma_px": 0.3},
     "gantry": {"fov_deg": 20.0, "range_max_m": 100.0, "range_noise_m": 0.01},
 }
 
 
+# Trajectory defaults per kind (lunar family B: 820 m to 450 m altitude at 25 Hz, steeper line of sight)
+TRAJECTORY_OVERRIDES = {
+    "lunar2": {"glide_deg": 65.0, "r_start": 820.0 / math.sin(math.radians(65.0)), "alt_end": 450.0,
+               "v_start": 35.0, "v_end": 18.0, "rate_hz": 25.0, "stride": 4, "azimuth_deg": 35.0},
+}
+KINDS = ("lunar", "lunar2", "gantry")
+
+
 def _param_classes(kind):
+    if kind == "lunar2":
+        return {"terrain": ter.LunarBTerrainParams, "trajectory": traj.LunarTrajectoryParams,
+                "sensor": lid.SensorParams, "nav": traj.NavErrorParams}
     if kind == "lunar":
         return {"terrain": ter.LunarTerrainParams, "trajectory": traj.LunarTrajectoryParams,
                 "sensor": lid.SensorParams, "nav": traj.NavErrorParams}
     if kind == "gantry":
         return {"terrain": ter.GantryTerrainParams, "trajectory": traj.GantryTrajectoryParams,
                 "sensor": lid.SensorParams, "nav": traj.NavErrorParams}
-    raise ValueError(f"unknown scenario kind {kind!r} (lunar | gantry)")
+    raise ValueError(f"unknown scenario kind {kind!r} (lunar | lunar2 | gantry)")
 
 
 def option_names(kind) -> dict:
@@ -77,7 +92,7 @@ def _build_params(kind, opts):
     sensor_kw.update(groups["sensor"])
     params = {
         "terrain": classes["terrain"](**groups["terrain"]),
-        "trajectory": classes["trajectory"](**groups["trajectory"]),
+        "trajectory": classes["trajectory"](**{**TRAJECTORY_OVERRIDES.get(kind, {}), **groups["trajectory"]}),
         "sensor": classes["sensor"](**sensor_kw),
         "nav": classes["nav"](**groups["nav"]),
     }
@@ -246,6 +261,9 @@ def generate(kind: str, seed: int, progress: bool = False, log: Callable[[str], 
     if kind == "lunar":
         terr, rocks, craters = ter.make_lunar_terrain(rng_t, P["terrain"], progress=lambda s: say(f"terrain: {s}"))
         t, pos, quat = traj.lunar_trajectory(P["trajectory"], rng_for(seed, STREAM_TRAJ))
+    elif kind == "lunar2":
+        terr, rocks, craters = ter.make_lunar_b_terrain(rng_t, P["terrain"], progress=lambda s: say(f"terrain: {s}"))
+        t, pos, quat = traj.lunar_trajectory(P["trajectory"], rng_for(seed, STREAM_TRAJ))
     else:
         terr, rocks, craters = ter.make_gantry_terrain(rng_t, P["terrain"])
         t, pos, quat = traj.gantry_trajectory(P["trajectory"], rng_for(seed, STREAM_TRAJ))
@@ -334,7 +352,8 @@ def _parse_value(s):
 
 def add_arguments(p):
     """Generate a scenario file (lunar | gantry)."""
-    p.add_argument("--kind", choices=["lunar", "gantry"], default="lunar")
+    p.add_argument("--kind", choices=list(KINDS), default="lunar",
+                   help="lunar (default family), lunar2 (lunar family B: other published models, docs/scenarios.md), gantry")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--out", required=True, help="output .npz")
     for flag, name, typ, hlp in _CLI_OPTS:

@@ -548,6 +548,201 @@ def make_lunar_terrain(rng, p: LunarTerrainParams, progress=None):
     return terr, rocks, craters
 
 
+# ============================================================ lunar family B
+# A second lunar terrain family, built from other published models than the default (docs/scenarios.md,
+# "Lunar family B"): power-law block sizes (Cintala and McBride 1995, Surveyor-site block counts) in place of
+# the Golombek-Rapp exponential; partly buried ellipsoidal boulders (vertical walls where more than half is
+# exposed) in place of superellipsoid caps on the ground; craters from the Trask (1966) equilibrium density,
+# N(>D) = 10^-1.1 D^-2 per m^2, in place of the VIPER production function, with flat-floored conical profiles
+# (fresh d/D 0.2 and rim height 0.04 D after Pike 1977, degraded to d/D 0.08) and an exponential ejecta
+# fall-off in place of the parabolic bowl and (R/r)^3 ejecta.
+@dataclass
+class LunarBTerrainParams:
+    fine_cell: float = 0.035
+    fine_half: float = 43.82
+    coarse_cell: float = 0.35
+    coarse_half: float = 200.0
+    block_a: float = 0.008            # N(>D) = block_a D^-block_b per m^2 (D in m)
+    block_b: float = 2.5
+    rock_d_min: float = 0.1
+    rock_d_max: float = 8.0
+    rock_d_min_far: float = 1.0
+    burial_min: float = 0.15          # buried fraction of the boulder's vertical extent, uniform
+    burial_max: float = 0.65
+    flatness_min: float = 0.55        # vertical / horizontal semi-axis of the boulder, uniform
+    flatness_max: float = 1.0
+    crater_log_a: float = -1.1        # Trask equilibrium: log10 N(>D) = crater_log_a - 2 log10 D (per m^2)
+    crater_d_min: float = 0.5
+    crater_d_max: float = 60.0
+    crater_floor_frac: float = 0.3    # floor diameter / D
+    rough_hurst: float = 0.65
+    rough_sigma_1m: float = 0.025
+    regional_slope_deg: float = 3.0
+    slope_azimuth_deg: float = 120.0
+
+
+def block_cum_density(d, a, b):
+    """Power-law block density N(>D) = a D^-b per m^2."""
+    return a * np.asarray(d, dtype=float) ** (-b)
+
+
+def sample_power_law(rng, area_m2, n_at_1, b, d_min, d_max):
+    """Sizes D in [d_min, d_max] from N(>D) = n_at_1 D^-b per m^2 (Poisson count, inverse CDF)."""
+    n_mean = (n_at_1 * d_min ** (-b) - n_at_1 * d_max ** (-b)) * area_m2
+    n = rng.poisson(n_mean)
+    u = rng.random(n)
+    lo, hi = d_min ** (-b), d_max ** (-b)
+    return (lo - u * (lo - hi)) ** (-1.0 / b)
+
+
+def crater_profile_b(r, diam, depth, rim, floor_frac):
+    """Flat-floored conical crater: floor at rim - depth out to floor_frac R, straight wall up to the rim
+    crest at R; outside, ejecta rim exp(-(r - R) / (R / 3)), cut at 3 R."""
+    R = 0.5 * diam
+    rr = np.asarray(r, dtype=float) / R
+    wall = np.clip((rr - floor_frac) / (1.0 - floor_frac), 0.0, 1.0)
+    inside = rim - depth * (1.0 - wall)
+    ej = rim * np.exp(-3.0 * (rr - 1.0))
+    return np.where(rr <= 1.0, inside, np.where(rr < 3.0, ej, 0.0))
+
+
+def crater_depth_ratio_b(rng, diam):
+    """Depth/diameter uniform between degraded (0.08) and fresh (0.20), independent of size."""
+    return rng.uniform(0.08, 0.20, diam.size)
+
+
+def buried_boulder(xl, yl, a, b, c, exposed):
+    """Top surface of an ellipsoid (semi-axes a, b horizontal, c vertical) whose centre lies c - exposed
+    below the ground: z = c sqrt(1 - rho^2) - (c - exposed) where positive; where more than half is
+    exposed the widest section shows as a vertical wall of height exposed - c."""
+    rho2 = (xl / a) ** 2 + (yl / b) ** 2
+    z = c * np.sqrt(np.maximum(1.0 - rho2, 0.0)) - (c - exposed)
+    return np.where((rho2 < 1.0) & (z > 0), z, 0.0)
+
+
+def random_boulders(rng, diam, p: LunarBTerrainParams):
+    """Per boulder (diam = horizontal area-equivalent diameter of the whole body): semi-axes with aspect
+    0.5-1, orientation, vertical semi-axis flatness x mean horizontal one, buried fraction of the height."""
+    n = diam.size
+    asp = rng.uniform(0.5, 1.0, n)
+    a = 0.5 * diam / np.sqrt(asp)
+    b = 0.5 * diam * np.sqrt(asp)
+    theta = rng.uniform(0, np.pi, n)
+    c = 0.5 * diam * rng.uniform(p.flatness_min, p.flatness_max, n)
+    burial = rng.uniform(p.burial_min, p.burial_max, n)
+    exposed = 2.0 * c * (1.0 - burial)
+    return a, b, theta, c, exposed
+
+
+def exposed_diameter(a, b, c, exposed):
+    """Area-equivalent diameter of a boulder's exposed outline (the widest section when more than half shows)."""
+    f = np.where(exposed >= c, 1.0, np.sqrt(np.maximum(1.0 - ((c - exposed) / c) ** 2, 0.0)))
+    return 2.0 * np.sqrt(a * b) * f
+
+
+def _stamp_boulder(z, base, x0, y0, cell, bk):
+    cx, cy, a, b, theta, c, exposed = bk
+    ny, nx = z.shape
+    ext = max(a, b)
+    j0 = max(int(math.floor((cx - ext - x0) / cell)), 0)
+    j1 = min(int(math.ceil((cx + ext - x0) / cell)) + 1, nx)
+    i0 = max(int(math.floor((cy - ext - y0) / cell)), 0)
+    i1 = min(int(math.ceil((cy + ext - y0) / cell)) + 1, ny)
+    if j0 >= j1 or i0 >= i1:
+        return
+    xs = x0 + (np.arange(j0, j1) + 0.5) * cell - cx
+    ys = y0 + (np.arange(i0, i1) + 0.5) * cell - cy
+    ct, st = math.cos(theta), math.sin(theta)
+    xl = ct * xs[None, :] + st * ys[:, None]
+    yl = -st * xs[None, :] + ct * ys[:, None]
+    cap = buried_boulder(xl, yl, a, b, c, exposed)
+    blk = z[i0:i1, j0:j1]
+    np.maximum(blk, np.where(cap > 0, base[i0:i1, j0:j1] + cap, -np.inf), out=blk)
+
+
+def _stamp_crater_b(hf_z, x0, y0, cell, cx, cy, diam, depth, rim, floor_frac):
+    ny, nx = hf_z.shape
+    ext = 1.5 * diam
+    j0 = max(int(math.floor((cx - ext - x0) / cell)), 0)
+    j1 = min(int(math.ceil((cx + ext - x0) / cell)), nx)
+    i0 = max(int(math.floor((cy - ext - y0) / cell)), 0)
+    i1 = min(int(math.ceil((cy + ext - y0) / cell)), ny)
+    if j0 >= j1 or i0 >= i1:
+        return
+    xs = x0 + (np.arange(j0, j1) + 0.5) * cell - cx
+    ys = y0 + (np.arange(i0, i1) + 0.5) * cell - cy
+    r = np.sqrt(xs[None, :] ** 2 + ys[:, None] ** 2)
+    hf_z[i0:i1, j0:j1] += crater_profile_b(r, diam, depth, rim, floor_frac)
+
+
+def make_lunar_b_terrain(rng, p: LunarBTerrainParams, progress=None):
+    """Lunar family B truth terrain. Returns (Terrain, rocks [K, 4] (x, y, exposed area-equivalent diameter,
+    exposed height), craters [M, 5] (x, y, diameter, depth, rim height))."""
+    nf = int(round(2 * p.fine_half / p.fine_cell))
+    fx0 = -0.5 * nf * p.fine_cell
+    ncs = int(round(2 * p.coarse_half / p.coarse_cell))
+    cx0 = -0.5 * ncs * p.coarse_cell
+    kc = 0.5 / p.coarse_cell
+    msd = (fbm_structure((ncs, ncs), p.coarse_cell, p.rough_hurst, 1.0, k_max=kc)
+           + fbm_structure((nf, nf), p.fine_cell, p.rough_hurst, 1.0, k_min=kc))
+    s0 = p.rough_sigma_1m ** 2 / msd if msd > 0 else 0.0
+    zc = fbm(rng, (ncs, ncs), p.coarse_cell, p.rough_hurst, s0, k_max=kc)
+    zd = fbm(rng, (nf, nf), p.fine_cell, p.rough_hurst, s0, k_min=kc)
+    coarse_base = HeightField(cx0, cx0, p.coarse_cell, zc)
+    fxs = _grid_coords(fx0, fx0, p.fine_cell, nf)
+    zf = coarse_base.height(fxs[None, :], fxs[:, None]) + zd
+    az = math.radians(p.slope_azimuth_deg)
+    g = math.tan(math.radians(p.regional_slope_deg))
+    cxs = _grid_coords(cx0, cx0, p.coarse_cell, ncs)
+    zc += g * (math.cos(az) * cxs[None, :] + math.sin(az) * cxs[:, None])
+    zf += g * (math.cos(az) * fxs[None, :] + math.sin(az) * fxs[:, None])
+    if progress:
+        progress("roughness")
+    half_c = p.coarse_half + 1.5 * p.crater_d_max
+    diam = np.sort(sample_power_law(rng, (2 * half_c) ** 2, 10.0 ** p.crater_log_a, 2.0, p.crater_d_min,
+                                    p.crater_d_max))[::-1]
+    xy = rng.uniform(-half_c, half_c, (diam.size, 2))
+    dd = crater_depth_ratio_b(rng, diam)
+    depth = dd * diam
+    rim = 0.04 * diam * (dd / 0.2)
+    for m in range(diam.size):
+        D = diam[m]
+        if D >= 3 * p.coarse_cell:
+            _stamp_crater_b(zc, cx0, cx0, p.coarse_cell, xy[m, 0], xy[m, 1], D, depth[m], rim[m], p.crater_floor_frac)
+        if abs(xy[m, 0]) < p.fine_half + 1.5 * D and abs(xy[m, 1]) < p.fine_half + 1.5 * D:
+            _stamp_crater_b(zf, fx0, fx0, p.fine_cell, xy[m, 0], xy[m, 1], D, depth[m], rim[m], p.crater_floor_frac)
+    craters = np.column_stack([xy, diam, depth, rim]) if diam.size else np.zeros((0, 5))
+    if progress:
+        progress("craters")
+    rocks = []
+    ext = p.fine_half + 1.0
+    d_f = sample_power_law(rng, (2 * ext) ** 2, p.block_a, p.block_b, p.rock_d_min, p.rock_d_max)
+    xy_f = rng.uniform(-ext, ext, (d_f.size, 2))
+    d_c = sample_power_law(rng, (2 * p.coarse_half) ** 2, p.block_a, p.block_b, p.rock_d_min_far, p.rock_d_max)
+    xy_c = rng.uniform(-p.coarse_half, p.coarse_half, (d_c.size, 2))
+    outside = (np.abs(xy_c[:, 0]) > ext) | (np.abs(xy_c[:, 1]) > ext)
+    d_c, xy_c = d_c[outside], xy_c[outside]
+    base_f = zf.copy()
+    base_c = zc.copy()
+    for dset, xys, which in ((d_f, xy_f, "f"), (d_c, xy_c, "c")):
+        a, b, th, c, ex = random_boulders(rng, dset, p)
+        for r in range(dset.size):
+            bk = (xys[r, 0], xys[r, 1], a[r], b[r], th[r], c[r], ex[r])
+            if which == "f":
+                _stamp_boulder(zf, base_f, fx0, fx0, p.fine_cell, bk)
+                if dset[r] >= p.rock_d_min_far:
+                    _stamp_boulder(zc, base_c, cx0, cx0, p.coarse_cell, bk)
+            else:
+                _stamp_boulder(zc, base_c, cx0, cx0, p.coarse_cell, bk)
+        rocks.append(np.column_stack([xys, exposed_diameter(a, b, c, ex), ex]))
+    rocks = np.concatenate(rocks) if rocks else np.zeros((0, 4))
+    if progress:
+        progress("rocks")
+    terr = Terrain(HeightField(fx0, fx0, p.fine_cell, zf.astype(np.float32)),
+                   HeightField(cx0, cx0, p.coarse_cell, zc.astype(np.float32)))
+    return terr, rocks, craters
+
+
 # ==================================================================== gantry
 @dataclass
 class GantryTerrainParams:

@@ -314,3 +314,51 @@ def dem_error(est_dem, truth_dem_, mask=None):
     v = e[ok]
     return {"rms": float(np.sqrt(np.mean(v * v))), "bias": float(np.mean(v)),
             "max_abs": float(np.max(np.abs(v))), "n": int(v.size)}
+
+
+def fn_split(est_safe, truth_safe, extra, cell, radius=1.5, h_tol=0.30, slope_deg=10.0, near_h_m=0.05,
+             near_slope_deg=0.5):
+    """False negatives split by how far the missed hazard exceeds its limit. For every false-negative node
+    (truth-hazardous, labelled safe): the largest |feature height| of the truth ROCK / HOLE cells in its
+    footprint and its truth slope (extra: the third output of classify on the truth DEM). Rock part: 'near'
+    when that height is within near_h_m above h_tol (0.30-0.35 m), 'large' above; slope part: 'near' within
+    near_slope_deg above slope_deg, 'steep' beyond. A node is 'large' when any of its reasons is large or
+    steep, else 'near'. Counts, percentages of the scored nodes, and the largest missed height and slope."""
+    est = np.asarray(est_safe)
+    tru = np.asarray(truth_safe)
+    scored = int(np.sum(tru != SAFE_UNSCORED))
+    fn = (tru == 0) & (est == SAFE_YES)
+    ii, jj = np.nonzero(fn)
+    h = np.abs(np.asarray(extra["height"], float))
+    h = np.where(np.isfinite(h) & (h > h_tol), h, 0.0)
+    rows, cols = h.shape
+    peak = np.zeros(ii.size)
+    odi, odj, _ = footprint_offsets(radius, cell)
+    for di, dj in zip(odi.tolist(), odj.tolist()):
+        a, b = ii + di, jj + dj
+        ok = (a >= 0) & (a < rows) & (b >= 0) & (b < cols)
+        v = np.zeros(ii.size)
+        v[ok] = h[a[ok], b[ok]]
+        np.maximum(peak, v, out=peak)
+    sl = np.asarray(extra["slope_deg"], float)[ii, jj] if ii.size else np.zeros(0)
+    sl = np.where(np.isfinite(sl), sl, 0.0)
+    rock = peak > h_tol
+    rock_near = rock & (peak <= h_tol + near_h_m)
+    rock_large = rock & (peak > h_tol + near_h_m)
+    slope = sl > slope_deg
+    slope_near = slope & (sl <= slope_deg + near_slope_deg)
+    slope_steep = slope & (sl > slope_deg + near_slope_deg)
+    large = rock_large | slope_steep
+    other = ~rock & ~slope  # hazardous for another reason (no valid plane, no data in truth)
+
+    def pct(n):
+        return 100.0 * n / scored if scored else float("nan")
+    out = {"near_h_m": near_h_m, "near_slope_deg": near_slope_deg, "false_negative": int(ii.size)}
+    for name, sel in (("rock_near", rock_near), ("rock_large", rock_large), ("slope_near", slope_near),
+                      ("slope_steep", slope_steep), ("near", ~large & ~other), ("large", large), ("other", other)):
+        n = int(np.sum(sel))
+        out[f"fn_{name}"] = n
+        out[f"fn_{name}_pct"] = pct(n)
+    out["max_missed_height_m"] = float(peak.max()) if ii.size and rock.any() else 0.0
+    out["max_missed_slope_deg"] = float(sl[slope].max()) if slope.any() else 0.0
+    return out

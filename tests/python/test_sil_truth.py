@@ -194,3 +194,45 @@ def test_site_pose_dem_helpers():
     assert tr.ground_error([0.3, 0.4, 0.0], q, [0.0, 0.0, 0.0], q, dirs, np.array([100.0, 100.0])) == pytest.approx(0.5)
     e = tr.dem_error(np.array([1.0, 2.0, np.nan]), np.array([1.5, 2.5, 0.0]))
     assert e["rms"] == pytest.approx(0.5) and e["bias"] == pytest.approx(-0.5) and e["n"] == 2
+
+
+def test_fn_split_by_excess_over_the_limit():
+    """Two box rocks on a flat plane, one 0.32 m (just over the limit) and one 0.50 m high, and a
+    10.3 degree ramp: an estimate that calls everything safe misses them all; fn_split must put each
+    node with the right reason, checked against the footprint geometry computed here."""
+    rows, cols, cell = 120, 200, CELL
+    dem = np.zeros((rows, cols))
+    dem[28:32, 28:32] = 0.32            # small rock, 0.4 m box
+    dem[28:32, 88:92] = 0.50            # large rock
+    jj = np.arange(cols)
+    ramp = np.tan(math.radians(10.3)) * (jj - 140) * cell
+    dem += np.where(jj >= 140, ramp, 0.0)[None, :]  # a 10.3 degree band in the east, away from the rocks
+    cls, safe, extra = tr.classify(dem, None, cell)
+    est = np.where(safe == tr.SAFE_UNSCORED, tr.SAFE_UNSCORED, tr.SAFE_YES).astype(np.uint8)
+    fs = tr.fn_split(est, safe, extra, cell)
+    fn = (safe == 0)
+    assert fs["false_negative"] == int(fn.sum())
+    # rock reasons: nodes whose footprint reaches a rock cell (feature height relative to the plane
+    # slightly below the rock's own height: the plane rises by the rock's volume over the footprint)
+    odi, odj, _ = tr.footprint_offsets(R, cell)
+    near_rock = np.zeros_like(fn)
+    large_rock = np.zeros_like(fn)
+    rock_cells = (cls & tr.CLASS_ROCK) != 0
+    for di, dj in zip(odi.tolist(), odj.tolist()):
+        sh = np.roll(np.roll(rock_cells, -di, 0), -dj, 1)
+        near_rock |= sh & (np.arange(cols)[None, :] < 60)
+        large_rock |= sh & (np.arange(cols)[None, :] >= 60) & (np.arange(cols)[None, :] < 120)
+    assert fs["fn_rock_near"] == int((near_rock & fn).sum()) > 0
+    assert fs["fn_rock_large"] == int((large_rock & fn).sum()) > 0
+    assert 0.30 < fs["max_missed_height_m"] <= 0.50
+    # slope reasons: every steep node is just over the limit (10.3 < 10.5)
+    steep = fn & np.isfinite(extra["slope_deg"]) & (np.nan_to_num(extra["slope_deg"]) > 10.0)
+    assert fs["fn_slope_near"] == int(steep.sum()) > 0
+    assert fs["fn_slope_steep"] == 0
+    assert 10.0 < fs["max_missed_slope_deg"] < 10.5
+    # large = any large reason
+    assert fs["fn_large"] == int((large_rock & fn).sum())
+    assert fs["fn_near"] + fs["fn_large"] + fs["fn_other"] == fs["false_negative"]
+    # a correct estimate has no FN at all
+    fs0 = tr.fn_split(safe, safe, extra, cell)
+    assert fs0["false_negative"] == 0 and fs0["fn_large"] == 0 and fs0["max_missed_height_m"] == 0.0
