@@ -47,6 +47,22 @@ RANGES = {
         "range_noise_m": (0.03, 0.08),        # lidar range noise 1 sigma
         "dead_frac": (0.0, 0.02),             # dead pixels
     },
+    # lunar family B (docs/scenarios.md): its own terrain models, the same sensor and navigation ranges
+    "lunar2": {
+        "block_a": (0.004, 0.016),            # power-law block density N(>D) = block_a D^-2.5 (default 0.008)
+        "crater_log_a": (-1.4, -0.9),         # log10 of the equilibrium crater density constant (default -1.1)
+        "regional_slope_deg": (0.0, 6.0),
+        "slope_azimuth_deg": (0.0, 360.0),
+        "azimuth_deg": (0.0, 360.0),
+        "osc_amp_deg": (0.1, 0.5),
+        "jitter_deg": (0.005, 0.02),
+        "pos_bias_m": (0.0, 1.0),
+        "pos_rw_m": (0.02, 0.10),
+        "att_bias_deg": (0.0, 0.10),
+        "att_rw_deg": (0.005, 0.02),
+        "range_noise_m": (0.03, 0.08),
+        "dead_frac": (0.0, 0.02),
+    },
     "gantry": {
         "rough_sigma_1m": (0.001, 0.005),     # floor roughness
         "swing_m": (0.3, 1.2),                # lateral swing (trajectory)
@@ -66,6 +82,8 @@ SMALL = {
     "lunar": {"cols": 48, "rows": 48, "fov_deg": 3.0, "stride": 50, "grid_rows": 192, "grid_cols": 192,
               "fine_half": 15.0, "coarse_half": 100.0,
               "grid_cell": 0.1},
+    "lunar2": {"cols": 48, "rows": 40, "fov_deg": 3.0, "stride": 40, "grid_rows": 192, "grid_cols": 192,
+               "fine_half": 15.0, "coarse_half": 100.0, "grid_cell": 0.1},
     "gantry": {"cols": 48, "rows": 48, "stride": 15, "grid_rows": 256, "grid_cols": 256, "grid_cell": 0.03},
 }
 
@@ -89,7 +107,7 @@ KEEP = ["hazards_detected_pct", "safe_identified_pct", "false_positive_pct", "fa
         "pose_error_att_rms_deg", "dem_rms_error_m", "dem_raw_rms_error_m", "dem_coverage_pct",
         "frames", "frames_per_s", "reg_status_counts", "frame_errors", "scored", "truth_hazardous",
         "truth_safe", "false_negative", "false_positive", "class_agreement", "anchor_offset_m", "sites",
-        "time_frames_s", "time_haa_s", "link"]
+        "time_frames_s", "time_haa_s", "link", "fn_split", "operating_point"]
 
 
 def draw_params(kind: str, seed: int, index: int, small: bool = False, bound: bool = False) -> dict:
@@ -359,7 +377,7 @@ def plot_summary(recs: list, path, kind: str):
 
 
 def add_arguments(p):
-    p.add_argument("--kind", choices=["lunar", "gantry"], default="lunar")
+    p.add_argument("--kind", choices=["lunar", "lunar2", "gantry"], default="lunar")
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--seed", type=int, default=1, help="campaign seed (draws every run's parameters)")
     p.add_argument("--workers", type=int, default=2, help="local worker processes")

@@ -369,9 +369,19 @@ static void test_rock_gain_and_psf_compensated_threshold(void **state)
     hp.h_tol_psf = 1u;
     assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_OK);
     assert_near(hr.h_tol_used_m, hp.h_tol_m * g_filt, 1e-12);
-    hp.h_tol_psf = 2u;
+    hp.h_tol_psf = 3u;
     assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_ERR_HAA_TOL);
-    /* an external DEM carries no blur knowledge: gain 1 */
+    /* requirement-derived operating point on a one-frame map: every cell has a single hit, so no cell's
+     * noise can be measured (all in the open bin): the requirement is reported unreachable and the floor
+     * tolerance applied, never a tolerance that pretends to meet it */
+    hp.h_tol_psf = HDA_HAA_OP_REQUIREMENT;
+    assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_OK);
+    assert_int_equal(hr.op_met, 0u);
+    assert_near(hr.h_tol_used_m, HDA_HAA_H_TOL_FLOOR_M, 0.0);
+    assert_true(hr.p_detect < HDA_HAA_DETECT_PROB);
+    assert_true(hr.slope_tol_used_rad <= hp.slope_tol_rad);
+    assert_true(hr.margin_used_m >= hp.margin_m);
+    /* an external DEM carries no blur knowledge: gain 1, and no measured quality for the requirement */
     {
         static float dem[160 * 160];
         size_t k;
@@ -380,6 +390,9 @@ static void test_rock_gain_and_psf_compensated_threshold(void **state)
         }
         assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160 * 160), HDA_OK);
         assert_near(hda_rock_gain(&ctx), 1.0, 0.0);
+        assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_ERR_HAA_QUALITY);
+        hp.h_tol_psf = 0u;
+        assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_OK);
     }
     /* a DEM sharp enough (pixels no larger than the cells) is not filtered */
     c = small_cfg();
