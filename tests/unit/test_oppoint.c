@@ -280,6 +280,10 @@ static void test_quality_rejects_map_without_psf(void **state)
     box_map(&g);
     memset(&cfg, 0, sizeof cfg);
     assert_int_equal(hda_sr_quality(NULL, &g, &cfg, 0.4, 2u, &q), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality(&sr, NULL, &cfg, 0.4, 2u, &q), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality(&sr, &g, NULL, 0.4, 2u, &q), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, NULL), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, NAN, 2u, &q), HDA_ERR_HAA_TOL);
     assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.0, 2u, &q), HDA_ERR_HAA_TOL);
     for (k = 0; k < 64u * 64u; k++) {
         sr.w[k] = 0.0f; /* no accumulated hit: e.g. a DEM loaded with hda_load_dem */

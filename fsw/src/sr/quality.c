@@ -124,7 +124,7 @@ static void noise_histogram(const hda_sr_t *sr, const hda_grid_t *g, uint32_t c_
 int hda_sr_quality(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, double ref_diameter_m,
                    uint32_t c_req, hda_haa_mapq_t *q)
 {
-    const size_t n_map = (size_t)g->rows * g->cols;
+    size_t n_map;
     uint32_t side, it, b, total = 0u;
     int c, i, j, k, filtered;
     size_t n, idx;
@@ -141,6 +141,7 @@ int hda_sr_quality(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, d
     if (sr->psf_half == 0u || sr->psf_rank == 0u) {
         return HDA_ERR_HAA_QUALITY;
     }
+    n_map = (size_t)g->rows * g->cols;
     memset(q, 0, sizeof *q);
     noise_histogram(sr, g, c_req, q);
     for (b = 0u; b < (uint32_t)HDA_HAA_NOISE_BINS; b++) {
