@@ -280,11 +280,16 @@ int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, size_t 
 static int haa_oppoint(hda_ctx_t *ctx, hda_haa_params_t *p, hda_haa_oppoint_t *op)
 {
     static hda_haa_mapq_t q; /* 4 KiB: kept off the stack; single-threaded library */
+    double h_ref;
     int st = hda_haa_check_params(p, &ctx->cfg.grid);
     if (st != HDA_OK) {
         return st;
     }
-    st = hda_sr_quality(&ctx->sr, &ctx->cfg.grid, &ctx->cfg.sr, p->h_tol_m / HDA_HAA_REF_HD_RATIO, p->c_req, &q);
+    h_ref = hda_haa_ref_height(p->h_tol_m, HDA_HAA_REF_HD_RATIO, p->radius_m);
+    if (!isfinite(h_ref)) {
+        return HDA_ERR_HAA_TOL;
+    }
+    st = hda_sr_quality(&ctx->sr, &ctx->cfg.grid, &ctx->cfg.sr, h_ref / HDA_HAA_REF_HD_RATIO, p->c_req, &q);
     if (st != HDA_OK) {
         return st;
     }

@@ -375,6 +375,9 @@ static void test_rock_gain_and_psf_compensated_threshold(void **state)
      * noise can be measured (all in the open bin): the requirement is reported unreachable and the floor
      * tolerance applied, never a tolerance that pretends to meet it */
     hp.h_tol_psf = HDA_HAA_OP_REQUIREMENT;
+    /* a 0.5 m footprint cannot hold a reference rock (0.6 m wide) whose feature height is 0.30 m */
+    assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_ERR_HAA_TOL);
+    hp.radius_m = 1.5;
     assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_OK);
     assert_int_equal(hr.op_met, 0u);
     assert_near(hr.h_tol_used_m, HDA_HAA_H_TOL_FLOOR_M, 0.0);

@@ -14,6 +14,19 @@ static hda_sr_t sr;
 
 static double phi(double x) { return 0.5 * erfc(-x / sqrt(2.0)); }
 
+/* height H of a paraboloid cap (height / diameter ratio) whose feature height above its own footprint plane
+ * is h: H - H R^2 / (2 r^2) = h, R = H / (2 ratio); by bisection (the cubic is increasing on [h, 2h]) */
+static double ref_height(double h, double ratio, double r)
+{
+    double lo = h, hi = 2.0 * h;
+    int it;
+    for (it = 0; it < 200; it++) {
+        double m = 0.5 * (lo + hi), R = m / (2.0 * ratio);
+        if (m - m * R * R / (2.0 * r * r) < h) lo = m; else hi = m;
+    }
+    return 0.5 * (lo + hi);
+}
+
 /* sum of dj^2 (cells) over the disc (di^2 + dj^2) s^2 <= r^2, by brute force */
 static double brute_sxx(double r, double s)
 {
@@ -51,7 +64,8 @@ static void test_single_noise_population(void **state)
     hda_haa_oppoint_t op;
     const double H = 0.30, ratio = 0.65, r = 1.5, s = 0.07, slope = 10.0 * M_PI / 180.0;
     double sraw = one_population(100u, 1e-4, 0.5, 4.0, 0.01), sig = sraw * 2.0;
-    double R = 0.5 * H / ratio, lift = 0.5 * H * R * R / (r * r), mu = 0.5 * H - lift;
+    double Hr = ref_height(H, ratio, r), R = 0.5 * Hr / ratio, lift = 0.5 * Hr * R * R / (r * r);
+    double mu = 0.5 * Hr - lift;
     double sa;
     (void)state;
     assert_int_equal(hda_haa_oppoint(&q, H, ratio, 0.999, r, s, slope, &op), HDA_OK);
@@ -83,7 +97,12 @@ static void test_two_noise_populations(void **state)
     s2 = 300.5e-4;
     q.noise_ms_m2 = 0.5 * (s1 * s1 + s2 * s2);
     assert_int_equal(hda_haa_oppoint(&q, H, 0.5, 0.999, r, s, 0.17, &op), HDA_OK);
-    mu = 0.8 * H - 0.5 * H * (0.3 * 0.3) / (r * r);
+    {
+        double Hr = ref_height(H, 0.5, r), R = 0.5 * Hr / 0.5;
+        mu = 0.8 * Hr - 0.5 * Hr * R * R / (r * r);
+        assert_near(Hr - 0.5 * Hr * R * R / (r * r), H, 1e-12); /* its feature height is the tolerance */
+        assert_near(hda_haa_ref_height(H, 0.5, r), Hr, 1e-12);
+    }
     p = 0.5 * phi((mu - op.h_tol_m) / s1) + 0.5 * phi((mu - op.h_tol_m) / s2);
     assert_near(p, 0.999, 1e-9);
     /* between what either population alone would need (at 0.999 and at 0.998 for the noisy half) */
@@ -119,8 +138,9 @@ static void test_gaussian_edge_margin(void **state)
         x_expect = se * 0.5 * (lo + hi) - 0.5;
     }
     assert_true(x_expect > 1.0); /* the case really needs a margin */
-    /* linear interpolation between cell samples of a smooth E: within 0.05 cell */
-    assert_near(op.margin_m / s, x_expect, 0.05);
+    /* linear interpolation between cell samples of E: the root moves by at most t (1 - t) / 2 |E''/E'| <=
+     * |E''/E'| / 8 = (z_e / se) / 8 cells, z_e = (x + 1/2) / se at the crossing; 0.01 cell of slack */
+    assert_near(op.margin_m / s, x_expect, (x_expect + 0.5) / (se * se) / 8.0 + 0.01);
     assert_int_equal(op.met, 1u);
 }
 
@@ -148,6 +168,9 @@ static void test_oppoint_rejects_bad_inputs(void **state)
     one_population(10u, 1e-4, 0.5, 1.0, 0.01);
     assert_int_equal(hda_haa_oppoint(NULL, 0.3, 0.65, 0.999, 1.5, 0.07, 0.17, &op), HDA_ERR_NULL);
     assert_int_equal(hda_haa_oppoint(&q, 0.3, 0.65, 0.999, 1.5, 0.07, 0.17, NULL), HDA_ERR_NULL);
+    assert_true(isnan(hda_haa_ref_height(0.3, 0.0, 1.5)));
+    assert_true(isnan(hda_haa_ref_height(-0.3, 0.5, 1.5)));
+    assert_true(isnan(hda_haa_ref_height(3.0, 0.5, 0.5))); /* a rock wider than its footprint */
     assert_int_equal(hda_haa_oppoint(&q, NAN, 0.65, 0.999, 1.5, 0.07, 0.17, &op), HDA_ERR_HAA_TOL);
     assert_int_equal(hda_haa_oppoint(&q, -0.3, 0.65, 0.999, 1.5, 0.07, 0.17, &op), HDA_ERR_HAA_TOL);
     assert_int_equal(hda_haa_oppoint(&q, 0.3, 0.0, 0.999, 1.5, 0.07, 0.17, &op), HDA_ERR_HAA_TOL);

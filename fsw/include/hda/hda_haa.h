@@ -148,7 +148,14 @@ typedef struct hda_haa_oppoint {
 } hda_haa_oppoint_t;
 
 /**
- * Operating point at which a reference rock h_ref_m high (paraboloid cap, height / diameter hd_ratio) is
+ * Height H of the design-reference rock (paraboloid cap, height / diameter hd_ratio) whose feature height
+ * above the least-squares plane of its own footprint of radius radius_m is h_tol_m: H - H R^2 / (2 r^2) =
+ * h_tol_m, R = H / (2 hd_ratio). NaN for invalid arguments or a rock too large for its footprint.
+ */
+double hda_haa_ref_height(double h_tol_m, double hd_ratio, double radius_m);
+
+/**
+ * Operating point at which a reference rock of feature height h_ref_m (hda_haa_ref_height) (paraboloid cap, height / diameter hd_ratio) is
  * flagged with probability p_req on a map of quality q, for footprints of radius_m on cells of cell_m and
  * the criterion's slope tolerance slope_tol_rad. Pure; equations in docs/algorithms.md.
  * HDA_OK (out filled; out->met says whether the requirement is reachable), HDA_ERR_NULL, HDA_ERR_HAA_TOL

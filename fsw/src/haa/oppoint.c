@@ -84,10 +84,27 @@ static double disc_sxx(double r, double s)
     return sxx;
 }
 
+double hda_haa_ref_height(double h_tol_m, double hd_ratio, double radius_m)
+{
+    /* H - k H^3 = h_tol, k = 1 / (8 ratio^2 r^2): fixed point H <- h_tol + k H^3 from H = h_tol; it
+     * converges (contraction 3 k H^2 < 1) for every rock much smaller than the footprint */
+    double k, h = h_tol_m;
+    int it;
+    if (!isfinite(h_tol_m) || !(h_tol_m > 0.0) || !isfinite(hd_ratio) || !(hd_ratio > 0.0) ||
+        !isfinite(radius_m) || !(radius_m > 0.0)) {
+        return NAN;
+    }
+    k = 1.0 / (8.0 * hd_ratio * hd_ratio * radius_m * radius_m);
+    for (it = 0; it < 60; it++) {
+        h = h_tol_m + k * h * h * h;
+    }
+    return (isfinite(h) && 3.0 * k * h * h < 1.0) ? h : NAN;
+}
+
 int hda_haa_oppoint(const hda_haa_mapq_t *q, double h_ref_m, double hd_ratio, double p_req, double radius_m,
                     double cell_m, double slope_tol_rad, hda_haa_oppoint_t *out)
 {
-    double total = 0.0, z, rref, lift, mu, lo, hi, h, sig_rms_raw, sig_rms, sxx, var_a, tc, x_f;
+    double total = 0.0, z, hr, rref, lift, mu, lo, hi, h, sig_rms_raw, sig_rms, sxx, var_a, tc, x_f;
     uint32_t b, k, m = 0u;
     int st, k_last_bad;
     if (q == NULL || out == NULL) {
@@ -122,11 +139,16 @@ int hda_haa_oppoint(const hda_haa_mapq_t *q, double h_ref_m, double hd_ratio, do
     }
     memset(out, 0, sizeof *out);
     z = phi_inv(p_req);
-    /* expected feature height of the reference rock: the DEM's peak response minus the lift of the footprint
-     * plane by the rock's volume (pi R^2 H / 2 for a paraboloid cap) spread over the footprint */
-    rref = 0.5 * h_ref_m / hd_ratio;
-    lift = 0.5 * h_ref_m * (rref * rref) / (radius_m * radius_m);
-    mu = q->ref_gain * h_ref_m - lift;
+    /* the reference rock: its feature height (above the plane of its own footprint, which it lifts by its
+     * volume pi R^2 H / 2 spread over the footprint) is just h_ref_m, as the criterion measures it; its
+     * expected feature height in the DEM is the DEM's peak response minus the same lift (volume is kept) */
+    hr = hda_haa_ref_height(h_ref_m, hd_ratio, radius_m);
+    if (!isfinite(hr)) {
+        return HDA_ERR_HAA_TOL;
+    }
+    rref = 0.5 * hr / hd_ratio;
+    lift = 0.5 * hr * (rref * rref) / (radius_m * radius_m);
+    mu = q->ref_gain * hr - lift;
     out->ref_peak_m = mu;
     sig_rms_raw = sqrt(q->noise_ms_m2);
     sig_rms = sig_rms_raw * sqrt(q->noise_gain);
