@@ -392,19 +392,29 @@ def crater_depth_ratio(rng, diam):
     return np.clip(0.10 + 0.10 * f + rng.uniform(-0.02, 0.02, diam.size), 0.10, 0.20)
 
 
-def _stamp_crater(hf_z, x0, y0, cell, cx, cy, diam, depth, rim):
-    ny, nx = hf_z.shape
-    ext = 1.5 * diam
+def _window(shape, x0, y0, cell, cx, cy, ext, pad):
+    """Index window [i0, i1) x [j0, j1) of a grid around (cx, cy) reaching ext (plus pad cells at the far
+    ends), and the cell-centre offsets xs, ys from (cx, cy); None when it misses the grid."""
+    ny, nx = shape
     j0 = max(int(math.floor((cx - ext - x0) / cell)), 0)
-    j1 = min(int(math.ceil((cx + ext - x0) / cell)), nx)
+    j1 = min(int(math.ceil((cx + ext - x0) / cell)) + pad, nx)
     i0 = max(int(math.floor((cy - ext - y0) / cell)), 0)
-    i1 = min(int(math.ceil((cy + ext - y0) / cell)), ny)
+    i1 = min(int(math.ceil((cy + ext - y0) / cell)) + pad, ny)
     if j0 >= j1 or i0 >= i1:
-        return
+        return None
     xs = x0 + (np.arange(j0, j1) + 0.5) * cell - cx
     ys = y0 + (np.arange(i0, i1) + 0.5) * cell - cy
+    return i0, i1, j0, j1, xs, ys
+
+
+def _stamp_crater(hf_z, x0, y0, cell, cx, cy, diam, depth, rim, profile=None):
+    """Add a crater (profile(r, diam, depth, rim), default crater_profile) out to 1.5 diameters."""
+    w = _window(hf_z.shape, x0, y0, cell, cx, cy, 1.5 * diam, 0)
+    if w is None:
+        return
+    i0, i1, j0, j1, xs, ys = w
     r = np.sqrt(xs[None, :] ** 2 + ys[:, None] ** 2)
-    hf_z[i0:i1, j0:j1] += crater_profile(r, diam, depth, rim)
+    hf_z[i0:i1, j0:j1] += (profile or crater_profile)(r, diam, depth, rim)
 
 
 def rock_shape(xl, yl, a, b, height, p):
@@ -414,24 +424,24 @@ def rock_shape(xl, yl, a, b, height, p):
     return np.where(rho < 1.0, height * np.maximum(1.0 - rho ** p, 0.0) ** (1.0 / p), 0.0)
 
 
-def _stamp_rock(z, base, x0, y0, cell, rk):
-    cx, cy, a, b, theta, height, p = rk
-    ny, nx = z.shape
-    ext = max(a, b)
-    j0 = max(int(math.floor((cx - ext - x0) / cell)), 0)
-    j1 = min(int(math.ceil((cx + ext - x0) / cell)) + 1, nx)
-    i0 = max(int(math.floor((cy - ext - y0) / cell)), 0)
-    i1 = min(int(math.ceil((cy + ext - y0) / cell)) + 1, ny)
-    if j0 >= j1 or i0 >= i1:
+def _stamp_cap(z, base, x0, y0, cell, cx, cy, theta, ext, cap_fn):
+    """Raise z to base + cap_fn(xl, yl) where the cap is positive, (xl, yl) the offsets in the object's axes
+    (rotated by theta), over the window reaching ext."""
+    w = _window(z.shape, x0, y0, cell, cx, cy, ext, 1)
+    if w is None:
         return
-    xs = x0 + (np.arange(j0, j1) + 0.5) * cell - cx
-    ys = y0 + (np.arange(i0, i1) + 0.5) * cell - cy
+    i0, i1, j0, j1, xs, ys = w
     ct, st = math.cos(theta), math.sin(theta)
     xl = ct * xs[None, :] + st * ys[:, None]
     yl = -st * xs[None, :] + ct * ys[:, None]
-    cap = rock_shape(xl, yl, a, b, height, p)
+    cap = cap_fn(xl, yl)
     blk = z[i0:i1, j0:j1]
     np.maximum(blk, np.where(cap > 0, base[i0:i1, j0:j1] + cap, -np.inf), out=blk)
+
+
+def _stamp_rock(z, base, x0, y0, cell, rk):
+    cx, cy, a, b, theta, height, p = rk
+    _stamp_cap(z, base, x0, y0, cell, cx, cy, theta, max(a, b), lambda xl, yl: rock_shape(xl, yl, a, b, height, p))
 
 
 def random_rock_shapes(rng, diam):
@@ -472,14 +482,15 @@ def _grid_coords(x0, y0, cell, n):
     return x0 + (np.arange(n) + 0.5) * cell
 
 
-def make_lunar_terrain(rng, p: LunarTerrainParams, progress=None):
-    """Build the lunar truth terrain. Returns (Terrain, rocks [K,4] (x, y,
-    diameter, height), craters [M,5] (x, y, diameter, depth, rim height))."""
+def _base_surface(rng, p, progress=None):
+    """Fine and coarse grids of a lunar family (p: fine_cell, fine_half, coarse_cell, coarse_half, rough_hurst,
+    rough_sigma_1m, regional_slope_deg, slope_azimuth_deg): fBm roughness (the coarse band on the coarse grid,
+    the detail band on the fine grid: fine = interpolated coarse + detail) plus the regional slope.
+    Returns (nf, fx0, fxs, zf, ncs, cx0, zc)."""
     nf = int(round(2 * p.fine_half / p.fine_cell))
     fx0 = -0.5 * nf * p.fine_cell
     ncs = int(round(2 * p.coarse_half / p.coarse_cell))
     cx0 = -0.5 * ncs * p.coarse_cell
-    # roughness: coarse band on the coarse grid, detail band on the fine grid
     kc = 0.5 / p.coarse_cell
     msd = (fbm_structure((ncs, ncs), p.coarse_cell, p.rough_hurst, 1.0, k_max=kc)
            + fbm_structure((nf, nf), p.fine_cell, p.rough_hurst, 1.0, k_min=kc))
@@ -491,12 +502,47 @@ def make_lunar_terrain(rng, p: LunarTerrainParams, progress=None):
     coarse_base = HeightField(cx0, cx0, p.coarse_cell, zc)
     fxs = _grid_coords(fx0, fx0, p.fine_cell, nf)
     zf = coarse_base.height(fxs[None, :], fxs[:, None]) + zd
-    # regional slope
     az = math.radians(p.slope_azimuth_deg)
     g = math.tan(math.radians(p.regional_slope_deg))
     cxs = _grid_coords(cx0, cx0, p.coarse_cell, ncs)
     zc += g * (math.cos(az) * cxs[None, :] + math.sin(az) * cxs[:, None])
     zf += g * (math.cos(az) * fxs[None, :] + math.sin(az) * fxs[:, None])
+    return nf, fx0, fxs, zf, ncs, cx0, zc
+
+
+def _terrain_of(zf, zc, fx0, cx0, p):
+    """The Terrain of a lunar family's fine and coarse grids (float32)."""
+    return Terrain(HeightField(fx0, fx0, p.fine_cell, zf.astype(np.float32)),
+                   HeightField(cx0, cx0, p.coarse_cell, zc.astype(np.float32)))
+
+
+def _stamp_rock_sets(zf, zc, fx0, cx0, p, sets, shapes, stamp):
+    """Stamp rock sets on the fine (zf) and coarse (zc) grids, each on the ground before any rock: sets of
+    (diameters, positions, fine) — a fine-patch set goes on the fine grid, and its rocks of at least
+    rock_d_min_far on the coarse one too; a far-field set on the coarse grid only. shapes(diameters) gives the
+    per-rock shape tuples (after x, y) and the [diameter, height] columns of the rock table. Returns the
+    table [K, 4] (x, y, diameter, height)."""
+    base_f = zf.copy()
+    base_c = zc.copy()
+    rocks = []
+    for dset, xys, fine in sets:
+        shp, cols = shapes(dset)
+        for r in range(dset.size):
+            rk = (xys[r, 0], xys[r, 1]) + tuple(shp[r])
+            if fine:
+                stamp(zf, base_f, fx0, fx0, p.fine_cell, rk)
+                if dset[r] >= p.rock_d_min_far:
+                    stamp(zc, base_c, cx0, cx0, p.coarse_cell, rk)
+            else:
+                stamp(zc, base_c, cx0, cx0, p.coarse_cell, rk)
+        rocks.append(np.column_stack([xys, cols]))
+    return np.concatenate(rocks) if rocks else np.zeros((0, 4))
+
+
+def make_lunar_terrain(rng, p: LunarTerrainParams, progress=None):
+    """Build the lunar truth terrain. Returns (Terrain, rocks [K,4] (x, y,
+    diameter, height), craters [M,5] (x, y, diameter, depth, rim height))."""
+    nf, fx0, fxs, zf, ncs, cx0, zc = _base_surface(rng, p, progress)
     # craters over the coarse domain (+ margin for large ejecta blankets)
     half_c = p.coarse_half + 1.5 * p.crater_d_max
     area = (2 * half_c) ** 2
@@ -519,7 +565,6 @@ def make_lunar_terrain(rng, p: LunarTerrainParams, progress=None):
     if progress:
         progress("craters")
     # rocks: all sizes over the fine patch, big ones over the far field
-    rocks = []
     ext = p.fine_half + 1.0
     d_f = sample_rocks(rng, (2 * ext) ** 2, p.rock_k, p.rock_d_min)
     xy_f = rng.uniform(-ext, ext, (d_f.size, 2))
@@ -527,25 +572,16 @@ def make_lunar_terrain(rng, p: LunarTerrainParams, progress=None):
     xy_c = rng.uniform(-p.coarse_half, p.coarse_half, (d_c.size, 2))
     outside = (np.abs(xy_c[:, 0]) > ext) | (np.abs(xy_c[:, 1]) > ext)
     d_c, xy_c = d_c[outside], xy_c[outside]
-    base_f = zf.copy()
-    base_c = zc.copy()
-    for dset, xys, which in ((d_f, xy_f, "f"), (d_c, xy_c, "c")):
+
+    def rock_default(dset):
         a, b, th, h, pe = random_rock_shapes(rng, dset)
-        for r in range(dset.size):
-            rk = (xys[r, 0], xys[r, 1], a[r], b[r], th[r], h[r], pe[r])
-            if which == "f":
-                _stamp_rock(zf, base_f, fx0, fx0, p.fine_cell, rk)
-                if dset[r] >= p.rock_d_min_far:
-                    _stamp_rock(zc, base_c, cx0, cx0, p.coarse_cell, rk)
-            else:
-                _stamp_rock(zc, base_c, cx0, cx0, p.coarse_cell, rk)
-        rocks.append(np.column_stack([xys, dset, h]))
-    rocks = np.concatenate(rocks) if rocks else np.zeros((0, 4))
+        return [(a[r], b[r], th[r], h[r], pe[r]) for r in range(dset.size)], np.column_stack([dset, h])
+
+    rocks = _stamp_rock_sets(zf, zc, fx0, cx0, p, ((d_f, xy_f, True), (d_c, xy_c, False)), rock_default,
+                             _stamp_rock)
     if progress:
         progress("rocks")
-    terr = Terrain(HeightField(fx0, fx0, p.fine_cell, zf.astype(np.float32)),
-                   HeightField(cx0, cx0, p.coarse_cell, zc.astype(np.float32)))
-    return terr, rocks, craters
+    return _terrain_of(zf, zc, fx0, cx0, p), rocks, craters
 
 
 # ============================================================ lunar family B
@@ -642,62 +678,19 @@ def exposed_diameter(a, b, c, exposed):
 
 def _stamp_boulder(z, base, x0, y0, cell, bk):
     cx, cy, a, b, theta, c, exposed = bk
-    ny, nx = z.shape
-    ext = max(a, b)
-    j0 = max(int(math.floor((cx - ext - x0) / cell)), 0)
-    j1 = min(int(math.ceil((cx + ext - x0) / cell)) + 1, nx)
-    i0 = max(int(math.floor((cy - ext - y0) / cell)), 0)
-    i1 = min(int(math.ceil((cy + ext - y0) / cell)) + 1, ny)
-    if j0 >= j1 or i0 >= i1:
-        return
-    xs = x0 + (np.arange(j0, j1) + 0.5) * cell - cx
-    ys = y0 + (np.arange(i0, i1) + 0.5) * cell - cy
-    ct, st = math.cos(theta), math.sin(theta)
-    xl = ct * xs[None, :] + st * ys[:, None]
-    yl = -st * xs[None, :] + ct * ys[:, None]
-    cap = buried_boulder(xl, yl, a, b, c, exposed)
-    blk = z[i0:i1, j0:j1]
-    np.maximum(blk, np.where(cap > 0, base[i0:i1, j0:j1] + cap, -np.inf), out=blk)
+    _stamp_cap(z, base, x0, y0, cell, cx, cy, theta, max(a, b),
+               lambda xl, yl: buried_boulder(xl, yl, a, b, c, exposed))
 
 
 def _stamp_crater_b(hf_z, x0, y0, cell, cx, cy, diam, depth, rim, floor_frac):
-    ny, nx = hf_z.shape
-    ext = 1.5 * diam
-    j0 = max(int(math.floor((cx - ext - x0) / cell)), 0)
-    j1 = min(int(math.ceil((cx + ext - x0) / cell)), nx)
-    i0 = max(int(math.floor((cy - ext - y0) / cell)), 0)
-    i1 = min(int(math.ceil((cy + ext - y0) / cell)), ny)
-    if j0 >= j1 or i0 >= i1:
-        return
-    xs = x0 + (np.arange(j0, j1) + 0.5) * cell - cx
-    ys = y0 + (np.arange(i0, i1) + 0.5) * cell - cy
-    r = np.sqrt(xs[None, :] ** 2 + ys[:, None] ** 2)
-    hf_z[i0:i1, j0:j1] += crater_profile_b(r, diam, depth, rim, floor_frac)
+    _stamp_crater(hf_z, x0, y0, cell, cx, cy, diam, depth, rim,
+                  profile=lambda r, d, dp, rm: crater_profile_b(r, d, dp, rm, floor_frac))
 
 
 def make_lunar_b_terrain(rng, p: LunarBTerrainParams, progress=None):
     """Lunar family B truth terrain. Returns (Terrain, rocks [K, 4] (x, y, exposed area-equivalent diameter,
     exposed height), craters [M, 5] (x, y, diameter, depth, rim height))."""
-    nf = int(round(2 * p.fine_half / p.fine_cell))
-    fx0 = -0.5 * nf * p.fine_cell
-    ncs = int(round(2 * p.coarse_half / p.coarse_cell))
-    cx0 = -0.5 * ncs * p.coarse_cell
-    kc = 0.5 / p.coarse_cell
-    msd = (fbm_structure((ncs, ncs), p.coarse_cell, p.rough_hurst, 1.0, k_max=kc)
-           + fbm_structure((nf, nf), p.fine_cell, p.rough_hurst, 1.0, k_min=kc))
-    s0 = p.rough_sigma_1m ** 2 / msd if msd > 0 else 0.0
-    zc = fbm(rng, (ncs, ncs), p.coarse_cell, p.rough_hurst, s0, k_max=kc)
-    zd = fbm(rng, (nf, nf), p.fine_cell, p.rough_hurst, s0, k_min=kc)
-    coarse_base = HeightField(cx0, cx0, p.coarse_cell, zc)
-    fxs = _grid_coords(fx0, fx0, p.fine_cell, nf)
-    zf = coarse_base.height(fxs[None, :], fxs[:, None]) + zd
-    az = math.radians(p.slope_azimuth_deg)
-    g = math.tan(math.radians(p.regional_slope_deg))
-    cxs = _grid_coords(cx0, cx0, p.coarse_cell, ncs)
-    zc += g * (math.cos(az) * cxs[None, :] + math.sin(az) * cxs[:, None])
-    zf += g * (math.cos(az) * fxs[None, :] + math.sin(az) * fxs[:, None])
-    if progress:
-        progress("roughness")
+    nf, fx0, fxs, zf, ncs, cx0, zc = _base_surface(rng, p, progress)
     half_c = p.coarse_half + 1.5 * p.crater_d_max
     diam = np.sort(sample_power_law(rng, (2 * half_c) ** 2, 10.0 ** p.crater_log_a, 2.0, p.crater_d_min,
                                     p.crater_d_max))[::-1]
@@ -714,7 +707,6 @@ def make_lunar_b_terrain(rng, p: LunarBTerrainParams, progress=None):
     craters = np.column_stack([xy, diam, depth, rim]) if diam.size else np.zeros((0, 5))
     if progress:
         progress("craters")
-    rocks = []
     ext = p.fine_half + 1.0
     d_f = sample_power_law(rng, (2 * ext) ** 2, p.block_a, p.block_b, p.rock_d_min, p.rock_d_max)
     xy_f = rng.uniform(-ext, ext, (d_f.size, 2))
@@ -722,25 +714,17 @@ def make_lunar_b_terrain(rng, p: LunarBTerrainParams, progress=None):
     xy_c = rng.uniform(-p.coarse_half, p.coarse_half, (d_c.size, 2))
     outside = (np.abs(xy_c[:, 0]) > ext) | (np.abs(xy_c[:, 1]) > ext)
     d_c, xy_c = d_c[outside], xy_c[outside]
-    base_f = zf.copy()
-    base_c = zc.copy()
-    for dset, xys, which in ((d_f, xy_f, "f"), (d_c, xy_c, "c")):
+
+    def boulder(dset):
         a, b, th, c, ex = random_boulders(rng, dset, p)
-        for r in range(dset.size):
-            bk = (xys[r, 0], xys[r, 1], a[r], b[r], th[r], c[r], ex[r])
-            if which == "f":
-                _stamp_boulder(zf, base_f, fx0, fx0, p.fine_cell, bk)
-                if dset[r] >= p.rock_d_min_far:
-                    _stamp_boulder(zc, base_c, cx0, cx0, p.coarse_cell, bk)
-            else:
-                _stamp_boulder(zc, base_c, cx0, cx0, p.coarse_cell, bk)
-        rocks.append(np.column_stack([xys, exposed_diameter(a, b, c, ex), ex]))
-    rocks = np.concatenate(rocks) if rocks else np.zeros((0, 4))
+        return ([(a[r], b[r], th[r], c[r], ex[r]) for r in range(dset.size)],
+                np.column_stack([exposed_diameter(a, b, c, ex), ex]))
+
+    rocks = _stamp_rock_sets(zf, zc, fx0, cx0, p, ((d_f, xy_f, True), (d_c, xy_c, False)), boulder,
+                             _stamp_boulder)
     if progress:
         progress("rocks")
-    terr = Terrain(HeightField(fx0, fx0, p.fine_cell, zf.astype(np.float32)),
-                   HeightField(cx0, cx0, p.coarse_cell, zc.astype(np.float32)))
-    return terr, rocks, craters
+    return _terrain_of(zf, zc, fx0, cx0, p), rocks, craters
 
 
 # ==================================================================== gantry
