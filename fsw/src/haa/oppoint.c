@@ -7,8 +7,8 @@
 
 #include "haa/haa_internal.h"
 
-/** Bisection steps: interval halved 80 times is below double resolution for every bracket used. */
-#define OP_BISECT 80
+/** Bisection steps: brackets of at most a few metres halved 60 times are below 1e-17 m. */
+#define OP_BISECT 60
 /** Largest accepted values of the quality inputs. */
 #define OP_MAX_GAIN 2.0
 #define OP_MAX_NOISE_GAIN 1.0e6

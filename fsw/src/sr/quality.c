@@ -7,14 +7,17 @@
 #include "sr/sr.h"
 
 /* Side of the square patch of the impulse responses: the filter's response reaches (iters + 1) PSF
- * half-widths; odd, and bounded by the grid capacities. */
+ * half-widths, most of it within HDA_SR_QUALITY_REACH; odd, and bounded by the grid capacities. */
 static uint32_t patch_side(uint32_t half, uint32_t iters)
 {
-    uint32_t cap = (uint32_t)HDA_DEM_MAX_ROWS, s;
+    uint32_t cap = (uint32_t)HDA_DEM_MAX_ROWS, s, reach = iters + 1u;
     if ((uint32_t)HDA_DEM_MAX_COLS < cap) {
         cap = (uint32_t)HDA_DEM_MAX_COLS;
     }
-    s = 2u * half * (iters + 1u) + 41u;
+    if (reach > (uint32_t)HDA_SR_QUALITY_REACH) {
+        reach = (uint32_t)HDA_SR_QUALITY_REACH; /* the response's tails beyond carry little (docs/algorithms.md) */
+    }
+    s = 2u * half * reach + 41u;
     if (s > cap) {
         s = cap;
     }
@@ -60,65 +63,78 @@ static double kernel_var(const hda_sr_t *sr, double cell)
     return 0.5 * ((sxx > syy) ? sxx : syy) / sum * cell * cell;
 }
 
-/* |gradient|^2 of the raw DEM at cell (i, j) by central differences over +-2 cells (0 where a neighbour
- * has no data or lies outside the grid) */
-static double grad2(const hda_sr_t *sr, const hda_grid_t *g, uint32_t i, uint32_t j)
+/* Noise histogram accumulator of one map. */
+typedef struct noise_acc {
+    uint32_t *hist;
+    uint32_t min_hits, last;
+    double kv, inv_bin, sum2, cnt;
+} noise_acc_t;
+
+/* One cell: the weighted spread of its hits, (WZZ W - WZ^2) / W^2, less g2 kv, over its hits; one division. */
+static void noise_cell(noise_acc_t *a, float w, float wz, float wzz, uint16_t hits, double g2)
 {
-    const size_t cols = g->cols;
-    double gx, gy;
-    float a, b, c, d;
-    if (i < 2u || j < 2u || i + 2u >= g->rows || j + 2u >= g->cols) {
-        return 0.0;
+    double wd, num, var, x;
+    uint32_t b;
+    if (hits < a->min_hits) {
+        if (hits > 0u && w > 0.0f) {
+            a->hist[a->last]++; /* data, but too few hits to measure a spread */
+        }
+        return;
     }
-    a = sr->dem_raw[(size_t)i * cols + j + 2u];
-    b = sr->dem_raw[(size_t)i * cols + j - 2u];
-    c = sr->dem_raw[(size_t)(i + 2u) * cols + j];
-    d = sr->dem_raw[(size_t)(i - 2u) * cols + j];
-    if (!isfinite(a) || !isfinite(b) || !isfinite(c) || !isfinite(d)) {
-        return 0.0;
+    if (!(w > 0.0f)) {
+        return;
     }
-    gx = ((double)a - (double)b) / (4.0 * g->cell);
-    gy = ((double)c - (double)d) / (4.0 * g->cell);
-    return gx * gx + gy * gy;
+    wd = (double)w;
+    num = (double)wzz * wd - (double)wz * (double)wz - g2 * a->kv * wd * wd;
+    var = num / (wd * wd * (double)hits);
+    if (!(var > 0.0)) {
+        var = 0.0;
+    }
+    x = sqrt(var) * a->inv_bin;
+    b = (x < (double)a->last) ? (uint32_t)x : a->last;
+    a->hist[b]++;
+    a->sum2 += var;
+    a->cnt += 1.0;
 }
 
-/* Standard error of each cell's raw mean: the spread of its accepted hits, less what a locally planar
- * terrain puts into it (|grad|^2 times the pixel-centre offset variance), over its hits. */
+/* Standard error of the cells' raw means (every HDA_SR_QUALITY_STRIDE-th row and column): the spread of the
+ * accepted hits, less what a locally planar terrain puts into it (|grad|^2 times the pixel-centre offset
+ * variance kv; grad by central differences over +-2 cells, 0 at the grid's border or where a neighbour has
+ * no data), over the hits. (dem_raw has data exactly where W > 0 and hits > 0: hda_sr_finish.) */
 static void noise_histogram(const hda_sr_t *sr, const hda_grid_t *g, uint32_t c_req, hda_haa_mapq_t *q)
 {
-    const uint32_t last = (uint32_t)HDA_HAA_NOISE_BINS - 1u;
-    const uint32_t min_hits = (c_req > 2u) ? c_req : 2u;
-    const double kv = kernel_var(sr, g->cell);
-    double sum2 = 0.0, cnt = 0.0;
+    const uint32_t step = (uint32_t)HDA_SR_QUALITY_STRIDE;
+    const size_t cols = g->cols;
+    const double gs2 = 1.0 / (16.0 * g->cell * g->cell);
+    noise_acc_t a;
     uint32_t i, j;
     memset(q->noise_hist, 0, sizeof q->noise_hist);
     q->noise_bin_m = HDA_HAA_NOISE_BIN_M;
-    for (i = 0u; i < g->rows; i++) {
-        for (j = 0u; j < g->cols; j++) {
-            const size_t k = (size_t)i * g->cols + j;
-            double w = (double)sr->w[k], mean, var, se, x;
-            uint32_t b;
-            if (!(w > 0.0) || sr->hits[k] == 0u || !isfinite(sr->dem_raw[k])) {
-                continue;
+    a.hist = q->noise_hist;
+    a.min_hits = (c_req > 2u) ? c_req : 2u;
+    a.last = (uint32_t)HDA_HAA_NOISE_BINS - 1u;
+    a.kv = kernel_var(sr, g->cell);
+    a.inv_bin = 1.0 / HDA_HAA_NOISE_BIN_M;
+    a.sum2 = 0.0;
+    a.cnt = 0.0;
+    for (i = 0u; i < g->rows; i += step) {
+        const size_t r0 = (size_t)i * cols;
+        const int inner = (i >= 2u && i + 2u < g->rows && g->cols >= 5u);
+        const float *d = &sr->dem_raw[r0];
+        const float *dn = inner ? &sr->dem_raw[r0 - 2u * cols] : d;
+        const float *ds = inner ? &sr->dem_raw[r0 + 2u * cols] : d;
+        for (j = 0u; j < g->cols; j += step) {
+            double g2 = 0.0;
+            if (inner && j >= 2u && j + 2u < g->cols) {
+                const double gx = (double)d[j + 2u] - (double)d[j - 2u];
+                const double gy = (double)ds[j] - (double)dn[j];
+                g2 = (gx * gx + gy * gy) * gs2;
+                g2 = (g2 == g2) ? g2 : 0.0; /* NaN: a neighbour without data */
             }
-            if (sr->hits[k] < min_hits) {
-                q->noise_hist[last]++;
-                continue;
-            }
-            mean = (double)sr->wz[k] / w;
-            var = (double)sr->wzz[k] / w - mean * mean - grad2(sr, g, i, j) * kv;
-            if (!(var > 0.0)) {
-                var = 0.0;
-            }
-            se = sqrt(var / (double)sr->hits[k]);
-            x = se / HDA_HAA_NOISE_BIN_M;
-            b = (x < (double)last) ? (uint32_t)x : last;
-            q->noise_hist[b]++;
-            sum2 += se * se;
-            cnt += 1.0;
+            noise_cell(&a, sr->w[r0 + j], sr->wz[r0 + j], sr->wzz[r0 + j], sr->hits[r0 + j], g2);
         }
     }
-    q->noise_ms_m2 = (cnt > 0.0) ? sum2 / cnt : 0.0;
+    q->noise_ms_m2 = (a.cnt > 0.0) ? a.sum2 / a.cnt : 0.0;
 }
 
 int hda_sr_quality(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, double ref_diameter_m,
@@ -192,15 +208,22 @@ int hda_sr_quality(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, d
     }
     /* reference hazard: paraboloid cap of radius R and unit height, DEM value at its centre = sum K t */
     rr = 0.5 * ref_diameter_m;
-    for (i = 0; i < (int)side; i++) {
-        for (j = 0; j < (int)side; j++) {
-            double x = (double)(j - c) * g->cell, y = (double)(i - c) * g->cell;
-            double u = (x * x + y * y) / (rr * rr);
-            double t = (u < 1.0) ? 1.0 - u : 0.0;
-            if (i == c && j == c) {
-                t = 1.0; /* a cap narrower than a cell is that cell */
+    {
+        int e = (int)ceil(rr / g->cell) + 1;
+        const double inv_r2 = 1.0 / (rr * rr);
+        if (e > c) {
+            e = c;
+        }
+        for (i = c - e; i <= c + e; i++) {
+            for (j = c - e; j <= c + e; j++) {
+                double x = (double)(j - c) * g->cell, y = (double)(i - c) * g->cell;
+                double u = (x * x + y * y) * inv_r2;
+                double t = (u < 1.0) ? 1.0 - u : 0.0;
+                if (i == c && j == c) {
+                    t = 1.0; /* a cap narrower than a cell is that cell */
+                }
+                gain += t * (double)kr[(size_t)i * side + (size_t)j];
             }
-            gain += t * (double)kr[(size_t)i * side + (size_t)j];
         }
     }
     q->ref_gain = gain;
