@@ -249,6 +249,9 @@ static void send_tc(uint16_t apid, const uint8_t *b, size_t bl)
     size_t n = 0, m = 0;
     FZ_CHECK(hda_spp_encode(HDA_SPP_TYPE_TC, apid, s_seq, b, bl, pkt, sizeof pkt, &n) == HDA_OK);
     s_sent[s_seq] = 1u;
+    /* answers are counted from this packet on: hostile raw bytes may have carried a valid packet with
+     * the same sequence count, answered before (the regress input crash-a03c46db: a STATUS_REQUEST) */
+    s_answers[s_seq] = 0u;
     s_all_tiles[s_seq] = 0u;
     if (apid == HDA_APID_MAP_REQUEST && bl == HDA_MSG_MAP_REQ_LEN && b[2] == 0xFFu && b[3] == 0xFFu) {
         s_all_tiles[s_seq] = (uint8_t)(1u + b[0]);

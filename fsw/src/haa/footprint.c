@@ -37,14 +37,19 @@ typedef uint8_t bv16 __attribute__((vector_size(16)));
 
 #if HAA_VECTOR_EXT
 /* Lane shifts of eight int16 (as byte shuffles: pslldq / psrldq), zero fill. */
-#define SH_L(v, n) ((hv8)__builtin_shuffle((bv16)(v), zb, (bv16)SHL_MASK_##n))
-#define SH_R(v, n) ((hv8)__builtin_shuffle((bv16)(v), zb, (bv16)SHR_MASK_##n))
-#define SHL_MASK_1 {16, 17, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13}
-#define SHL_MASK_2 {16, 17, 16, 17, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}
-#define SHL_MASK_4 {16, 17, 16, 17, 16, 17, 16, 17, 0, 1, 2, 3, 4, 5, 6, 7}
-#define SHR_MASK_1 {2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17}
-#define SHR_MASK_2 {4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 16, 17}
-#define SHR_MASK_4 {8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 16, 17, 16, 17, 16, 17}
+#if defined(__clang__)
+#define SH_L(v, n) ((hv8)__builtin_shufflevector((bv16)(v), zb, SHL_MASK_##n))
+#define SH_R(v, n) ((hv8)__builtin_shufflevector((bv16)(v), zb, SHR_MASK_##n))
+#else
+#define SH_L(v, n) ((hv8)__builtin_shuffle((bv16)(v), zb, (bv16){SHL_MASK_##n}))
+#define SH_R(v, n) ((hv8)__builtin_shuffle((bv16)(v), zb, (bv16){SHR_MASK_##n}))
+#endif
+#define SHL_MASK_1 16, 17, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13
+#define SHL_MASK_2 16, 17, 16, 17, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11
+#define SHL_MASK_4 16, 17, 16, 17, 16, 17, 16, 17, 0, 1, 2, 3, 4, 5, 6, 7
+#define SHR_MASK_1 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17
+#define SHR_MASK_2 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 16, 17
+#define SHR_MASK_4 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 16, 17, 16, 17, 16, 17
 
 static hv8 hmax8(hv8 a, hv8 b)
 {
