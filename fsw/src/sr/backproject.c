@@ -16,9 +16,9 @@
 
 #include "sr/sr.h"
 
-#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && defined(__SSE2__)
+#if HDA_SR_VECTOR_EXT && defined(__SSE2__)
 #include <emmintrin.h>
-#elif defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && defined(__ARM_NEON)
+#elif HDA_SR_VECTOR_EXT && defined(__ARM_NEON)
 #include <arm_neon.h>
 #endif
 
@@ -334,14 +334,8 @@ static double splat_exp(double x)
     return sc + sc * (r + p);
 }
 
-/* The GCC vector-extension lanes, where the target has a vector unit (SSE2, NEON, AltiVec); the plain C
- * form elsewhere (PowerPC 750, Cortex-R5, LEON) and with -DHDA_SR_NO_VECTOR_EXT. Both give the same bits. */
-#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && \
-    (defined(__SSE2__) || defined(__ARM_NEON) || defined(__ALTIVEC__))
-#define HDA_SR_VECTOR_EXT 1
-#else
-#define HDA_SR_VECTOR_EXT 0
-#endif
+/* The GCC vector-extension lanes where HDA_SR_VECTOR_EXT (sr/sr.h); the plain C form elsewhere. Both
+ * give the same bits. */
 
 #if HDA_SR_VECTOR_EXT
 typedef double lane_d2 __attribute__((vector_size(16)));
@@ -1053,6 +1047,17 @@ uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, i
     return added;
 }
 
+/* The frame weight (A0 / A)^p, A the footprint's area in cells, from the frame's first footprint:
+ * *w_frame is set once (it is negative until then). */
+static void set_frame_weight(const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_sr_footprint_t *fp,
+                             double *w_frame)
+{
+    if (*w_frame < 0.0) {
+        const double area = 1.0 / (g->cell * g->cell * fabs(fp->m[0][0] * fp->m[1][1] - fp->m[0][1] * fp->m[1][0]));
+        *w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
+    }
+}
+
 /* Exact splat of one pixel with its own footprint (zones without a kernel): 0 and the pixel counted
  * in res when it is not used, else the cells added. fp holds the pixel's point on entry. */
 static uint32_t pixel_exact(hda_sr_t *sr, const hda_grid_t *g, const hda_sensor_cfg_t *s, const hda_mat3_t *R,
@@ -1081,11 +1086,7 @@ static uint32_t pixel_exact(hda_sr_t *sr, const hda_grid_t *g, const hda_sensor_
         res->px_outlier++;
         return 0u;
     }
-    if (*w_frame < 0.0) {
-        /* frame weight from the first used pixel's footprint area, in cells */
-        const double area = 1.0 / (g->cell * g->cell * fabs(fp->m[0][0] * fp->m[1][1] - fp->m[0][1] * fp->m[1][0]));
-        *w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
-    }
+    set_frame_weight(g, cfg, fp, w_frame);
     added = hda_sr_splat(sr, g, sk, fp, (float)*w_frame);
     if (added == 0u) {
         res->px_off_dem++;
@@ -1121,11 +1122,7 @@ static uint16_t zone_state(hda_sr_t *sr, const hda_grid_t *g, const hda_sensor_c
         return HDA_SR_ZONE_COARSE;
     }
     footprint_matrix(e, det, &fp);
-    if (*w_frame < 0.0) {
-        /* frame weight from the first footprint's area, in cells */
-        const double area = 1.0 / (g->cell * g->cell * fabs(fp.m[0][0] * fp.m[1][1] - fp.m[0][1] * fp.m[1][0]));
-        *w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
-    }
+    set_frame_weight(g, cfg, &fp, w_frame);
     kid = hda_sr_kernel_build(sr, g, sk, &fp, (float)*w_frame, ox, oy);
     sr->zone[zi] = (kid < 0) ? (uint16_t)HDA_SR_ZONE_EXACT : (uint16_t)(kid + 1);
     return sr->zone[zi];

@@ -27,6 +27,7 @@
 #include <string.h>
 
 #include "sr/reg.h"
+#include "sr/sr.h"
 
 /** Width of the template's box in pixel footprints. */
 #ifndef HDA_REG_TEMPLATE_FOOTPRINTS
@@ -446,15 +447,10 @@ typedef struct normal_eq {
     uint32_t inliers;
 } normal_eq_t;
 
-/* GCC vector extensions for the normal equations' sums where the target has a vector unit (SSE2,
- * NEON, AltiVec), as backproject.c (-DHDA_SR_NO_VECTOR_EXT: plain C). Element-wise IEEE operations in
- * the same order: both forms give the same bits. */
-#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && \
-    (defined(__SSE2__) || defined(__ARM_NEON) || defined(__ALTIVEC__))
-#define HDA_REG_VECTOR_EXT 1
+/* GCC vector extensions for the normal equations' sums where HDA_SR_VECTOR_EXT (sr/sr.h), plain C
+ * elsewhere. Element-wise IEEE operations in the same order: both forms give the same bits. */
+#if HDA_SR_VECTOR_EXT
 typedef double reg_d2 __attribute__((vector_size(16)));
-#else
-#define HDA_REG_VECTOR_EXT 0
 #endif
 
 /* Accumulate the normal equations of the frame's level-l samples at pose. The innermost loop of
@@ -479,7 +475,7 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
     double h[21], bb[6], rss = 0.0;
     uint32_t q, used = 0u, inliers = 0u;
     int a, b;
-#if HDA_REG_VECTOR_EXT
+#if HDA_SR_VECTOR_EXT
     reg_d2 H2[12], B2[3];
     for (a = 0; a < 12; a++) {
         H2[a] = (reg_d2){0.0, 0.0};
@@ -499,7 +495,7 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
         const hda_vec3_t ap = ray_point(&R, s->ray[k], (double)fr->range[k]);
         const double u = ux0 + ap.x * inv_cell, v = vy0 + ap.y * inv_cell;
         double fu, fv, c0, c1, c2, c3, gx, gy, e, w, J[6];
-#if !HDA_REG_VECTOR_EXT
+#if !HDA_SR_VECTOR_EXT
         double wJ[6];
 #endif
         const float *p0;
@@ -535,7 +531,7 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
         } else {
             w = huber / fabs(e);
         }
-#if HDA_REG_VECTOR_EXT
+#if HDA_SR_VECTOR_EXT
         {
             /* pairs of lanes; element (a, b) of H2 gets wJ[a] J[b] in sample order, as h[] below */
             const reg_d2 J01 = {J[0], J[1]}, J23 = {J[2], J[3]}, J45 = {J[4], J[5]}, ww = {w, w}, ee = {e, e};
@@ -588,7 +584,7 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
         rss += w * e * e;
         used++;
     }
-#if HDA_REG_VECTOR_EXT
+#if HDA_SR_VECTOR_EXT
     {
         /* the packed lower triangle from the pairs */
         static const uint8_t src[21][2] = {{0, 0}, {1, 0}, {1, 1}, {2, 0}, {2, 1}, {3, 0}, {4, 0},

@@ -4,6 +4,16 @@
 
 #include "hda/hda.h"
 
+/** 1 where the stage's inner loops use GCC vector extensions: GCC and a target with a vector unit (SSE2,
+ *  NEON, AltiVec), unless -DHDA_SR_NO_VECTOR_EXT; 0 (plain C, the same bits) elsewhere (PowerPC 750,
+ *  Cortex-R5, LEON). backproject.c and register.c. */
+#if defined(__GNUC__) && !defined(HDA_SR_NO_VECTOR_EXT) && \
+    (defined(__SSE2__) || defined(__ARM_NEON) || defined(__ALTIVEC__))
+#define HDA_SR_VECTOR_EXT 1
+#else
+#define HDA_SR_VECTOR_EXT 0
+#endif
+
 /** Validate the SR configuration: HDA_OK or HDA_ERR_SR_PARAM. */
 int hda_sr_check_cfg(const hda_sr_cfg_t *cfg);
 
