@@ -107,16 +107,24 @@ $(LIBSO): $(LIB_OBJS)
 	$(CC) -shared $(SANFLAGS) -o $@ $^ -lm
 
 $(APP): $(APP_OBJS) $(LIBA)
-	$(CC) $(SANFLAGS) -o $@ $(APP_OBJS) $(LIBA) -lm
+	$(CC) $(SANFLAGS) -o $@ $(APP_OBJS) $(LIBA) -lm -pthread
+
+# The POSIX threads driver of a frame split over parts (hda_push_work) for the tests and benches that
+# run frames on several threads.
+PARTS_SRC := fsw/src/port/posix/parts.c
+TEST_EXTRA_test_parts := $(PARTS_SRC)
+BENCH_EXTRA_bench_replay := $(PARTS_SRC)
+$(B)/tests/test_parts: $(PARTS_SRC)
+$(B)/bench/bench_replay: $(PARTS_SRC)
 
 $(B)/tests/%: tests/unit/%.c $(LIBA)
 	@mkdir -p $(dir $@)
 	$(CC) $(TEST_WARN) $(BASEFLAGS) $(CFLAGS) $(SANFLAGS) $(INC) -Itests/unit $(CMOCKA_INC) $(DEPFLAGS) \
-	    $< $(TEST_SUPPORT) -o $@ $(TEST_LDFLAGS) $(TEST_SUPPORT_LDFLAGS) $(LIBA) $(CMOCKA_LIB) -lm
+	    $< $(TEST_EXTRA_$*) $(TEST_SUPPORT) -o $@ $(TEST_LDFLAGS) $(TEST_SUPPORT_LDFLAGS) $(LIBA) $(CMOCKA_LIB) -lm -pthread
 
 $(B)/bench/%: bench/%.c $(LIBA)
 	@mkdir -p $(dir $@)
-	$(CC) $(TEST_WARN) $(BASEFLAGS) -O2 -g $(INC) -Ibench $< -o $@ $(LIBA) -lm $(BENCH_LDFLAGS)
+	$(CC) $(TEST_WARN) $(BASEFLAGS) -O2 -g $(INC) -Ibench $< $(BENCH_EXTRA_$*) -o $@ $(LIBA) -lm -pthread $(BENCH_LDFLAGS)
 
 -include $(shell find $(B) -name '*.d' 2>/dev/null)
 

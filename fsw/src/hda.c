@@ -158,14 +158,9 @@ static int check_pose(const hda_pose_t *p)
     return HDA_OK;
 }
 
-int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res)
+/* The checks of a frame against the context, before any state changes: HDA_OK or the error. */
+static int frame_checks(const hda_ctx_t *ctx, const hda_frame_t *frame)
 {
-    hda_pose_t pose;
-    hda_reg_env_t env;
-    int st;
-    if (ctx == NULL || frame == NULL || res == NULL) {
-        return HDA_ERR_NULL;
-    }
     if (!ctx_ok(ctx)) {
         return HDA_ERR_NOT_INIT;
     }
@@ -184,36 +179,118 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
     if (ctx->frames > 0u && (frame->number <= ctx->last_number || !(frame->time_s > ctx->last_time_s))) {
         return HDA_ERR_FRAME_ORDER;
     }
-    st = check_pose(&frame->prior);
+    return check_pose(&frame->prior);
+}
+
+int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hda_frame_result_t *res)
+{
+    hda_pose_t pose;
+    hda_reg_env_t env;
+    hda_frame_result_t *fr;
+    int st;
+    if (ctx == NULL || frame == NULL || res == NULL) {
+        return HDA_ERR_NULL;
+    }
+    st = frame_checks(ctx, frame);
     if (st != HDA_OK) {
         return st;
     }
-    memset(res, 0, sizeof *res);
-    res->number = frame->number;
+    if (nparts < 1u || nparts > (uint32_t)HDA_MAX_PARTS) {
+        return HDA_ERR_PART;
+    }
+    fr = &ctx->part_res;
+    memset(fr, 0, sizeof *fr);
+    fr->number = frame->number;
     env = reg_env(ctx);
-    st = hda_reg_register(&ctx->reg, reg_work(ctx), &env, frame, &pose, res);
+    st = hda_reg_register(&ctx->reg, reg_work(ctx), &env, frame, &pose, fr);
+    *res = *fr;
     if (st != HDA_OK) {
         return st;
     }
-    if (res->reg_status == HDA_REG_NOT_CONVERGED) {
-        /* never smear a frame of unknown pose into the map: reported, not used. (A frame over too
-         * little map to register against is HDA_REG_PRIOR_USED instead, and used, so that the map
-         * grows: register.c, too_little_map.) */
-        st = HDA_OK;
+    /* never smear a frame of unknown pose into the map: reported, not used. (A frame over too little
+     * map to register against is HDA_REG_PRIOR_USED instead, and used, so that the map grows:
+     * register.c, too_little_map.) */
+    ctx->part_bp = (fr->reg_status != HDA_REG_NOT_CONVERGED) ? 1u : 0u;
+    ctx->part_n = nparts;
+    ctx->part_frame = frame;
+    if (ctx->part_bp != 0u) {
+        hda_sr_bp_begin(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, frame, &pose);
+    }
+    ctx->state = HDA_STATE_FRAME;
+    return HDA_OK;
+}
+
+int hda_push_work(hda_ctx_t *ctx, uint32_t stage, uint32_t part, uint32_t nparts)
+{
+    if (ctx == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    if (ctx->state != HDA_STATE_FRAME) {
+        return HDA_ERR_STATE;
+    }
+    if (nparts != ctx->part_n || part >= nparts || stage >= HDA_PUSH_STAGES) {
+        return HDA_ERR_PART;
+    }
+    if (ctx->part_bp == 0u) {
+        return HDA_OK; /* the frame is not back-projected: nothing to split */
+    }
+    if (stage == 0u) {
+        hda_sr_bp_pixels(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, ctx->part_frame, part, nparts);
     } else {
-        st = hda_sr_backproject(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, frame, &pose, res);
-        if (st != HDA_OK && st != HDA_ERR_NO_DATA) {
-            return st;
-        }
+        hda_sr_bp_splat(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, ctx->part_frame, part, nparts);
+    }
+    return HDA_OK;
+}
+
+int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res)
+{
+    const hda_frame_t *frame;
+    hda_reg_env_t env;
+    int st = HDA_OK;
+    if (ctx == NULL || res == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    if (ctx->state != HDA_STATE_FRAME) {
+        return HDA_ERR_STATE;
+    }
+    frame = ctx->part_frame;
+    if (ctx->part_bp != 0u) {
+        st = hda_sr_bp_end(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, frame, ctx->part_n,
+                           &ctx->part_res);
     }
     /* the registration template follows the map, a bounded slice per frame */
+    env = reg_env(ctx);
     (void)hda_reg_refresh(&ctx->reg, reg_work(ctx), &env);
     /* A frame that saw nothing of the DEM is reported but still orders time. */
     ctx->frames++;
     ctx->last_number = frame->number;
     ctx->last_time_s = frame->time_s;
     ctx->state = HDA_STATE_ACCUM;
+    ctx->part_frame = NULL;
+    *res = ctx->part_res;
     return st;
+}
+
+int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res)
+{
+    uint32_t stage;
+    int st = hda_push_begin(ctx, frame, 1u, res);
+    if (st != HDA_OK) {
+        return st;
+    }
+    for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
+        st = hda_push_work(ctx, stage, 0u, 1u);
+        if (st != HDA_OK) {
+            return st; /* not reached: the context is in HDA_STATE_FRAME, one part */
+        }
+    }
+    return hda_push_end(ctx, res);
 }
 
 int hda_finish_dem(hda_ctx_t *ctx)

@@ -137,7 +137,8 @@ typedef enum hda_state {
     HDA_STATE_EMPTY = 1,     /**< initialised, no frame yet */
     HDA_STATE_ACCUM = 2,     /**< frames being accumulated */
     HDA_STATE_FINISHED = 3,  /**< DEM finished (filtered); HAA may run */
-    HDA_STATE_HAA_DONE = 4   /**< classification map and sites available */
+    HDA_STATE_HAA_DONE = 4,  /**< classification map and sites available */
+    HDA_STATE_FRAME = 5      /**< between hda_push_begin and hda_push_end */
 } hda_state_t;
 
 /** The whole state of the library. Declare it static; never copy it. */
@@ -155,6 +156,11 @@ typedef struct hda_ctx {
     uint8_t class_map[HDA_DEM_MAX_CELLS];
     uint8_t safe_map[HDA_DEM_MAX_CELLS];
     hda_haa_result_t haa_result;
+    /* the frame between hda_push_begin and hda_push_end */
+    const hda_frame_t *part_frame;            /**< the frame */
+    uint32_t part_n;                          /**< parts it is split over */
+    uint32_t part_bp;                         /**< 1: it is back-projected */
+    hda_frame_result_t part_res;              /**< its result so far */
 } hda_ctx_t;
 
 #define HDA_CTX_MAGIC 0x48444131u /* "HDA1" */
@@ -168,8 +174,35 @@ int hda_init(hda_ctx_t *ctx, const hda_config_t *cfg);
 /** Clear the map (accumulators, DEM, maps), keep the configuration. */
 int hda_reset(hda_ctx_t *ctx);
 
-/** Register, back-project and update confidence for one frame. res may not be NULL. */
+/** Register, back-project and update confidence for one frame. res may not be NULL.
+ *  The same as hda_push_frame_part with one part. */
 int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res);
+
+/** Stages of a frame that hda_push_work splits over parts. */
+#define HDA_PUSH_STAGES 2u
+
+/**
+ * hda_push_frame in steps, so that a caller with several cores (a GR740 has 4) can split the
+ * back-projection over them without the library owning a thread:
+ *
+ *     hda_push_begin(&ctx, &frame, n, &fres);          // one core: checks, registration
+ *     for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
+ *         on each core p < n: hda_push_work(&ctx, stage, p, n);
+ *         wait until all n have returned;              // the caller's barrier
+ *     }
+ *     hda_push_end(&ctx, &fres);                       // one core: tallies, template refresh
+ *
+ * Stage 0 is the pixel pass (points, zone kernels, outlier tests against the map before the frame),
+ * stage 1 the cell updates (part p takes the DEM rows of stripes p, p + n, ...). The map, the pose and
+ * the result are bit for bit those of hda_push_frame, whatever n (1 .. HDA_MAX_PARTS). The frame's
+ * arrays must stay unchanged until hda_push_end. hda_push_begin returns HDA_OK when the stages are to
+ * run (the context is then in HDA_STATE_FRAME until hda_push_end), else the error of hda_push_frame
+ * and nothing is to be called. hda_push_work: HDA_ERR_STATE outside a frame, HDA_ERR_PART for a stage,
+ * part or part count that does not fit. docs/algorithms.md, Parts.
+ */
+int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hda_frame_result_t *res);
+int hda_push_work(hda_ctx_t *ctx, uint32_t stage, uint32_t part, uint32_t nparts);
+int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res);
 
 /** Build the DEM from the accumulators, estimate the PSF, apply the inverse filter. */
 int hda_finish_dem(hda_ctx_t *ctx);

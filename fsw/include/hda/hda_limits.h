@@ -57,6 +57,16 @@
 #define HDA_SR_KERNEL_WEIGHTS 262144
 #endif
 /** Maximum Gauss-Newton iterations per pyramid level of the registration. */
+/** Most parts (cores) one frame's data-parallel stages may be split over (hda_push_frame_part);
+ *  a GR740 has 4 cores, an HPSC 8. */
+#ifndef HDA_MAX_PARTS
+#define HDA_MAX_PARTS 8
+#endif
+/** DEM rows per stripe of the back-projection's cell updates: stripe s belongs to part s mod nparts. */
+#ifndef HDA_SR_STRIPE_ROWS
+#define HDA_SR_STRIPE_ROWS 16
+#endif
+
 #ifndef HDA_REG_MAX_ITER
 #define HDA_REG_MAX_ITER 20
 #endif
@@ -91,6 +101,9 @@
 #if (HDA_SR_ZONE_PX < 0) || (HDA_SR_ZONE_PX > 64) || (HDA_SR_KERNEL_ROWS < 64) || (HDA_SR_KERNEL_ROWS > 65536) || \
     (HDA_SR_KERNEL_WEIGHTS < 1024) || (HDA_SR_KERNEL_WEIGHTS > 16777216)
 #error "HDA_SR_ZONE_PX must be in [0, 64], HDA_SR_KERNEL_ROWS in [64, 65536], HDA_SR_KERNEL_WEIGHTS in [1024, 2^24]"
+#endif
+#if (HDA_MAX_PARTS < 1) || (HDA_MAX_PARTS > 64) || (HDA_SR_STRIPE_ROWS < 1) || (HDA_SR_STRIPE_ROWS > 4096)
+#error "HDA_MAX_PARTS must be in [1, 64], HDA_SR_STRIPE_ROWS in [1, 4096]"
 #endif
 #if (HDA_REG_MAX_ITER < 1) || (HDA_REG_MAX_ITER > 100) || (HDA_REG_MAX_LEVELS < 1) || (HDA_REG_MAX_LEVELS > 8)
 #error "HDA_REG_MAX_ITER must be in [1,100] and HDA_REG_MAX_LEVELS in [1,8]"

@@ -86,6 +86,7 @@ typedef struct hda_sr_krow {
     int32_t di, dj0, roff;
     uint32_t nb, n;
     uint32_t woff;
+    uint32_t cells; /**< cells of the row hit */
 } hda_sr_krow_t;
 
 /** A zone kernel: krow[row0 .. row0 + nrows - 1]; `cells` cells hit; its blocks span rows
@@ -95,6 +96,45 @@ typedef struct hda_sr_kernel {
     int32_t di_lo, di_hi, dj_lo, dj_hi;
     double ext_x, ext_y; /**< half extents of the back-projection square, m */
 } hda_sr_kernel_t;
+
+/** Per-map constants of the splat (backproject.c, hda_sr_splat_prepare). */
+typedef struct hda_sr_splat_k {
+    double hb;    /**< half side of the back-projection square, pixels, with the edge tolerance */
+    double k;     /**< 1 / (2 sigma_b^2), sigma_b the beam sigma in pixels */
+    double r2;    /**< a^2 + b^2 <= r2  <=>  beam weight >= min_weight */
+    int disc;     /**< 1 when the min_weight disc cuts the square (r2 < 2 hb^2) */
+} hda_sr_splat_k_t;
+
+/** Work units of a frame's pixel pass: the zone rows of the FPA (pixel rows without zones). */
+#define HDA_SR_UNITS ((HDA_FPA_MAX_ROWS + HDA_SR_ZONE_SIDE_PX - 1) / HDA_SR_ZONE_SIDE_PX)
+
+/** One pixel of the current frame after the pixel pass (backproject.c): used when zs != 0. */
+typedef struct hda_sr_px {
+    int32_t ic, jc;     /**< cell under its point (either may lie outside the grid) */
+    int32_t r_lo, r_hi; /**< grid rows its splat can touch (clamped to the grid) */
+    float z, zz;        /**< (float)p.z and (float)(p.z^2) */
+    uint16_t zs;        /**< 0: not used; a kernel index + 1; HDA_SR_ZONE_EXACT (own footprint) */
+    uint16_t pad;
+} hda_sr_px_t;
+
+/** Tallies of one work unit of the pixel pass, and its slice of the kernel pool. */
+typedef struct hda_sr_unit {
+    uint32_t px_flagged, px_no_return, px_off_dem, px_outlier, px_coarse, px_used;
+    uint32_t krow0, krow_end, n_krow; /**< slice of krow[] and its next free row */
+    uint32_t kw0, kw_end, n_kw;       /**< slice of kw[] / km[] and its next free weight */
+    double best_d2;                   /**< squared FPA distance of its used pixel nearest (cx, cy) */
+    uint32_t best_k;                  /**< that pixel, UINT32_MAX when none */
+} hda_sr_unit_t;
+
+/** State of the frame being back-projected, shared by the parts between the passes. */
+typedef struct hda_sr_frame {
+    hda_mat3_t R;         /**< attitude of the frame's pose */
+    hda_vec3_t t;         /**< position of the frame's pose */
+    hda_sr_splat_k_t sk;  /**< splat constants */
+    double w_frame;       /**< frame weight (A0 / A)^p from the footprint of its most central pixel */
+    uint32_t nunits;      /**< work units of the pixel pass */
+    uint32_t cells[HDA_MAX_PARTS]; /**< cells updated by each part in the splat pass */
+} hda_sr_frame_t;
 
 /** Super-resolution accumulators and products (fixed memory, in the context). */
 typedef struct hda_sr {
@@ -127,11 +167,15 @@ typedef struct hda_sr {
     hda_sr_krow_t krow[HDA_SR_KERNEL_ROWS];
     float kw[HDA_SR_KERNEL_WEIGHTS];
     uint16_t km[HDA_SR_KERNEL_WEIGHTS];
-    uint32_t n_kern, n_krow, n_kw; /**< pool use of the current frame */
-    float kbox_w[HDA_SR_KBOX * HDA_SR_KBOX]; /**< the box a zone kernel is splatted into */
-    float kbox_wz[HDA_SR_KBOX * HDA_SR_KBOX];
-    float kbox_wzz[HDA_SR_KBOX * HDA_SR_KBOX];
-    uint16_t kbox_hits[HDA_SR_KBOX * HDA_SR_KBOX];
+    uint32_t n_kern, n_krow, n_kw; /**< pool use of hda_sr_kernel_build (the whole pool, one frame) */
+    /** The box a zone kernel is splatted into, one per part. */
+    float kbox_w[HDA_MAX_PARTS][HDA_SR_KBOX * HDA_SR_KBOX];
+    float kbox_wz[HDA_MAX_PARTS][HDA_SR_KBOX * HDA_SR_KBOX];
+    float kbox_wzz[HDA_MAX_PARTS][HDA_SR_KBOX * HDA_SR_KBOX];
+    uint16_t kbox_hits[HDA_MAX_PARTS][HDA_SR_KBOX * HDA_SR_KBOX];
+    hda_sr_frame_t fr;                   /**< the frame being back-projected */
+    hda_sr_unit_t unit[HDA_SR_UNITS];    /**< its pixel pass, by work unit */
+    hda_sr_px_t px[HDA_FPA_MAX_PIXELS];  /**< its pixels after the pixel pass */
 } hda_sr_t;
 
 #ifdef __cplusplus

@@ -25,6 +25,7 @@ const char *hda_status_str(int status)
     case HDA_ERR_FRAME_ORDER: return "HDA_ERR_FRAME_ORDER";
     case HDA_ERR_NO_DATA: return "HDA_ERR_NO_DATA";
     case HDA_ERR_SINGULAR: return "HDA_ERR_SINGULAR";
+    case HDA_ERR_PART: return "HDA_ERR_PART";
     case HDA_ERR_HAA_RADIUS: return "HDA_ERR_HAA_RADIUS";
     case HDA_ERR_HAA_TOL: return "HDA_ERR_HAA_TOL";
     case HDA_ERR_HAA_STEP: return "HDA_ERR_HAA_STEP";

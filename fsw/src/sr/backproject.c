@@ -554,10 +554,14 @@ static double clampd(double x, double lo, double hi)
     return (x < hi) ? x : hi;
 }
 
-/* The accumulators a splat adds to: the map's (hda_sr_t) or a zone kernel's box (hda_sr_t.kbox_*). */
+/* The accumulators a splat adds to: the map's (hda_sr_t) or a zone kernel's box (hda_sr_t.kbox_*),
+ * and the window of grid rows wlo .. whi it may write (a part's stripe; the whole grid otherwise).
+ * The window only suppresses writes: every recurrence runs as without it, so the cells a window lets
+ * through get the same bits whatever the window. */
 typedef struct splat_acc {
     float *w, *wz, *wzz;
     uint16_t *hits;
+    int32_t wlo, whi;
 } splat_acc_t;
 
 /* Reference form for pixels whose steps leave the recurrences' range: exp() per cell. */
@@ -568,6 +572,8 @@ static uint32_t splat_direct(const splat_acc_t *sr, const hda_grid_t *g, const h
     const float z = (float)fp->pz, zz = (float)(fp->pz * fp->pz);
     uint32_t added = 0u;
     int32_t i, j;
+    i0 = (i0 > sr->wlo) ? i0 : sr->wlo;
+    i1 = (i1 < sr->whi) ? i1 : sr->whi;
     for (i = i0; i <= i1; i++) {
         const double dy = g->y0 + ((double)i + 0.5) * g->cell - fp->py;
         const size_t row = (size_t)i * g->cols;
@@ -654,7 +660,7 @@ static uint32_t splat_core(const splat_acc_t *sr, const hda_grid_t *g, const hda
     if (j1 > (int32_t)g->cols - 1) {
         j1 = (int32_t)g->cols - 1;
     }
-    if (i0 > i1 || j0 > j1) {
+    if (i0 > i1 || j0 > j1 || i1 < sr->wlo || i0 > sr->whi) {
         return 0u;
     }
     if (kk * (Sj + Si + 2.0 * fabs(Sij)) > SPLAT_MAX_STEP_EXPONENT) {
@@ -761,6 +767,9 @@ static uint32_t splat_core(const splat_acc_t *sr, const hda_grid_t *g, const hda
             }
             s_cur = s;
             t_cur = ta;
+            if (i0 + s < sr->wlo || i0 + s > sr->whi) {
+                continue; /* outside the window: the cursor moved, nothing written */
+            }
             {
                 /* lanes: weights of cells ta..ta+3, w c^l qj^(l(l-1)/2), and their four-cell ratios c^4 K4 */
                 const double wc = w * c, w2 = wc * c * qj, w3 = w2 * c * (qj * qj), c2 = c * c;
@@ -787,7 +796,7 @@ static uint32_t splat_core(const splat_acc_t *sr, const hda_grid_t *g, const hda
 uint32_t hda_sr_splat(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k, const hda_sr_footprint_t *fp,
                       float w_frame)
 {
-    const splat_acc_t acc = {sr->w, sr->wz, sr->wzz, sr->hits};
+    const splat_acc_t acc = {sr->w, sr->wz, sr->wzz, sr->hits, 0, (int32_t)g->rows - 1};
     return splat_core(&acc, g, k, fp, w_frame);
 }
 
@@ -898,20 +907,27 @@ void hda_sr_kernel_reset(hda_sr_t *sr)
     sr->n_kw = 0u;
 }
 
-int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k,
-                            const hda_sr_footprint_t *fp, float w_frame, double ox, double oy)
+/* Kernel `slot` of footprint fp (hda_sr_kernel_build), its rows and weights taken from the pool slice
+ * of pl, splatted in the kbox of part `part`: 0, or -1 (nothing of the slice used) when no kernel is
+ * possible. */
+static int kernel_build_in(hda_sr_t *sr, hda_sr_unit_t *pl, uint32_t slot, uint32_t part, const hda_grid_t *g,
+                           const hda_sr_splat_k_t *k, const hda_sr_footprint_t *fp, float w_frame, double ox,
+                           double oy)
 {
     const double cell = g->cell;
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * cell;
-    const splat_acc_t box = {sr->kbox_w, sr->kbox_wz, sr->kbox_wzz, sr->kbox_hits};
+    const splat_acc_t box = {sr->kbox_w[part], sr->kbox_wz[part], sr->kbox_wzz[part], sr->kbox_hits[part],
+                             INT32_MIN, INT32_MAX};
+    const float *kbw = sr->kbox_w[part];
+    const uint16_t *kbh = sr->kbox_hits[part];
     hda_sr_kernel_t *kn;
     hda_sr_footprint_t f;
     hda_grid_t bg;
     int32_t Rx, Ry, sx, sy, i;
-    uint32_t nb_cells;
+    uint32_t nb_cells, kw_start;
     if (!(fp->ext_x <= maxext) || !(fp->ext_y <= maxext) || !(fp->ext_x >= SPLAT_KERNEL_MIN_EXT * cell) ||
         !(fp->ext_y >= SPLAT_KERNEL_MIN_EXT * cell) || !(fabs(ox) < 0.5) || !(fabs(oy) < 0.5) ||
-        sr->n_kern >= (uint32_t)HDA_SR_KERNELS) {
+        slot >= (uint32_t)HDA_SR_KERNELS || part >= (uint32_t)HDA_MAX_PARTS) {
         return -1;
     }
     /* the box: cells -Rx .. Rx, -Ry .. Ry around the centre cell, whose centre is (ox, oy) cells from
@@ -931,14 +947,15 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
     f.px = 0.0;
     f.py = 0.0;
     f.pz = 0.0;
-    memset(sr->kbox_w, 0, nb_cells * sizeof sr->kbox_w[0]);
-    memset(sr->kbox_wz, 0, nb_cells * sizeof sr->kbox_wz[0]);
-    memset(sr->kbox_wzz, 0, nb_cells * sizeof sr->kbox_wzz[0]);
-    memset(sr->kbox_hits, 0, nb_cells * sizeof sr->kbox_hits[0]);
+    memset(box.w, 0, nb_cells * sizeof box.w[0]);
+    memset(box.wz, 0, nb_cells * sizeof box.wz[0]);
+    memset(box.wzz, 0, nb_cells * sizeof box.wzz[0]);
+    memset(box.hits, 0, nb_cells * sizeof box.hits[0]);
     (void)splat_core(&box, &bg, k, &f, w_frame);
 
-    kn = &sr->kern[sr->n_kern];
-    kn->row0 = sr->n_krow;
+    kn = &sr->kern[slot];
+    kn->row0 = pl->n_krow;
+    kw_start = pl->n_kw;
     kn->nrows = 0u;
     kn->cells = 0u;
     kn->di_lo = INT32_MAX;
@@ -948,8 +965,8 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
     kn->ext_x = fp->ext_x;
     kn->ext_y = fp->ext_y;
     for (i = 0; i < sy; i++) {
-        const uint16_t *hr = &sr->kbox_hits[i * sx];
-        const float *wr = &sr->kbox_w[i * sx];
+        const uint16_t *hr = &kbh[i * sx];
+        const float *wr = &kbw[i * sx];
         int32_t lo = 0, hi = sx - 1;
         uint32_t nb, q;
         hda_sr_krow_t *row;
@@ -963,21 +980,22 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
             hi--; /* stops at lo at the latest */
         }
         nb = (uint32_t)(hi - lo + 4) / 4u;
-        if (sr->n_krow >= (uint32_t)HDA_SR_KERNEL_ROWS || 4u * nb > (uint32_t)HDA_SR_KERNEL_WEIGHTS - sr->n_kw) {
-            sr->n_krow = kn->row0; /* the pool is full: this zone splats exactly */
+        if (pl->n_krow >= pl->krow_end || 4u * nb > pl->kw_end - pl->n_kw) {
+            pl->n_krow = kn->row0; /* the slice is full: this zone splats exactly */
+            pl->n_kw = kw_start;
             return -1;
         }
-        row = &sr->krow[sr->n_krow++];
+        row = &sr->krow[pl->n_krow++];
         row->di = i - Ry;
         row->dj0 = lo - Rx;
         row->roff = (int32_t)row->di * (int32_t)g->cols + row->dj0;
         row->nb = nb;
         row->n = (uint32_t)(hi - lo + 1);
-        row->woff = sr->n_kw;
+        row->woff = pl->n_kw;
         {
             /* the row's cells lo .. hi, then zeros to the end of its last block */
-            float *dw = &sr->kw[sr->n_kw];
-            uint16_t *dm = &sr->km[sr->n_kw];
+            float *dw = &sr->kw[pl->n_kw];
+            uint16_t *dm = &sr->km[pl->n_kw];
             const uint32_t n = (uint32_t)(hi - lo + 1);
             uint32_t cells = 0u;
             for (q = 0; q < n; q++) {
@@ -991,42 +1009,80 @@ int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_spla
                 dm[q] = 0u;
             }
             kn->cells += cells;
+            row->cells = cells;
         }
-        sr->n_kw += 4u * nb;
+        pl->n_kw += 4u * nb;
         kn->nrows++;
         kn->di_lo = (row->di < kn->di_lo) ? row->di : kn->di_lo;
         kn->di_hi = (row->di > kn->di_hi) ? row->di : kn->di_hi;
         kn->dj_lo = (row->dj0 < kn->dj_lo) ? row->dj0 : kn->dj_lo;
         kn->dj_hi = (row->dj0 + 4 * (int32_t)nb - 1 > kn->dj_hi) ? row->dj0 + 4 * (int32_t)nb - 1 : kn->dj_hi;
     }
+    return 0;
+}
+
+int32_t hda_sr_kernel_build(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_splat_k_t *k,
+                            const hda_sr_footprint_t *fp, float w_frame, double ox, double oy)
+{
+    hda_sr_unit_t pl;
+    memset(&pl, 0, sizeof pl);
+    pl.krow_end = (uint32_t)HDA_SR_KERNEL_ROWS;
+    pl.kw_end = (uint32_t)HDA_SR_KERNEL_WEIGHTS;
+    pl.n_krow = sr->n_krow;
+    pl.n_kw = sr->n_kw;
+    if (sr->n_kern >= (uint32_t)HDA_SR_KERNELS || kernel_build_in(sr, &pl, sr->n_kern, 0u, g, k, fp, w_frame, ox, oy) != 0) {
+        return -1;
+    }
+    sr->n_krow = pl.n_krow;
+    sr->n_kw = pl.n_kw;
     return (int32_t)(sr->n_kern++);
 }
 
-uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, int32_t ic, int32_t jc, double pz)
+/* Kernel kern centred on cell (ic, jc) at elevation (z, zz), the rows wlo .. whi of the grid only:
+ * the cells updated. */
+static uint32_t kernel_splat_win(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, int32_t ic, int32_t jc, float z,
+                                 float zz, int32_t wlo, int32_t whi)
 {
     const hda_sr_kernel_t *kn = &sr->kern[kern];
     const hda_sr_krow_t *rw = &sr->krow[kn->row0];
     const int32_t rows = (int32_t)g->rows, cols = (int32_t)g->cols;
-    const float z = (float)pz, zz = (float)(pz * pz);
     uint32_t r, added = 0u;
     if (kn->nrows == 0u) {
         return 0u;
     }
 #if HDA_SR_VECTOR_EXT
     if (ic + kn->di_lo >= 0 && ic + kn->di_hi < rows && jc + kn->dj_lo >= 0 && jc + kn->dj_hi < cols) {
-        /* inside the grid, padding included: whole blocks, no clipping */
+        /* inside the grid, padding included: whole blocks, no clipping; the rows in the window */
         const lane_f4 Z = LANES_SPLAT(z), ZZ = LANES_SPLAT(zz);
         const size_t base = (size_t)ic * (size_t)cols + (size_t)jc;
-        kernel_rows(&sr->w[base], &sr->wz[base], &sr->wzz[base], &sr->hits[base], rw, kn->nrows, sr->kw, sr->km, Z,
+        uint32_t ra = 0u, rb = kn->nrows;
+        if (ic + kn->di_lo >= wlo && ic + kn->di_hi <= whi) {
+            kernel_rows(&sr->w[base], &sr->wz[base], &sr->wzz[base], &sr->hits[base], rw, kn->nrows, sr->kw, sr->km,
+                        Z, ZZ);
+            return kn->cells;
+        }
+        while (ra < rb && ic + rw[ra].di < wlo) {
+            ra++;
+        }
+        while (rb > ra && ic + rw[rb - 1u].di > whi) {
+            rb--;
+        }
+        if (ra == rb) {
+            return 0u;
+        }
+        kernel_rows(&sr->w[base], &sr->wz[base], &sr->wzz[base], &sr->hits[base], &rw[ra], rb - ra, sr->kw, sr->km, Z,
                     ZZ);
-        return kn->cells;
+        for (r = ra; r < rb; r++) {
+            added += rw[r].cells;
+        }
+        return added;
     }
 #endif
     for (r = 0; r < kn->nrows; r++) {
         const int32_t i = ic + rw[r].di;
         int32_t j = jc + rw[r].dj0, n = (int32_t)rw[r].n, c0 = 0;
         size_t off;
-        if (i < 0 || i >= rows) {
+        if (i < 0 || i >= rows || i < wlo || i > whi) {
             continue;
         }
         if (j < 0) {
@@ -1047,73 +1103,139 @@ uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, i
     return added;
 }
 
-/* The frame weight (A0 / A)^p, A the footprint's area in cells, from the frame's first footprint:
- * *w_frame is set once (it is negative until then). */
-static void set_frame_weight(const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_sr_footprint_t *fp,
-                             double *w_frame)
+uint32_t hda_sr_kernel_splat(hda_sr_t *sr, const hda_grid_t *g, uint32_t kern, int32_t ic, int32_t jc, double pz)
 {
-    if (*w_frame < 0.0) {
-        const double area = 1.0 / (g->cell * g->cell * fabs(fp->m[0][0] * fp->m[1][1] - fp->m[0][1] * fp->m[1][0]));
-        *w_frame = (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
-    }
+    return kernel_splat_win(sr, g, kern, ic, jc, (float)pz, (float)(pz * pz), 0, (int32_t)g->rows - 1);
 }
 
-/* Exact splat of one pixel with its own footprint (zones without a kernel): 0 and the pixel counted
- * in res when it is not used, else the cells added. fp holds the pixel's point on entry. */
-static uint32_t pixel_exact(hda_sr_t *sr, const hda_grid_t *g, const hda_sensor_cfg_t *s, const hda_mat3_t *R,
-                            const hda_sr_cfg_t *cfg, const hda_sr_splat_k_t *sk, uint32_t u, uint32_t v, double h,
-                            hda_sr_footprint_t *fp, double *w_frame, hda_frame_result_t *res)
+/* ------------------------------------------------------------------ the frame, in passes
+ *
+ * hda_sr_bp_begin (one part): the pose, the splat constants, the frame weight, the empty zone table
+ * and the pool slices of the work units. hda_sr_bp_pixels (every part, its work units: the zone rows
+ * of the FPA): each pixel's point, its zone kernel (built by the zone-phase's first pixel in scan
+ * order, in the unit's slice of the pool) or its own footprint, and its outlier test against the map
+ * as it stood before the frame; the result per pixel in sr->px. hda_sr_bp_splat (every part, its
+ * stripes of HDA_SR_STRIPE_ROWS grid rows): every used pixel in scan order, its cells in the part's
+ * rows. hda_sr_bp_end (one part): the tallies and the frame's PSF term. Nothing a part computes
+ * depends on how many parts there are.
+ */
+
+/* The frame weight (A0 / A)^p of footprint fp, A its area in cells. */
+static double frame_weight(const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_sr_footprint_t *fp)
 {
-    const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
-    const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
-    double e[4], det;
-    uint32_t kc_i, kc_j, added;
-    if (!pixel_edges_at(s, R, u, v, h, cfg->footprint_scale, e, &det, fp)) {
-        res->px_off_dem++;
-        return 0u;
+    const double area = 1.0 / (g->cell * g->cell * fabs(fp->m[0][0] * fp->m[1][1] - fp->m[0][1] * fp->m[1][0]));
+    return (cfg->res_weight_power > 0.0) ? pow(area, -cfg->res_weight_power) : 1.0;
+}
+
+/* The point of pixel k at range r (fp->px, py, pz) from the frame's pose; returns h = p.z - t.z. */
+static double pixel_point(const hda_sr_frame_t *fr, const hda_sensor_t *sensor, uint32_t k, double r,
+                          hda_sr_footprint_t *fp)
+{
+    /* d = R ray, as hda_m3_apply */
+    const float *ray = sensor->ray[k];
+    const double x = (double)ray[0], y = (double)ray[1], z = (double)ray[2];
+    const double dx = fr->R.m[0][0] * x + fr->R.m[0][1] * y + fr->R.m[0][2] * z;
+    const double dy = fr->R.m[1][0] * x + fr->R.m[1][1] * y + fr->R.m[1][2] * z;
+    const double dz = fr->R.m[2][0] * x + fr->R.m[2][1] * y + fr->R.m[2][2] * z;
+    fp->px = fr->t.x + r * dx;
+    fp->py = fr->t.y + r * dy;
+    fp->pz = fr->t.z + r * dz;
+    return fp->pz - fr->t.z;
+}
+
+/* 1 when pixel k carries a usable range. */
+static int pixel_usable(const hda_sensor_t *sensor, const hda_frame_t *frame, uint32_t k)
+{
+    if (frame->flags != NULL && (frame->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
+        return 0;
     }
-    if (fp->px + fp->ext_x < g->x0 || fp->px - fp->ext_x > gx1 || fp->py + fp->ext_y < g->y0 ||
-        fp->py - fp->ext_y > gy1) {
-        res->px_off_dem++;
-        return 0u;
-    }
-    if (fp->ext_x > maxext || fp->ext_y > maxext) {
-        res->px_coarse++;
-        return 0u;
+    return hda_sensor_range_ok(&sensor->cfg, (double)frame->range[k]);
+}
+
+/* The own footprint of pixel k (its point, m and extents): 1, or 0 when it has none. */
+static int pixel_footprint(const hda_sr_frame_t *fr, const hda_sensor_t *sensor, const hda_sr_cfg_t *cfg,
+                           const hda_frame_t *frame, uint32_t k, hda_sr_footprint_t *fp)
+{
+    const uint32_t cols = sensor->cfg.cols;
+    double e[4], det, h;
+    memset(fp, 0, sizeof *fp);
+    h = pixel_point(fr, sensor, k, (double)frame->range[k], fp);
+    if (!pixel_edges_at(&sensor->cfg, &fr->R, k % cols, k / cols, h, cfg->footprint_scale, e, &det, fp)) {
+        return 0;
     }
     footprint_matrix(e, det, fp);
-    if (hda_grid_cell_of(g, fp->px, fp->py, &kc_i, &kc_j) && is_outlier(sr, cfg, kc_i * g->cols + kc_j, fp->pz)) {
-        res->px_outlier++;
-        return 0u;
-    }
-    set_frame_weight(g, cfg, fp, w_frame);
-    added = hda_sr_splat(sr, g, sk, fp, (float)*w_frame);
-    if (added == 0u) {
-        res->px_off_dem++;
-    }
-    return added;
+    return 1;
 }
 
-/* The zone state of zone-phase zi, building its kernel when it has none: the footprint of the zone's
- * centre pixel (zu, zv) on the plane h of the pixel that asks (HDA_SR_ZONE_EMPTY, and the zone stays
- * empty, when that pixel's plane is not below the sensor; HDA_SR_ZONE_EXACT when the centre pixel has
- * no footprint or no kernel is possible). */
-static uint16_t zone_state(hda_sr_t *sr, const hda_grid_t *g, const hda_sensor_cfg_t *s, const hda_mat3_t *R,
-                           const hda_sr_cfg_t *cfg, const hda_sr_splat_k_t *sk, uint32_t zi, uint32_t zu,
-                           uint32_t zv, double h, double ox, double oy, double *w_frame)
+/* Grid rows a footprint's square can reach, clamped to the grid: 0 when none. */
+static int footprint_rows(const hda_grid_t *g, const hda_sr_footprint_t *fp, int32_t *r_lo, int32_t *r_hi)
+{
+    const double lo = clampd((fp->py - fp->ext_y - g->y0) / g->cell - 1.0, -1.0, (double)g->rows);
+    const double hi = clampd((fp->py + fp->ext_y - g->y0) / g->cell + 1.0, -1.0, (double)g->rows);
+    *r_lo = (floor_i(lo) > 0) ? floor_i(lo) : 0;
+    *r_hi = (floor_i(hi) < (int32_t)g->rows - 1) ? floor_i(hi) : (int32_t)g->rows - 1;
+    return *r_lo <= *r_hi;
+}
+
+void hda_sr_bp_begin(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                     const hda_frame_t *frame, const hda_pose_t *pose)
+{
+    hda_sr_frame_t *fr = &sr->fr;
+    const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows, npx = cols * rows;
+    const uint32_t nunits = (rows + (uint32_t)HDA_SR_ZONE_SIDE_PX - 1u) / (uint32_t)HDA_SR_ZONE_SIDE_PX;
+    hda_sr_footprint_t fp;
+    uint32_t u, k, kc;
+    fr->R = hda_q_to_m3(pose->q);
+    fr->t = pose->t;
+    hda_sr_splat_prepare(&fr->sk, &sensor->cfg, cfg);
+    hda_sr_kernel_reset(sr);
+    fr->nunits = nunits;
+    for (u = 0; u < nunits; u++) {
+        hda_sr_unit_t *un = &sr->unit[u];
+        memset(un, 0, sizeof *un);
+        un->krow0 = (uint32_t)(((uint64_t)u * (uint64_t)HDA_SR_KERNEL_ROWS) / nunits);
+        un->krow_end = (uint32_t)(((uint64_t)(u + 1u) * (uint64_t)HDA_SR_KERNEL_ROWS) / nunits);
+        un->kw0 = (uint32_t)(((uint64_t)u * (uint64_t)HDA_SR_KERNEL_WEIGHTS) / nunits);
+        un->kw_end = (uint32_t)(((uint64_t)(u + 1u) * (uint64_t)HDA_SR_KERNEL_WEIGHTS) / nunits);
+        un->n_krow = un->krow0;
+        un->n_kw = un->kw0;
+        un->best_d2 = 1.0e300;
+        un->best_k = UINT32_MAX;
+    }
+    memset(fr->cells, 0, sizeof fr->cells);
+    /* the frame weight: from the pixel at the principal point, else the first pixel with a footprint */
+    fr->w_frame = 1.0;
+    {
+        const double cu = (sensor->cfg.cx < 0.0) ? 0.0 : sensor->cfg.cx + 0.5;
+        const double cv = (sensor->cfg.cy < 0.0) ? 0.0 : sensor->cfg.cy + 0.5;
+        const uint32_t iu = (cu < (double)cols) ? (uint32_t)cu : cols - 1u;
+        const uint32_t iv = (cv < (double)rows) ? (uint32_t)cv : rows - 1u;
+        kc = iv * cols + iu;
+    }
+    for (k = 0; k <= npx; k++) {
+        const uint32_t q = (k == 0u) ? kc : k - 1u;
+        if (pixel_usable(sensor, frame, q) && pixel_footprint(fr, sensor, cfg, frame, q, &fp)) {
+            fr->w_frame = frame_weight(g, cfg, &fp);
+            break;
+        }
+    }
+}
+
+/* The zone state of zone-phase zi, building its kernel in the unit's slice when it has none: the
+ * footprint of the zone's centre pixel (zu, zv) on the plane h of the pixel that asks
+ * (HDA_SR_ZONE_EXACT when the centre pixel has no footprint or no kernel is possible). */
+static uint16_t zone_state(hda_sr_t *sr, hda_sr_unit_t *un, uint32_t part, const hda_grid_t *g,
+                           const hda_sensor_cfg_t *s, const hda_sr_cfg_t *cfg, uint32_t zi, uint32_t zu, uint32_t zv,
+                           double h, double ox, double oy)
 {
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     hda_sr_footprint_t fp;
     double e[4], det;
-    int32_t kid;
     if (sr->zone[zi] != HDA_SR_ZONE_EMPTY) {
         return sr->zone[zi];
     }
-    if (!(h < 0.0)) {
-        return HDA_SR_ZONE_EMPTY;
-    }
     memset(&fp, 0, sizeof fp);
-    if (!pixel_edges_at(s, R, zu, zv, h, cfg->footprint_scale, e, &det, &fp)) {
+    if (!pixel_edges_at(s, &sr->fr.R, zu, zv, h, cfg->footprint_scale, e, &det, &fp)) {
         sr->zone[zi] = HDA_SR_ZONE_EXACT;
         return HDA_SR_ZONE_EXACT;
     }
@@ -1122,150 +1244,211 @@ static uint16_t zone_state(hda_sr_t *sr, const hda_grid_t *g, const hda_sensor_c
         return HDA_SR_ZONE_COARSE;
     }
     footprint_matrix(e, det, &fp);
-    set_frame_weight(g, cfg, &fp, w_frame);
-    kid = hda_sr_kernel_build(sr, g, sk, &fp, (float)*w_frame, ox, oy);
-    sr->zone[zi] = (kid < 0) ? (uint16_t)HDA_SR_ZONE_EXACT : (uint16_t)(kid + 1);
+    sr->zone[zi] = (kernel_build_in(sr, un, zi, part, g, &sr->fr.sk, &fp, (float)sr->fr.w_frame, ox, oy) != 0)
+                       ? (uint16_t)HDA_SR_ZONE_EXACT
+                       : (uint16_t)(zi + 1u);
     return sr->zone[zi];
 }
 
-/* Splat of one pixel with its zone's kernel centred on cell (ic, jc): 0 and the pixel counted in res
- * when it is not used. */
-static uint32_t pixel_zone(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, uint32_t kern, int32_t ic,
-                           int32_t jc, const hda_sr_footprint_t *fp, hda_frame_result_t *res)
+/* The pixel pass of pixel k (u, v) of unit un: its record sr->px[k] and its tally. */
+static void pixel_pass(hda_sr_t *sr, hda_sr_unit_t *un, uint32_t part, const hda_sensor_t *sensor,
+                       const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_frame_t *frame, uint32_t u, uint32_t v)
 {
-    const hda_sr_kernel_t *kn = &sr->kern[kern];
+    const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows, k = v * cols + u;
+    const uint32_t zsp = (uint32_t)HDA_SR_ZONE_SIDE_PX, zcols = (cols + zsp - 1u) / zsp;
+    const double inv_cell = 1.0 / g->cell, lim = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS + 2.0;
+    const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
-    uint32_t added;
-    if (fp->px + kn->ext_x < g->x0 || fp->px - kn->ext_x > gx1 || fp->py + kn->ext_y < g->y0 ||
-        fp->py - kn->ext_y > gy1) {
-        res->px_off_dem++;
-        return 0u;
+    hda_sr_px_t *rec = &sr->px[k];
+    hda_sr_footprint_t fp;
+    double h, d2;
+    int32_t ic, jc, pi, pj, r_lo, r_hi;
+    uint16_t zs;
+    rec->zs = 0u;
+    if (frame->flags != NULL && (frame->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
+        un->px_flagged++;
+        return;
     }
-    if (ic >= 0 && jc >= 0 && ic < (int32_t)g->rows && jc < (int32_t)g->cols &&
-        is_outlier(sr, cfg, (uint32_t)ic * g->cols + (uint32_t)jc, fp->pz)) {
-        res->px_outlier++;
-        return 0u;
+    if (!hda_sensor_range_ok(&sensor->cfg, (double)frame->range[k])) {
+        un->px_no_return++;
+        return;
     }
-    added = hda_sr_kernel_splat(sr, g, kern, ic, jc, fp->pz);
-    if (added == 0u) {
-        res->px_off_dem++;
+    memset(&fp, 0, sizeof fp);
+    h = pixel_point(&sr->fr, sensor, k, (double)frame->range[k], &fp);
+    if (!(h < 0.0)) {
+        un->px_off_dem++; /* the plane of the pixel is not below the sensor */
+        return;
     }
-    return added;
+    {
+        /* the cell under the point and the phase point nearest to it; no footprint of a point beyond
+         * lim cells can reach the grid */
+        const double fx = (fp.px - g->x0) * inv_cell, fy = (fp.py - g->y0) * inv_cell;
+        if (!(fx > -lim && fx < (double)g->cols + lim && fy > -lim && fy < (double)g->rows + lim)) {
+            un->px_off_dem++;
+            return;
+        }
+        jc = floor_i(fx);
+        ic = floor_i(fy);
+        pj = (int32_t)((fx - (double)jc) * (double)HDA_SR_PHASES);
+        pi = (int32_t)((fy - (double)ic) * (double)HDA_SR_PHASES);
+        pj = (pj < HDA_SR_PHASES) ? pj : HDA_SR_PHASES - 1;
+        pi = (pi < HDA_SR_PHASES) ? pi : HDA_SR_PHASES - 1;
+    }
+    {
+        /* the zone's centre pixel (the centre of its part of the FPA) */
+        const uint32_t u0 = (u / zsp) * zsp, u1 = (u0 + zsp < cols) ? u0 + zsp : cols;
+        const uint32_t v0 = (v / zsp) * zsp, v1 = (v0 + zsp < rows) ? v0 + zsp : rows;
+        zs = zone_state(sr, un, part, g, &sensor->cfg, cfg,
+                        ((v / zsp) * zcols + u / zsp) * (uint32_t)(HDA_SR_PHASES * HDA_SR_PHASES) +
+                            (uint32_t)(pi * HDA_SR_PHASES + pj),
+                        (u0 + u1) / 2u, (v0 + v1) / 2u, h, ((double)pj + 0.5) / (double)HDA_SR_PHASES - 0.5,
+                        ((double)pi + 0.5) / (double)HDA_SR_PHASES - 0.5);
+    }
+    if (zs == HDA_SR_ZONE_COARSE) {
+        un->px_coarse++;
+        return;
+    }
+    if (zs == HDA_SR_ZONE_EXACT) {
+        /* its own footprint */
+        double e[4], det;
+        uint32_t kc_i, kc_j;
+        if (!pixel_edges_at(&sensor->cfg, &sr->fr.R, u, v, h, cfg->footprint_scale, e, &det, &fp) ||
+            fp.px + fp.ext_x < g->x0 || fp.px - fp.ext_x > gx1 || fp.py + fp.ext_y < g->y0 || fp.py - fp.ext_y > gy1 ||
+            !footprint_rows(g, &fp, &r_lo, &r_hi)) {
+            un->px_off_dem++;
+            return;
+        }
+        if (fp.ext_x > maxext || fp.ext_y > maxext) {
+            un->px_coarse++;
+            return;
+        }
+        if (hda_grid_cell_of(g, fp.px, fp.py, &kc_i, &kc_j) && is_outlier(sr, cfg, kc_i * g->cols + kc_j, fp.pz)) {
+            un->px_outlier++;
+            return;
+        }
+    } else {
+        const hda_sr_kernel_t *kn = &sr->kern[zs - 1u];
+        if (fp.px + kn->ext_x < g->x0 || fp.px - kn->ext_x > gx1 || fp.py + kn->ext_y < g->y0 ||
+            fp.py - kn->ext_y > gy1 || kn->nrows == 0u) {
+            un->px_off_dem++;
+            return;
+        }
+        r_lo = (ic + kn->di_lo > 0) ? ic + kn->di_lo : 0;
+        r_hi = (ic + kn->di_hi < (int32_t)g->rows - 1) ? ic + kn->di_hi : (int32_t)g->rows - 1;
+        if (r_lo > r_hi) {
+            un->px_off_dem++;
+            return;
+        }
+        if (ic >= 0 && jc >= 0 && ic < (int32_t)g->rows && jc < (int32_t)g->cols &&
+            is_outlier(sr, cfg, (uint32_t)ic * g->cols + (uint32_t)jc, fp.pz)) {
+            un->px_outlier++;
+            return;
+        }
+    }
+    rec->zs = zs;
+    rec->ic = ic;
+    rec->jc = jc;
+    rec->r_lo = r_lo;
+    rec->r_hi = r_hi;
+    rec->z = (float)fp.pz;
+    rec->zz = (float)(fp.pz * fp.pz);
+    un->px_used++;
+    d2 = ((double)u - sensor->cfg.cx) * ((double)u - sensor->cfg.cx) +
+         ((double)v - sensor->cfg.cy) * ((double)v - sensor->cfg.cy);
+    if (d2 < un->best_d2) {
+        un->best_d2 = d2; /* the PSF takes the central pixel's own footprint */
+        un->best_k = k;
+    }
 }
 
-static int backproject_frame(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
-                             const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
-                             hda_frame_result_t *res)
+void hda_sr_bp_pixels(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                      const hda_frame_t *frame, uint32_t part, uint32_t nparts)
 {
-    const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows;
-    const uint32_t zcols = (cols + (uint32_t)HDA_SR_ZONE_SIDE_PX - 1u) / (uint32_t)HDA_SR_ZONE_SIDE_PX;
-    const hda_mat3_t R = hda_q_to_m3(pose->q);
-    const double inv_cell = 1.0 / g->cell, lim = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS + 2.0;
-    hda_sr_splat_k_t sk;
-    hda_sr_footprint_t fp, fp_central;
-    double best_d2 = 1.0e300, w_frame = -1.0;
-    uint32_t u, v;
-
-    hda_sr_splat_prepare(&sk, &sensor->cfg, cfg);
-    hda_sr_kernel_reset(sr);
-    memset(&fp_central, 0, sizeof fp_central);
-    memset(&fp, 0, sizeof fp);
-    for (v = 0; v < rows; v++) {
-        const uint32_t zrow = (v / (uint32_t)HDA_SR_ZONE_SIDE_PX) * zcols;
-        const uint32_t zv0 = (v / (uint32_t)HDA_SR_ZONE_SIDE_PX) * (uint32_t)HDA_SR_ZONE_SIDE_PX;
-        const uint32_t zv = (zv0 + ((zv0 + (uint32_t)HDA_SR_ZONE_SIDE_PX < rows) ? zv0 + (uint32_t)HDA_SR_ZONE_SIDE_PX : rows)) / 2u;
-        for (u = 0; u < cols; u++) {
-            const uint32_t k = v * cols + u;
-            const double r = (double)frame->range[k];
-            double d2, h;
-            int32_t ic, jc;
-            uint32_t added;
-            uint16_t zs;
-            hda_vec3_t d;
-            if (frame->flags != NULL && (frame->flags[k] & HDA_PIX_BAD_MASK) != 0u) {
-                res->px_flagged++;
-                continue;
-            }
-            if (!hda_sensor_range_ok(&sensor->cfg, r)) {
-                res->px_no_return++;
-                continue;
-            }
-            {
-                /* d = R ray, as hda_m3_apply */
-                const float *ray = sensor->ray[k];
-                const double x = (double)ray[0], y = (double)ray[1], z = (double)ray[2];
-                d.x = R.m[0][0] * x + R.m[0][1] * y + R.m[0][2] * z;
-                d.y = R.m[1][0] * x + R.m[1][1] * y + R.m[1][2] * z;
-                d.z = R.m[2][0] * x + R.m[2][1] * y + R.m[2][2] * z;
-            }
-            fp.px = pose->t.x + r * d.x;
-            fp.py = pose->t.y + r * d.y;
-            fp.pz = pose->t.z + r * d.z;
-            h = fp.pz - pose->t.z;
-            if (!(h < 0.0)) {
-                res->px_off_dem++; /* the plane of the pixel is not below the sensor */
-                continue;
-            }
-            {
-                /* the cell under the point and the phase point nearest to it; no footprint of a
-                 * point beyond lim cells can reach the grid */
-                const double fx = (fp.px - g->x0) * inv_cell, fy = (fp.py - g->y0) * inv_cell;
-                int32_t pi, pj;
-                if (!(fx > -lim && fx < (double)g->cols + lim && fy > -lim && fy < (double)g->rows + lim)) {
-                    res->px_off_dem++;
-                    continue;
-                }
-                jc = floor_i(fx);
-                ic = floor_i(fy);
-                pj = (int32_t)((fx - (double)jc) * (double)HDA_SR_PHASES);
-                pi = (int32_t)((fy - (double)ic) * (double)HDA_SR_PHASES);
-                pj = (pj < HDA_SR_PHASES) ? pj : HDA_SR_PHASES - 1;
-                pi = (pi < HDA_SR_PHASES) ? pi : HDA_SR_PHASES - 1;
-                {
-                    /* the zone's centre pixel (the centre of its part of the FPA) */
-                    const uint32_t zs_px = (uint32_t)HDA_SR_ZONE_SIDE_PX;
-                    const uint32_t u0 = (u / zs_px) * zs_px, u1 = (u0 + zs_px < cols) ? u0 + zs_px : cols;
-                    zs = zone_state(sr, g, &sensor->cfg, &R, cfg, &sk,
-                                    (zrow + u / zs_px) * (uint32_t)(HDA_SR_PHASES * HDA_SR_PHASES) +
-                                        (uint32_t)(pi * HDA_SR_PHASES + pj),
-                                    (u0 + u1) / 2u, zv, h, ((double)pj + 0.5) / (double)HDA_SR_PHASES - 0.5,
-                                    ((double)pi + 0.5) / (double)HDA_SR_PHASES - 0.5, &w_frame);
-                }
-            }
-            if (zs == HDA_SR_ZONE_EMPTY) {
-                res->px_off_dem++; /* no ground footprint */
-                continue;
-            }
-            if (zs == HDA_SR_ZONE_COARSE) {
-                res->px_coarse++;
-                continue;
-            }
-            added = (zs == HDA_SR_ZONE_EXACT)
-                        ? pixel_exact(sr, g, &sensor->cfg, &R, cfg, &sk, u, v, h, &fp, &w_frame, res)
-                        : pixel_zone(sr, g, cfg, (uint32_t)zs - 1u, ic, jc, &fp, res);
-            if (added == 0u) {
-                continue;
-            }
-            res->cells_hit += added;
-            res->px_used++;
-            d2 = ((double)u - sensor->cfg.cx) * ((double)u - sensor->cfg.cx) +
-                 ((double)v - sensor->cfg.cy) * ((double)v - sensor->cfg.cy);
-            if (d2 < best_d2) {
-                /* the PSF takes the central pixel's own footprint */
-                double e[4], det;
-                hda_sr_footprint_t fc = fp;
-                if (pixel_edges_at(&sensor->cfg, &R, u, v, h, cfg->footprint_scale, e, &det, &fc)) {
-                    footprint_matrix(e, det, &fc);
-                    best_d2 = d2;
-                    fp_central = fc;
-                }
+    const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows, zsp = (uint32_t)HDA_SR_ZONE_SIDE_PX;
+    uint32_t un, u, v;
+    for (un = part; un < sr->fr.nunits; un += nparts) {
+        const uint32_t v1 = ((un + 1u) * zsp < rows) ? (un + 1u) * zsp : rows;
+        for (v = un * zsp; v < v1; v++) {
+            for (u = 0; u < cols; u++) {
+                pixel_pass(sr, &sr->unit[un], part, sensor, g, cfg, frame, u, v);
             }
         }
     }
-    if (res->px_used == 0u) {
+}
+
+/* Cells of used pixel k in grid rows wlo .. whi. */
+static uint32_t pixel_splat(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                            const hda_frame_t *frame, uint32_t k, int32_t wlo, int32_t whi)
+{
+    const hda_sr_px_t *rec = &sr->px[k];
+    if (rec->zs == HDA_SR_ZONE_EXACT) {
+        const splat_acc_t acc = {sr->w, sr->wz, sr->wzz, sr->hits, wlo, whi};
+        hda_sr_footprint_t fp;
+        if (!pixel_footprint(&sr->fr, sensor, cfg, frame, k, &fp)) {
+            return 0u; /* not reached: the pixel pass found its footprint */
+        }
+        return splat_core(&acc, g, &sr->fr.sk, &fp, (float)sr->fr.w_frame);
+    }
+    return kernel_splat_win(sr, g, (uint32_t)rec->zs - 1u, rec->ic, rec->jc, rec->z, rec->zz, wlo, whi);
+}
+
+void hda_sr_bp_splat(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                     const hda_frame_t *frame, uint32_t part, uint32_t nparts)
+{
+    const uint32_t npx = sensor->cfg.cols * sensor->cfg.rows, sr_rows = (uint32_t)HDA_SR_STRIPE_ROWS;
+    uint32_t k, cells = 0u;
+    for (k = 0; k < npx; k++) {
+        const hda_sr_px_t *rec = &sr->px[k];
+        uint32_t st, s1;
+        if (rec->zs == 0u) {
+            continue;
+        }
+        if (nparts == 1u) {
+            cells += pixel_splat(sr, sensor, g, cfg, frame, k, rec->r_lo, rec->r_hi);
+            continue;
+        }
+        /* the part's stripes among those the pixel's rows cross */
+        st = (uint32_t)rec->r_lo / sr_rows;
+        s1 = (uint32_t)rec->r_hi / sr_rows;
+        st += (part + nparts - st % nparts) % nparts;
+        for (; st <= s1; st += nparts) {
+            const int32_t a = (int32_t)(st * sr_rows), b = a + (int32_t)sr_rows - 1;
+            cells += pixel_splat(sr, sensor, g, cfg, frame, k, (rec->r_lo > a) ? rec->r_lo : a,
+                                 (rec->r_hi < b) ? rec->r_hi : b);
+        }
+    }
+    sr->fr.cells[part] = cells;
+}
+
+int hda_sr_bp_end(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                  const hda_frame_t *frame, uint32_t nparts, hda_frame_result_t *res)
+{
+    hda_sr_footprint_t fc;
+    double best_d2 = 1.0e300;
+    uint32_t u, p, best_k = UINT32_MAX, cells = 0u;
+    for (u = 0; u < sr->fr.nunits; u++) {
+        const hda_sr_unit_t *un = &sr->unit[u];
+        res->px_flagged += un->px_flagged;
+        res->px_no_return += un->px_no_return;
+        res->px_off_dem += un->px_off_dem;
+        res->px_outlier += un->px_outlier;
+        res->px_coarse += un->px_coarse;
+        res->px_used += un->px_used;
+        if (un->best_d2 < best_d2) {
+            best_d2 = un->best_d2;
+            best_k = un->best_k;
+        }
+    }
+    for (p = 0; p < nparts && p < (uint32_t)HDA_MAX_PARTS; p++) {
+        cells += sr->fr.cells[p];
+    }
+    res->cells_hit += cells;
+    if (res->px_used == 0u || cells == 0u || best_k == UINT32_MAX) {
         return HDA_ERR_NO_DATA;
     }
-    psf_accumulate(sr, g, &fp_central, w_frame * (double)res->cells_hit);
+    if (pixel_footprint(&sr->fr, sensor, cfg, frame, best_k, &fc)) {
+        psf_accumulate(sr, g, &fc, sr->fr.w_frame * (double)cells);
+    }
     return HDA_OK;
 }
 
@@ -1277,5 +1460,8 @@ int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_
         res == NULL || frame->range == NULL) {
         return HDA_ERR_NULL;
     }
-    return backproject_frame(sr, sensor, g, cfg, frame, pose, res);
+    hda_sr_bp_begin(sr, sensor, g, cfg, frame, pose);
+    hda_sr_bp_pixels(sr, sensor, g, cfg, frame, 0u, 1u);
+    hda_sr_bp_splat(sr, sensor, g, cfg, frame, 0u, 1u);
+    return hda_sr_bp_end(sr, sensor, g, cfg, frame, 1u, res);
 }

@@ -32,20 +32,31 @@ int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_
                        const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
                        hda_frame_result_t *res);
 
+/**
+ * The same in passes, for a frame split over nparts parts (cores) (hda_push_frame_part): the
+ * caller runs hda_sr_bp_begin on one part, then hda_sr_bp_pixels on every part, a barrier,
+ * hda_sr_bp_splat on every part, a barrier, and hda_sr_bp_end on one part. The maps do not depend on
+ * nparts: a pixel's outlier test reads the map before the frame, each cell takes its pixels in scan
+ * order, and every sum is taken in a fixed order. docs/algorithms.md, Parts.
+ */
+void hda_sr_bp_begin(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                     const hda_frame_t *frame, const hda_pose_t *pose);
+/** Pixel pass of part `part`: work units u = part, part + nparts, ... (zone rows of the FPA). */
+void hda_sr_bp_pixels(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                      const hda_frame_t *frame, uint32_t part, uint32_t nparts);
+/** Splat pass of part `part`: the grid rows of stripes s = part, part + nparts, ... */
+void hda_sr_bp_splat(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                     const hda_frame_t *frame, uint32_t part, uint32_t nparts);
+/** Tallies into res, the frame's PSF term; HDA_OK or HDA_ERR_NO_DATA. */
+int hda_sr_bp_end(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
+                  const hda_frame_t *frame, uint32_t nparts, hda_frame_result_t *res);
+
 /** Linearised ground footprint of one pixel (backproject.c). */
 typedef struct hda_sr_footprint {
     double px, py, pz;   /**< ground point of the pixel centre, L */
     double m[2][2];      /**< pixel coordinates of a ground offset: (a, b) = m (dx, dy) */
     double ext_x, ext_y; /**< half extent of the back-projection square on the ground, m */
 } hda_sr_footprint_t;
-
-/** Per-map constants of the splat (hda_sr_splat_prepare). */
-typedef struct hda_sr_splat_k {
-    double hb;    /**< half side of the back-projection square, pixels, with the edge tolerance */
-    double k;     /**< 1 / (2 sigma_b^2), sigma_b the beam sigma in pixels */
-    double r2;    /**< a^2 + b^2 <= r2  <=>  beam weight >= min_weight */
-    int disc;     /**< 1 when the min_weight disc cuts the square (r2 < 2 hb^2) */
-} hda_sr_splat_k_t;
 
 /** Splat constants of a sensor and SR configuration. */
 void hda_sr_splat_prepare(hda_sr_splat_k_t *k, const hda_sensor_cfg_t *sensor, const hda_sr_cfg_t *cfg);

@@ -1,0 +1,138 @@
+/* POSIX threads driver of a frame split over parts (parts.h). Each frame: the caller runs
+ * hda_push_begin; every thread passes the start barrier; each runs stage s of its part and passes a
+ * barrier, for every stage; the caller runs hda_push_end. A frame that hda_push_begin refuses never
+ * reaches the workers. */
+#define _POSIX_C_SOURCE 200809L
+#include "port/posix/parts.h"
+
+#include <string.h>
+
+static void wait_all(hda_parts_pool_t *pool)
+{
+    (void)pthread_barrier_wait(&pool->bar);
+}
+
+static void *worker(void *arg)
+{
+    hda_parts_worker_t *w = (hda_parts_worker_t *)arg;
+    hda_parts_pool_t *pool = w->pool;
+    int ready;
+    (void)pthread_mutex_lock(&pool->mx);
+    while (pool->ready == 0) {
+        (void)pthread_cond_wait(&pool->cv, &pool->mx);
+    }
+    ready = pool->ready;
+    (void)pthread_mutex_unlock(&pool->mx);
+    if (ready < 0) {
+        return NULL; /* another worker could not be started */
+    }
+    for (;;) {
+        uint32_t stage;
+        wait_all(pool); /* the start of a frame, or the stop */
+        if (pool->quit) {
+            return NULL;
+        }
+        for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
+            if (hda_push_work(pool->ctx, stage, w->part, pool->n) != HDA_OK) {
+                pool->failed = 1; /* not reached: the caller opened the frame for n parts */
+            }
+            wait_all(pool);
+        }
+    }
+}
+
+/* Release the workers made so far: 1 to run, -1 to end. */
+static void release(hda_parts_pool_t *pool, int ready)
+{
+    (void)pthread_mutex_lock(&pool->mx);
+    pool->ready = ready;
+    (void)pthread_cond_broadcast(&pool->cv);
+    (void)pthread_mutex_unlock(&pool->mx);
+}
+
+int hda_parts_start(hda_parts_pool_t *pool, hda_ctx_t *ctx, uint32_t n)
+{
+    uint32_t p, q;
+    if (pool == NULL || ctx == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (n < 1u || n > (uint32_t)HDA_MAX_PARTS) {
+        return HDA_ERR_PART;
+    }
+    memset(pool, 0, sizeof *pool);
+    pool->n = n;
+    if (pthread_mutex_init(&pool->mx, NULL) != 0) {
+        return HDA_ERR_IO;
+    }
+    if (pthread_cond_init(&pool->cv, NULL) != 0) {
+        (void)pthread_mutex_destroy(&pool->mx);
+        return HDA_ERR_IO;
+    }
+    if (pthread_barrier_init(&pool->bar, NULL, n) != 0) {
+        (void)pthread_cond_destroy(&pool->cv);
+        (void)pthread_mutex_destroy(&pool->mx);
+        return HDA_ERR_IO;
+    }
+    for (p = 1; p < n; p++) {
+        pool->w[p].pool = pool;
+        pool->w[p].part = p;
+        if (pthread_create(&pool->th[p], NULL, worker, &pool->w[p]) != 0) {
+            release(pool, -1);
+            for (q = 1; q < p; q++) {
+                (void)pthread_join(pool->th[q], NULL);
+            }
+            (void)pthread_barrier_destroy(&pool->bar);
+            (void)pthread_cond_destroy(&pool->cv);
+            (void)pthread_mutex_destroy(&pool->mx);
+            return HDA_ERR_IO;
+        }
+    }
+    pool->ctx = ctx;
+    release(pool, 1);
+    return HDA_OK;
+}
+
+int hda_parts_push(hda_parts_pool_t *pool, const hda_frame_t *frame, hda_frame_result_t *res)
+{
+    uint32_t stage;
+    int st;
+    if (pool == NULL || pool->ctx == NULL) {
+        return HDA_ERR_NULL;
+    }
+    st = hda_push_begin(pool->ctx, frame, pool->n, res);
+    if (st != HDA_OK) {
+        return st;
+    }
+    if (pool->n > 1u) {
+        wait_all(pool);
+    }
+    for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
+        if (hda_push_work(pool->ctx, stage, 0u, pool->n) != HDA_OK) {
+            pool->failed = 1;
+        }
+        if (pool->n > 1u) {
+            wait_all(pool);
+        }
+    }
+    st = hda_push_end(pool->ctx, res);
+    return (pool->failed && st == HDA_OK) ? HDA_ERR_PART : st;
+}
+
+void hda_parts_stop(hda_parts_pool_t *pool)
+{
+    uint32_t p;
+    if (pool == NULL || pool->ctx == NULL) {
+        return;
+    }
+    if (pool->n > 1u) {
+        pool->quit = 1;
+        wait_all(pool);
+        for (p = 1; p < pool->n; p++) {
+            (void)pthread_join(pool->th[p], NULL);
+        }
+    }
+    (void)pthread_barrier_destroy(&pool->bar);
+    (void)pthread_cond_destroy(&pool->cv);
+    (void)pthread_mutex_destroy(&pool->mx);
+    pool->ctx = NULL;
+}
