@@ -6,7 +6,7 @@
  * (`python -m sil record`, format in sil/record.py and docs/performance.md) holds
  * exactly what `python -m sil run --link inproc` gives the library.
  *
- *   bench_replay [--instr] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec
+ *   bench_replay [--instr] [--parts N] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec
  *
  * Default: process CPU time of each call (CLOCK_PROCESS_CPUTIME_ID). The whole map is
  * replayed P times (default 2; hda_reset between passes, which must end on the same
@@ -22,8 +22,14 @@
  * dumps. --csv: per-frame CPU times and registered poses
  * (frame,number,push_frame_ms,status,tx,ty,tz,qw,qx,qy,qz; %.17g). Any bad or
  * truncated file: a message on stderr and exit status 2.
+ * --parts N: each frame split over N parts (hda_push_begin / hda_push_work / hda_push_end). With
+ * --instr the parts run one after another in this thread and each call is dumped on its own
+ * ("push_begin <k>", "push_work <k> <round> <part>", "push_step <k> <round>", "push_end <k>";
+ * cg_calls.py takes the critical path: begin + the slowest part of each round + the steps + end). Without it they run on N POSIX
+ * threads (fsw/src/port/posix/parts.c) and the times are wall-clock (CLOCK_MONOTONIC), as the
+ * process CPU time would add the threads up.
  */
-#define _POSIX_C_SOURCE 199309L
+#define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -45,6 +51,7 @@
 #endif
 
 #include "hda/hda.h"
+#include "port/posix/parts.h"
 
 #define REC_VERSION 1u
 #define HDR_BYTES 48u
@@ -75,11 +82,63 @@ static double f64(const unsigned char *p)
     return d;
 }
 
+static clockid_t clock_id = CLOCK_PROCESS_CPUTIME_ID;
+
 static double cpu_ms(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    clock_gettime(clock_id, &ts);
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+/* One frame split over nparts parts, one part after another, each call dumped on its own. */
+static int push_parts_instr(hda_ctx_t *c, const hda_frame_t *frame, uint32_t k, uint32_t nparts,
+                            hda_frame_result_t *res)
+{
+    char label[64];
+    uint32_t round, p;
+    int st;
+    CALLGRIND_ZERO_STATS;
+    CALLGRIND_TOGGLE_COLLECT;
+    st = hda_push_begin(c, frame, nparts, res);
+    CALLGRIND_TOGGLE_COLLECT;
+    snprintf(label, sizeof label, "push_begin %u", (unsigned)k);
+    CALLGRIND_DUMP_STATS_AT(label);
+    if (st != HDA_OK) {
+        return st;
+    }
+    for (round = 0; round < (uint32_t)HDA_PUSH_MAX_STEPS; round++) {
+        for (p = 0; p < nparts; p++) {
+            CALLGRIND_ZERO_STATS;
+            CALLGRIND_TOGGLE_COLLECT;
+            st = hda_push_work(c, p, nparts);
+            CALLGRIND_TOGGLE_COLLECT;
+            snprintf(label, sizeof label, "push_work %u %u %u", (unsigned)k, (unsigned)round, (unsigned)p);
+            CALLGRIND_DUMP_STATS_AT(label);
+            if (st != HDA_OK) {
+                return st;
+            }
+        }
+        CALLGRIND_ZERO_STATS;
+        CALLGRIND_TOGGLE_COLLECT;
+        st = hda_push_step(c);
+        CALLGRIND_TOGGLE_COLLECT;
+        snprintf(label, sizeof label, "push_step %u %u", (unsigned)k, (unsigned)round);
+        CALLGRIND_DUMP_STATS_AT(label);
+        if (st != HDA_PUSH_MORE) {
+            break;
+        }
+    }
+    if (st != HDA_OK) {
+        return st;
+    }
+    CALLGRIND_ZERO_STATS;
+    CALLGRIND_TOGGLE_COLLECT;
+    st = hda_push_end(c, res);
+    CALLGRIND_TOGGLE_COLLECT;
+    snprintf(label, sizeof label, "push_end %u", (unsigned)k);
+    CALLGRIND_DUMP_STATS_AT(label);
+    return st;
 }
 
 static void xread(FILE *f, void *buf, size_t n, const char *what)
@@ -100,6 +159,8 @@ static int cmp_double(const void *a, const void *b)
 int main(int argc, char **argv)
 {
     int instr = 0, i, st, pass, passes = 2;
+    uint32_t nparts = 1u;
+    hda_parts_pool_t pool;
     long data_off;
     hda_pose_t prev_pose;
     long max_frames = -1;
@@ -123,6 +184,13 @@ int main(int argc, char **argv)
             instr = 1;
         } else if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) {
             max_frames = strtol(argv[++i], NULL, 10);
+        } else if (strcmp(argv[i], "--parts") == 0 && i + 1 < argc) {
+            const int np = atoi(argv[++i]);
+            if (np < 1 || np > HDA_MAX_PARTS) {
+                fprintf(stderr, "bench_replay: --parts 1..%d\n", HDA_MAX_PARTS);
+                return 2;
+            }
+            nparts = (uint32_t)np;
         } else if (strcmp(argv[i], "--passes") == 0 && i + 1 < argc) {
             passes = atoi(argv[++i]);
             if (passes < 1 || passes > 100) {
@@ -134,7 +202,7 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--csv") == 0 && i + 1 < argc) {
             csv_path = argv[++i];
         } else if (argv[i][0] == '-' || path != NULL) {
-            fprintf(stderr, "usage: bench_replay [--instr] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec\n");
+            fprintf(stderr, "usage: bench_replay [--instr] [--parts N] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec\n");
             return 2;
         } else {
             path = argv[i];
@@ -148,7 +216,7 @@ int main(int argc, char **argv)
         return 2;
     }
     if (path == NULL) {
-        fprintf(stderr, "usage: bench_replay [--instr] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec\n");
+        fprintf(stderr, "usage: bench_replay [--instr] [--parts N] [--frames N] [--passes P] [--suffix S] [--csv FILE] FILE.hdarec\n");
         return 2;
     }
     if (*(const unsigned char *)&one != 1u) {
@@ -200,6 +268,14 @@ int main(int argc, char **argv)
         fprintf(csv, "frame,number,push_frame_ms,status,tx,ty,tz,qw,qx,qy,qz\n");
     }
     data_off = ftell(f);
+    if (nparts > 1u && !instr) {
+        clock_id = CLOCK_MONOTONIC;
+        st = hda_parts_start(&pool, &ctx, nparts);
+        if (st != HDA_OK) {
+            fprintf(stderr, "bench_replay: hda_parts_start: %s\n", hda_status_str(st));
+            return 1;
+        }
+    }
     for (pass = 0; pass < passes; pass++) {
         if (pass > 0) { /* the same map again from an empty context: steady-state (warm) timings */
             prev_pose = res.pose;
@@ -233,7 +309,9 @@ int main(int argc, char **argv)
             fr.rows = rows;
             fr.range = rng;
             fr.flags = flags;
-            if (instr) {
+            if (instr && nparts > 1u) {
+                st = push_parts_instr(&ctx, &fr, k, nparts, &res);
+            } else if (instr) {
                 CALLGRIND_ZERO_STATS;
                 CALLGRIND_TOGGLE_COLLECT;
                 st = hda_push_frame(&ctx, &fr, &res);
@@ -242,7 +320,7 @@ int main(int argc, char **argv)
                 CALLGRIND_DUMP_STATS_AT(label);
             } else {
                 t0 = cpu_ms();
-                st = hda_push_frame(&ctx, &fr, &res);
+                st = (nparts > 1u) ? hda_parts_push(&pool, &fr, &res) : hda_push_frame(&ctx, &fr, &res);
                 t0 = cpu_ms() - t0;
                 if (pass == 0 || t0 < ms[k]) {
                     ms[k] = t0;
@@ -291,6 +369,9 @@ int main(int argc, char **argv)
         }
     }
     fclose(f);
+    if (nparts > 1u && !instr) {
+        hda_parts_stop(&pool);
+    }
     if (csv != NULL) {
         fclose(csv);
     }

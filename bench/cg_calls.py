@@ -10,7 +10,14 @@ whole subtree; the few instructions of bench_replay between the collection toggl
 Prints
     bench push_frame_instr_mean|p99|max<S> <n> instr
     bench finish_dem_instr<S> <n> instr, bench run_haa_instr<S> <n> instr
-(p99: nearest rank, the ceil(0.99 n)-th smallest); --only keeps those names (comma-separated,
+(p99: nearest rank, the ceil(0.99 n)-th smallest). Dumps of a frame split over parts
+(`bench_replay --parts N`: "push_begin <k>", "push_work <k> <round> <part>", "push_step <k> <round>",
+"push_end <k>") give the frame's critical path, begin + the slowest part of each round + the steps +
+end, as push_frame_instr_*, and
+    bench push_frame_instr_total_mean<S> (all parts' instructions) and
+    bench push_frame_instr_serial_mean<S> (begin, steps and end: prediction, the 6 x 6 solves, the
+    tallies, the template refresh);
+--only keeps those names (comma-separated,
 without the suffix). --csv: per frame "frame,push_frame_instr,<stage>..." with the inclusive
 count of each stage function (STAGES below, those present in the profile). --stages: a text table
 of the functions with the largest inclusive cost per call of each API function.
@@ -24,13 +31,16 @@ import re
 import sys
 from collections import defaultdict
 
-API = {"push_frame": "hda_push_frame", "finish_dem": "hda_finish_dem", "run_haa": "hda_run_haa"}
+API = {"push_frame": "hda_push_frame", "finish_dem": "hda_finish_dem", "run_haa": "hda_run_haa",
+       "push_begin": "hda_push_begin", "push_work": "hda_push_work", "push_step": "hda_push_step",
+       "push_end": "hda_push_end"}
 # Stage functions reported per frame in the CSV when the profile has them: inclusive costs from the
 # call graph (functions not inlined) ...
-STAGES = ["hda_reg_register", "hda_sr_backproject", "hda_sr_finish", "hda_haa_run"]
+STAGES = ["hda_reg_register", "hda_sr_bp_pixels", "hda_sr_bp_splat", "hda_reg_refresh", "hda_sr_finish",
+          "hda_haa_run"]
 # ... and by source function (own lines with inlined code, plus the calls made from them; see --stages)
 SRC_STAGES = ["build_template", "build_pyramid", "accumulate", "sample_level", "splat", "pixel_footprint",
-              "backproject_frame"]
+              "pixel_pass"]
 
 _TRIG = re.compile(r"^desc: Trigger: Client Request: (.*)$")
 _DEF = re.compile(r"^(?!typedef|struct|enum|union|return|if|for|while|else|switch|#)[A-Za-z_][\w \t\*]*?\b([A-Za-z_]\w*)\s*\([^;]*$")
@@ -132,6 +142,9 @@ def main(argv=None) -> int:
     push = {}          # frame index -> (cost, incl dict)
     other = {}         # "finish_dem" / "run_haa" -> (cost, incl dict)
     totals_sum = 0
+    parts = {}         # frame index -> [(what, "stage part", rec)] of a frame split over parts
+    serial = {}        # frame index -> begin + end of a frame split over parts
+    total = {}         # frame index -> all its calls
     smap = SourceMap(a.src)
     for p in a.dumps:
         label, totals, incl, self_c, ncalls, by_line = parse_dump(p)
@@ -153,8 +166,29 @@ def main(argv=None) -> int:
         rec = (incl[fn], incl, ncalls, srcf)
         if what == "push_frame":
             push[int(idx)] = rec
+        elif what in ("push_begin", "push_work", "push_step", "push_end"):
+            f_, _, rest = idx.partition(" ")
+            parts.setdefault(int(f_), []).append((what, rest, rec))
         else:
             other[what] = rec
+    for k, calls in parts.items():
+        # the critical path: begin + the slowest part of each stage + end; its profile sums every call
+        worst = defaultdict(int)
+        ser = tot = 0
+        incl_sum, nc_sum, src_sum = defaultdict(int), defaultdict(int), defaultdict(int)
+        for what, rest, rec in calls:
+            tot += rec[0]
+            if what == "push_work":
+                stage = rest.split()[0]
+                worst[stage] = max(worst[stage], rec[0])
+            else:
+                ser += rec[0]
+            for d, dst in ((rec[1], incl_sum), (rec[2], nc_sum), (rec[3], src_sum)):
+                for name, v in d.items():
+                    dst[name] += v
+        push[k] = (ser + sum(worst.values()), incl_sum, nc_sum, src_sum)
+        serial[k] = ser
+        total[k] = tot
     if not push:
         print("cg_calls: no push_frame dumps", file=sys.stderr)
         return 1
@@ -165,6 +199,9 @@ def main(argv=None) -> int:
         "push_frame_instr_p99": p99(vals),
         "push_frame_instr_max": max(vals),
     }
+    if parts:
+        out["push_frame_instr_total_mean"] = sum(total.values()) / len(total)
+        out["push_frame_instr_serial_mean"] = sum(serial.values()) / len(serial)
     for what in ("finish_dem", "run_haa"):
         if what in other:
             out[f"{what}_instr"] = other[what][0]

@@ -182,11 +182,28 @@ static int frame_checks(const hda_ctx_t *ctx, const hda_frame_t *frame)
     return check_pose(&frame->prior);
 }
 
+/* Stages of a frame between hda_push_begin and hda_push_end (ctx->part_stage). */
+enum { STAGE_GN = 0, STAGE_PIXELS = 1, STAGE_SPLAT = 2, STAGE_DONE = 3 };
+
+/* Registration over: the frame's pose; the back-projection is set up when the frame is used. */
+static void after_registration(hda_ctx_t *ctx, const hda_pose_t *pose)
+{
+    /* never smear a frame of unknown pose into the map: reported, not used. (A frame over too little
+     * map to register against is HDA_REG_PRIOR_USED instead, and used, so that the map grows:
+     * register.c, too_little_map.) */
+    ctx->part_bp = (ctx->part_res.reg_status != HDA_REG_NOT_CONVERGED) ? 1u : 0u;
+    if (ctx->part_bp != 0u) {
+        hda_sr_bp_begin(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, ctx->part_frame, pose);
+        ctx->part_stage = STAGE_PIXELS;
+    } else {
+        ctx->part_stage = STAGE_DONE;
+    }
+}
+
 int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hda_frame_result_t *res)
 {
     hda_pose_t pose;
     hda_reg_env_t env;
-    hda_frame_result_t *fr;
     int st;
     if (ctx == NULL || frame == NULL || res == NULL) {
         return HDA_ERR_NULL;
@@ -198,30 +215,29 @@ int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hd
     if (nparts < 1u || nparts > (uint32_t)HDA_MAX_PARTS) {
         return HDA_ERR_PART;
     }
-    fr = &ctx->part_res;
-    memset(fr, 0, sizeof *fr);
-    fr->number = frame->number;
+    memset(&ctx->part_res, 0, sizeof ctx->part_res);
+    ctx->part_res.number = frame->number;
     env = reg_env(ctx);
-    st = hda_reg_register(&ctx->reg, reg_work(ctx), &env, frame, &pose, fr);
-    *res = *fr;
+    st = hda_reg_begin(&ctx->reg, reg_work(ctx), &env, frame, &pose, &ctx->part_res);
+    *res = ctx->part_res;
     if (st != HDA_OK) {
         return st;
     }
-    /* never smear a frame of unknown pose into the map: reported, not used. (A frame over too little
-     * map to register against is HDA_REG_PRIOR_USED instead, and used, so that the map grows:
-     * register.c, too_little_map.) */
-    ctx->part_bp = (fr->reg_status != HDA_REG_NOT_CONVERGED) ? 1u : 0u;
     ctx->part_n = nparts;
     ctx->part_frame = frame;
-    if (ctx->part_bp != 0u) {
-        hda_sr_bp_begin(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, frame, &pose);
+    ctx->part_steps = 0u;
+    if (ctx->reg.gn.active != 0u) {
+        ctx->part_stage = STAGE_GN;
+    } else {
+        after_registration(ctx, &pose);
     }
     ctx->state = HDA_STATE_FRAME;
     return HDA_OK;
 }
 
-int hda_push_work(hda_ctx_t *ctx, uint32_t stage, uint32_t part, uint32_t nparts)
+int hda_push_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts)
 {
+    hda_reg_env_t env;
     if (ctx == NULL) {
         return HDA_ERR_NULL;
     }
@@ -231,18 +247,59 @@ int hda_push_work(hda_ctx_t *ctx, uint32_t stage, uint32_t part, uint32_t nparts
     if (ctx->state != HDA_STATE_FRAME) {
         return HDA_ERR_STATE;
     }
-    if (nparts != ctx->part_n || part >= nparts || stage >= HDA_PUSH_STAGES) {
+    if (nparts != ctx->part_n || part >= nparts) {
         return HDA_ERR_PART;
     }
-    if (ctx->part_bp == 0u) {
-        return HDA_OK; /* the frame is not back-projected: nothing to split */
-    }
-    if (stage == 0u) {
+    switch (ctx->part_stage) {
+    case STAGE_GN:
+        env = reg_env(ctx);
+        hda_reg_gn_work(&ctx->reg, &ctx->reg.gn, reg_work(ctx), &env, ctx->part_frame, part, nparts);
+        break;
+    case STAGE_PIXELS:
         hda_sr_bp_pixels(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, ctx->part_frame, part, nparts);
-    } else {
+        break;
+    case STAGE_SPLAT:
         hda_sr_bp_splat(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, ctx->part_frame, part, nparts);
+        break;
+    default:
+        break; /* STAGE_DONE: nothing left to split */
     }
     return HDA_OK;
+}
+
+int hda_push_step(hda_ctx_t *ctx)
+{
+    hda_reg_env_t env;
+    hda_pose_t pose;
+    if (ctx == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    if (ctx->state != HDA_STATE_FRAME) {
+        return HDA_ERR_STATE;
+    }
+    ctx->part_steps++;
+    switch (ctx->part_stage) {
+    case STAGE_GN:
+        env = reg_env(ctx);
+        if (hda_reg_gn_step(&ctx->reg.gn, &env)) {
+            return HDA_PUSH_MORE; /* another Gauss-Newton step */
+        }
+        (void)hda_reg_end(&ctx->reg, &env, ctx->part_frame, &pose, &ctx->part_res);
+        after_registration(ctx, &pose);
+        break;
+    case STAGE_PIXELS:
+        ctx->part_stage = STAGE_SPLAT;
+        break;
+    case STAGE_SPLAT:
+        ctx->part_stage = STAGE_DONE;
+        break;
+    default:
+        break;
+    }
+    return (ctx->part_stage == STAGE_DONE) ? HDA_OK : HDA_PUSH_MORE;
 }
 
 int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res)
@@ -256,7 +313,7 @@ int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res)
     if (!ctx_ok(ctx)) {
         return HDA_ERR_NOT_INIT;
     }
-    if (ctx->state != HDA_STATE_FRAME) {
+    if (ctx->state != HDA_STATE_FRAME || ctx->part_stage != STAGE_DONE) {
         return HDA_ERR_STATE;
     }
     frame = ctx->part_frame;
@@ -279,16 +336,23 @@ int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res)
 
 int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res)
 {
-    uint32_t stage;
+    uint32_t guard;
     int st = hda_push_begin(ctx, frame, 1u, res);
     if (st != HDA_OK) {
         return st;
     }
-    for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
-        st = hda_push_work(ctx, stage, 0u, 1u);
-        if (st != HDA_OK) {
-            return st; /* not reached: the context is in HDA_STATE_FRAME, one part */
+    /* at most HDA_PUSH_MAX_STEPS steps: max_iter on each registration level, then two */
+    for (guard = 0u; guard < (uint32_t)HDA_PUSH_MAX_STEPS; guard++) {
+        st = hda_push_work(ctx, 0u, 1u);
+        if (st == HDA_OK) {
+            st = hda_push_step(ctx);
         }
+        if (st != HDA_PUSH_MORE) {
+            break;
+        }
+    }
+    if (st != HDA_OK) {
+        return st; /* not reached: the context is in HDA_STATE_FRAME with one part */
     }
     return hda_push_end(ctx, res);
 }

@@ -1,7 +1,8 @@
-/* Unit tests of a frame split over parts (hda_push_begin / hda_push_work / hda_push_end, and the
- * POSIX threads driver fsw/src/port/posix/parts.c): on a tilted, turned sensor over rough terrain,
- * the maps, PSF and results of 2, 3 and 4 parts on real threads equal those of hda_push_frame bit for
- * bit; every part does a share of the cell updates; the staged calls refuse what does not fit. */
+/* Unit tests of a frame split over parts (hda_push_begin / hda_push_work / hda_push_step /
+ * hda_push_end, and the POSIX threads driver fsw/src/port/posix/parts.c): on a tilted, turned sensor
+ * over rough terrain, with registration on, the maps, PSF, poses and results of 2, 3 and 4 parts on
+ * real threads equal those of hda_push_frame bit for bit; every part does a share of the cell
+ * updates; the rounds refuse what does not fit. */
 #define _POSIX_C_SOURCE 200809L
 #include "hda_test.h"
 #include "hda/hda.h"
@@ -9,12 +10,12 @@
 
 #define NC 64
 #define NR 48
-#define NFRAMES 6
+#define NFRAMES 10
 
 static hda_ctx_t ref, par;
 static float rng[NFRAMES][NR * NC];
 static uint8_t flg[NR * NC];
-static hda_pose_t poses[NFRAMES];
+static hda_pose_t poses[NFRAMES], priors[NFRAMES];
 
 /* FPA 64 x 48, f = 250 px, about 100 m above rough ground: pixels of about 0.4 m over 0.1 m cells,
  * so footprints span 4-8 DEM rows and cross the 16-row stripes of the parts. */
@@ -34,7 +35,7 @@ static hda_config_t cfg_parts(void)
     c.grid.cell = 0.1;
     c.grid.rows = 400;
     c.grid.cols = 400;
-    c.reg.enable = 0;
+    c.reg.enable = 1;
     c.sr.outlier_min_hits = 3;
     return c;
 }
@@ -83,7 +84,7 @@ static hda_frame_t frame_of(uint32_t n)
     f.rows = NR;
     f.range = rng[n];
     f.flags = flg;
-    f.prior = poses[n];
+    f.prior = priors[n];
     return f;
 }
 
@@ -96,6 +97,9 @@ static void make_stream(const hda_config_t *c)
     for (n = 0; n < NFRAMES; n++) {
         poses[n] = pose_at(0.37 * n, -0.21 * n, 100.0 - 1.5 * n, 0.35 + 0.02 * n, 0.12 - 0.01 * n);
         render(c, &poses[n], rng[n]);
+        /* the navigation prior: 4 to 6 cm off in position, 0.2 mrad in attitude */
+        priors[n] = pose_at(0.37 * n + 0.04, -0.21 * n - 0.03, 100.0 - 1.5 * n + 0.05, 0.35 + 0.02 * n + 2e-4,
+                            0.12 - 0.01 * n);
     }
     rng[4][20 * NC + 33] += 6.0f; /* an outlier, once the map has hits */
     rng[5][7 * NC + 3] = 0.0f;    /* no return */
@@ -105,6 +109,9 @@ static void assert_same_result(const hda_frame_result_t *a, const hda_frame_resu
 {
     assert_int_equal(a->number, b->number);
     assert_int_equal(a->reg_status, b->reg_status);
+    assert_int_equal(a->iterations, b->iterations);
+    assert_memory_equal(&a->pose, &b->pose, sizeof a->pose);
+    assert_memory_equal(a->cov, b->cov, sizeof a->cov);
     assert_int_equal(a->px_used, b->px_used);
     assert_int_equal(a->px_flagged, b->px_flagged);
     assert_int_equal(a->px_no_return, b->px_no_return);
@@ -128,7 +135,7 @@ static void test_threads_equal_one_part(void **state)
     const hda_config_t c = cfg_parts();
     const size_t ncell = (size_t)c.grid.rows * c.grid.cols;
     hda_frame_result_t r1[NFRAMES];
-    uint32_t n, np;
+    uint32_t n, np, registered = 0u;
     (void)state;
     make_stream(&c);
     assert_int_equal(hda_init(&ref, &c), HDA_OK);
@@ -136,7 +143,11 @@ static void test_threads_equal_one_part(void **state)
         const hda_frame_t f = frame_of(n);
         assert_int_equal(hda_push_frame(&ref, &f, &r1[n]), HDA_OK);
         assert_true(r1[n].px_used > NC * NR / 2);
+        if (r1[n].reg_status == HDA_REG_CONVERGED && r1[n].iterations > 1u) {
+            registered++;
+        }
     }
+    assert_true(registered >= 3u); /* the Gauss-Newton rounds were split too */
     assert_int_equal(r1[4].px_outlier, 1);
     assert_int_equal(r1[5].px_no_return, 1);
     assert_int_equal(hda_finish_dem(&ref), HDA_OK);
@@ -169,8 +180,8 @@ static void test_threads_equal_one_part(void **state)
     }
 }
 
-/* The stages by hand in one thread, parts in reverse order: the same map (no part depends on another
- * part's share of a stage). */
+/* The rounds by hand in one thread, parts in reverse order: the same map (no part depends on another
+ * part's share of a round). */
 static void test_stages_any_order(void **state)
 {
     const hda_config_t c = cfg_parts();
@@ -184,17 +195,23 @@ static void test_stages_any_order(void **state)
     for (n = 0; n < NFRAMES; n++) {
         const hda_frame_t f = frame_of(n);
         hda_frame_result_t r1, r;
-        uint32_t stage, p;
+        uint32_t round, p;
+        int st = HDA_PUSH_MORE;
         assert_int_equal(hda_push_frame(&ref, &f, &r1), HDA_OK);
         assert_int_equal(hda_push_begin(&par, &f, np, &r), HDA_OK);
         assert_int_equal(par.state, HDA_STATE_FRAME);
         assert_int_equal(hda_finish_dem(&par), HDA_ERR_STATE);
         assert_int_equal(hda_push_frame(&par, &f, &r), HDA_ERR_STATE);
-        for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
-            for (p = np; p-- > 0u;) {
-                assert_int_equal(hda_push_work(&par, stage, p, np), HDA_OK);
+        for (round = 0; round < (uint32_t)HDA_PUSH_MAX_STEPS && st == HDA_PUSH_MORE; round++) {
+            if (round == 0u) {
+                assert_int_equal(hda_push_end(&par, &r), HDA_ERR_STATE); /* rounds are still to run */
             }
+            for (p = np; p-- > 0u;) {
+                assert_int_equal(hda_push_work(&par, p, np), HDA_OK);
+            }
+            st = hda_push_step(&par);
         }
+        assert_int_equal(st, HDA_OK);
         assert_int_equal(hda_push_end(&par, &r), HDA_OK);
         assert_same_result(&r, &r1);
     }
@@ -211,24 +228,29 @@ static void test_staged_calls_refuse_misuse(void **state)
     assert_int_equal(hda_init(&par, &c), HDA_OK);
     f = frame_of(0);
     /* outside a frame */
-    assert_int_equal(hda_push_work(&par, 0u, 0u, 1u), HDA_ERR_STATE);
+    assert_int_equal(hda_push_work(&par, 0u, 1u), HDA_ERR_STATE);
+    assert_int_equal(hda_push_step(&par), HDA_ERR_STATE);
     assert_int_equal(hda_push_end(&par, &r), HDA_ERR_STATE);
-    assert_int_equal(hda_push_work(NULL, 0u, 0u, 1u), HDA_ERR_NULL);
+    assert_int_equal(hda_push_work(NULL, 0u, 1u), HDA_ERR_NULL);
+    assert_int_equal(hda_push_step(NULL), HDA_ERR_NULL);
     /* part counts */
     assert_int_equal(hda_push_begin(&par, &f, 0u, &r), HDA_ERR_PART);
     assert_int_equal(hda_push_begin(&par, &f, (uint32_t)HDA_MAX_PARTS + 1u, &r), HDA_ERR_PART);
     assert_int_equal(par.state, HDA_STATE_EMPTY);
     assert_int_equal(hda_push_begin(&par, &f, 3u, &r), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 0u, 3u, 3u), HDA_ERR_PART); /* part beyond the count */
-    assert_int_equal(hda_push_work(&par, 0u, 0u, 2u), HDA_ERR_PART); /* another count than begin's */
-    assert_int_equal(hda_push_work(&par, HDA_PUSH_STAGES, 0u, 3u), HDA_ERR_PART);
+    assert_int_equal(hda_push_work(&par, 3u, 3u), HDA_ERR_PART); /* part beyond the count */
+    assert_int_equal(hda_push_work(&par, 0u, 2u), HDA_ERR_PART); /* another count than begin's */
     assert_int_equal(hda_push_begin(&par, &f, 3u, &r), HDA_ERR_STATE); /* a frame is open */
-    assert_int_equal(hda_push_work(&par, 0u, 0u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 0u, 1u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 0u, 2u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 1u, 0u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 1u, 1u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 1u, 2u, 3u), HDA_OK);
+    /* the first frame (the anchor) has two rounds: the pixel pass and the cell updates */
+    assert_int_equal(hda_push_work(&par, 0u, 3u), HDA_OK);
+    assert_int_equal(hda_push_work(&par, 1u, 3u), HDA_OK);
+    assert_int_equal(hda_push_work(&par, 2u, 3u), HDA_OK);
+    assert_int_equal(hda_push_step(&par), HDA_PUSH_MORE);
+    assert_int_equal(hda_push_end(&par, &r), HDA_ERR_STATE);
+    assert_int_equal(hda_push_work(&par, 0u, 3u), HDA_OK);
+    assert_int_equal(hda_push_work(&par, 1u, 3u), HDA_OK);
+    assert_int_equal(hda_push_work(&par, 2u, 3u), HDA_OK);
+    assert_int_equal(hda_push_step(&par), HDA_OK);
     assert_int_equal(hda_push_end(&par, NULL), HDA_ERR_NULL);
     assert_int_equal(hda_push_end(&par, &r), HDA_OK);
     assert_int_equal(par.state, HDA_STATE_ACCUM);

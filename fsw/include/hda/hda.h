@@ -116,6 +116,35 @@ typedef struct hda_reg_work {
     uint32_t npix[HDA_REG_MAX_LEVELS];
 } hda_reg_work_t;
 
+/** Normal equations of a registration step (register.c): H (6 x 6), b, the weighted residual sum,
+ *  the samples used and the inliers among them. */
+typedef struct hda_reg_ne {
+    double H[36];
+    double b[6];
+    double rss;
+    uint32_t n;
+    uint32_t inliers;
+} hda_reg_ne_t;
+
+/** The samples of a Gauss-Newton step are summed in this many blocks, each on its own, then in block
+ *  order: the same bits whatever the parts that take the blocks (hda_push_work). */
+#define HDA_REG_BLOCKS 16
+
+/** State of a frame's Gauss-Newton iterations between its steps (register.c). */
+typedef struct hda_reg_gn {
+    uint32_t active;                          /**< 1 while steps are to run */
+    uint32_t level, iter, total;              /**< level, iteration within it, iterations so far */
+    int32_t converged;                        /**< the current level converged */
+    int32_t result;                           /**< 1 converged, 0 not, -1 failed (when active is 0) */
+    double scale;                             /**< rotation scale of the step (mean range) */
+    double last_step;                         /**< length of the level's last step */
+    double dev[6];                            /**< deviation from the prediction so far */
+    double pinfo[36];                         /**< the prediction's information */
+    hda_pose_t cur;                           /**< the pose being refined */
+    hda_reg_ne_t ne;                          /**< the last step's normal equations */
+    hda_reg_ne_t block[HDA_REG_BLOCKS];       /**< their sums per block of samples */
+} hda_reg_gn_t;
+
 /** Registration state kept between frames (small: the template lives in hda_reg_work_t). */
 typedef struct hda_reg {
     hda_reg_tmpl_geom_t geom[2];              /**< geometry of tmpl[0], tmpl[1] */
@@ -130,6 +159,7 @@ typedef struct hda_reg {
     double last_cov[36];                      /**< covariance of the last correction (rad, m; 0 at the anchor) */
     double last_time_s;                       /**< time of the last registered (or anchor) frame */
     uint32_t have_last;
+    hda_reg_gn_t gn;                          /**< the frame's Gauss-Newton iterations in progress */
 } hda_reg_t;
 
 /** Map life cycle. */
@@ -160,6 +190,8 @@ typedef struct hda_ctx {
     const hda_frame_t *part_frame;            /**< the frame */
     uint32_t part_n;                          /**< parts it is split over */
     uint32_t part_bp;                         /**< 1: it is back-projected */
+    uint32_t part_stage;                      /**< its round (hda.c) */
+    uint32_t part_steps;                      /**< rounds so far */
     hda_frame_result_t part_res;              /**< its result so far */
 } hda_ctx_t;
 
@@ -178,30 +210,36 @@ int hda_reset(hda_ctx_t *ctx);
  *  The same as hda_push_frame_part with one part. */
 int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res);
 
-/** Stages of a frame that hda_push_work splits over parts. */
-#define HDA_PUSH_STAGES 2u
+/** hda_push_step: another round of hda_push_work follows. */
+#define HDA_PUSH_MORE 1
+/** Most rounds of a frame: max_iter steps on each registration level, the pixel pass, the cells. */
+#define HDA_PUSH_MAX_STEPS ((HDA_REG_MAX_ITER) * (HDA_REG_MAX_LEVELS) + 2)
 
 /**
- * hda_push_frame in steps, so that a caller with several cores (a GR740 has 4) can split the
- * back-projection over them without the library owning a thread:
+ * hda_push_frame in rounds, so that a caller with several cores (a GR740 has 4) can split a frame
+ * over n of them without the library owning a thread:
  *
- *     hda_push_begin(&ctx, &frame, n, &fres);          // one core: checks, registration
- *     for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
- *         on each core p < n: hda_push_work(&ctx, stage, p, n);
- *         wait until all n have returned;              // the caller's barrier
+ *     if (hda_push_begin(&ctx, &frame, n, &fres) == HDA_OK) {   // one core: checks, prediction
+ *         do {
+ *             on each core p < n: hda_push_work(&ctx, p, n);   // this round's share
+ *             wait until all n have returned;                   // the caller's barrier
+ *         } while (hda_push_step(&ctx) == HDA_PUSH_MORE);       // one core, between the rounds
+ *         st = hda_push_end(&ctx, &fres);                       // one core: tallies, template refresh
  *     }
- *     hda_push_end(&ctx, &fres);                       // one core: tallies, template refresh
  *
- * Stage 0 is the pixel pass (points, zone kernels, outlier tests against the map before the frame),
- * stage 1 the cell updates (part p takes the DEM rows of stripes p, p + n, ...). The map, the pose and
- * the result are bit for bit those of hda_push_frame, whatever n (1 .. HDA_MAX_PARTS). The frame's
- * arrays must stay unchanged until hda_push_end. hda_push_begin returns HDA_OK when the stages are to
- * run (the context is then in HDA_STATE_FRAME until hda_push_end), else the error of hda_push_frame
- * and nothing is to be called. hda_push_work: HDA_ERR_STATE outside a frame, HDA_ERR_PART for a stage,
- * part or part count that does not fit. docs/algorithms.md, Parts.
+ * The rounds: each Gauss-Newton step of registration (its samples in HDA_REG_BLOCKS blocks, part p
+ * taking blocks p, p + n, ...), the back-projection's pixel pass (zone rows of the FPA), its cell
+ * updates (stripes of HDA_SR_STRIPE_ROWS DEM rows). The map, the pose and the result are bit for bit
+ * those of hda_push_frame, whatever n (1 .. HDA_MAX_PARTS). The frame's arrays must stay unchanged
+ * until hda_push_end. hda_push_begin returns HDA_OK when the rounds are to run (the context is then
+ * in HDA_STATE_FRAME until hda_push_end), else the error of hda_push_frame, and nothing is opened.
+ * hda_push_step returns HDA_PUSH_MORE or HDA_OK (then call hda_push_end). HDA_ERR_STATE outside a
+ * frame (and hda_push_end before the last round), HDA_ERR_PART for a part or part count that does
+ * not fit. docs/algorithms.md, Parts.
  */
 int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hda_frame_result_t *res);
-int hda_push_work(hda_ctx_t *ctx, uint32_t stage, uint32_t part, uint32_t nparts);
+int hda_push_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts);
+int hda_push_step(hda_ctx_t *ctx);
 int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res);
 
 /** Build the DEM from the accumulators, estimate the PSF, apply the inverse filter. */

@@ -64,7 +64,7 @@
 #endif
 /** DEM rows per stripe of the back-projection's cell updates: stripe s belongs to part s mod nparts. */
 #ifndef HDA_SR_STRIPE_ROWS
-#define HDA_SR_STRIPE_ROWS 16
+#define HDA_SR_STRIPE_ROWS 32
 #endif
 
 #ifndef HDA_REG_MAX_ITER

@@ -38,6 +38,21 @@ int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *
                      hda_pose_t *pose, hda_frame_result_t *res);
 
 /**
+ * hda_reg_register in steps, for a frame split over parts: hda_reg_begin (everything before the
+ * Gauss-Newton iterations; on return reg->gn.active says whether they follow), then while active:
+ * hda_reg_gn_work on every part (the blocks b = part, part + nparts, ... of HDA_REG_BLOCKS) and
+ * hda_reg_gn_step on one (adds the blocks in block order and takes the step: 1 when another step
+ * follows), then hda_reg_end (covariance and acceptance). The result does not depend on nparts.
+ */
+int hda_reg_begin(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, const hda_frame_t *frame,
+                  hda_pose_t *pose, hda_frame_result_t *res);
+void hda_reg_gn_work(const hda_reg_t *reg, hda_reg_gn_t *gn, const hda_reg_work_t *work, const hda_reg_env_t *env,
+                     const hda_frame_t *frame, uint32_t part, uint32_t nparts);
+int hda_reg_gn_step(hda_reg_gn_t *gn, const hda_reg_env_t *env);
+int hda_reg_end(hda_reg_t *reg, const hda_reg_env_t *env, const hda_frame_t *frame, hda_pose_t *pose,
+                hda_frame_result_t *res);
+
+/**
  * Refresh the registration template after a frame was back-projected: at most
  * HDA_REG_REFRESH_UNITS DEM cells of work (the whole first pass right after the anchor frame).
  * Returns the number of work units done (0 when registration is off).

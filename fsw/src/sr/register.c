@@ -439,13 +439,7 @@ static int spd_inverse6(const double A[36], double Ainv[36])
     return HDA_OK;
 }
 
-typedef struct normal_eq {
-    double H[36];
-    double b[6];
-    double rss;      /* sum of weighted squared residuals */
-    uint32_t n;      /* samples */
-    uint32_t inliers;
-} normal_eq_t;
+typedef hda_reg_ne_t normal_eq_t;
 
 /* GCC vector extensions for the normal equations' sums where HDA_SR_VECTOR_EXT (sr/sr.h), plain C
  * elsewhere. Element-wise IEEE operations in the same order: both forms give the same bits. */
@@ -453,12 +447,12 @@ typedef struct normal_eq {
 typedef double reg_d2 __attribute__((vector_size(16)));
 #endif
 
-/* Accumulate the normal equations of the frame's level-l samples at pose. The innermost loop of
- * registration: the level's geometry is hoisted out of it, divisions are multiplications by
+/* Accumulate the normal equations of the frame's level-l samples q0 .. q1 - 1 at pose. The innermost
+ * loop of registration: the level's geometry is hoisted out of it, divisions are multiplications by
  * reciprocals, and the 21 + 6 sums are local (packed lower triangle) until the end. */
 static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
                        const hda_frame_t *fr, const hda_pose_t *pose, uint32_t l, double scale, double huber,
-                       normal_eq_t *ne)
+                       uint32_t q0, uint32_t q1, normal_eq_t *ne)
 {
     const hda_sensor_t *s = env->sensor;
     const hda_grid_t *g = env->map.grid;
@@ -469,7 +463,7 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
     const uint32_t cols = geo->cols[l];
     const float *t = &work->tmpl[reg->front][geo->off[l]];
     const hda_mat3_t R = hda_q_to_m3(pose->q);
-    const uint32_t n = work->npix[l];
+    const uint32_t n = (q1 < work->npix[l]) ? q1 : work->npix[l];
     const uint32_t *pix = work->pix[l];
     const double ux0 = (pose->t.x - g->x0) * inv_cell - 0.5, vy0 = (pose->t.y - g->y0) * inv_cell - 0.5;
     double h[21], bb[6], rss = 0.0;
@@ -490,7 +484,7 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
     for (a = 0; a < 6; a++) {
         bb[a] = 0.0;
     }
-    for (q = 0u; q < n; q++) {
+    for (q = q0; q < n; q++) {
         const uint32_t k = pix[q];
         const hda_vec3_t ap = ray_point(&R, s->ray[k], (double)fr->range[k]);
         const double u = ux0 + ap.x * inv_cell, v = vy0 + ap.y * inv_cell;
@@ -805,65 +799,106 @@ static int solve_step(const normal_eq_t *ne, const double pinfo[36], const doubl
     return hda_solve6_spd(A, rhs, delta, HDA_REG_RCOND_MIN, NULL);
 }
 
-/* Coarse to fine from cur. Returns 1 when the finest level converged, 0 when it did not, -1 on
- * failure (too few samples at the finest level, singular system). *ne receives the finest
- * level's last normal equations: at the pose before the last step, which, on convergence, moved
- * it by less than the tolerances (tol_rot_rad, tol_trans_m). */
-static int gauss_newton(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
-                        const hda_frame_t *frame, const double pinfo[36], double scale, hda_pose_t *cur,
-                        uint32_t *iterations, normal_eq_t *ne_out)
+/* ------------------------------------------------------------------ Gauss-Newton in steps
+ *
+ * Coarse to fine from the prediction. Each step sums the normal equations of the level's samples at
+ * the current pose in HDA_REG_BLOCKS blocks (hda_reg_gn_work: any part may take any block), then
+ * adds the blocks in block order and takes the step (hda_reg_gn_step). A level ends when the step is
+ * within the tolerances (tol_rot_rad, tol_trans_m: converged), after max_iter steps, or, on a coarse
+ * level, once its steps stop shrinking (a cycle of steps as the sample set changes across the map's
+ * edge: it has given what it can). gn.result: 1 when the finest level converged, 0 when it did not,
+ * -1 on failure (too few samples at the finest level, singular system); gn.ne then holds the finest
+ * level's last normal equations, at the pose before the last step, which, on convergence, moved it
+ * by less than the tolerances.
+ */
+
+static void gn_start_level(hda_reg_gn_t *gn, uint32_t level)
+{
+    gn->level = level;
+    gn->iter = 0u;
+    gn->converged = 0;
+    gn->last_step = HUGE_VAL;
+}
+
+void hda_reg_gn_work(const hda_reg_t *reg, hda_reg_gn_t *gn, const hda_reg_work_t *work, const hda_reg_env_t *env,
+                     const hda_frame_t *frame, uint32_t part, uint32_t nparts)
+{
+    const uint32_t l = gn->level, n = work->npix[l];
+    const double huber = env->cfg->huber_k_m * (double)(1u << l);
+    uint32_t b;
+    for (b = part; b < (uint32_t)HDA_REG_BLOCKS; b += nparts) {
+        const uint32_t q0 = (uint32_t)(((uint64_t)b * n) / HDA_REG_BLOCKS);
+        const uint32_t q1 = (uint32_t)(((uint64_t)(b + 1u) * n) / HDA_REG_BLOCKS);
+        accumulate(reg, work, env, frame, &gn->cur, l, gn->scale, huber, q0, q1, &gn->block[b]);
+    }
+}
+
+/* The level ends: the next finer one starts (1), or the iterations are over (0). */
+static int gn_end_level(hda_reg_gn_t *gn)
+{
+    if (gn->level == 0u) {
+        gn->result = gn->converged;
+        gn->active = 0u;
+        return 0;
+    }
+    gn_start_level(gn, gn->level - 1u);
+    return 1;
+}
+
+int hda_reg_gn_step(hda_reg_gn_t *gn, const hda_reg_env_t *env)
 {
     const hda_reg_cfg_t *c = env->cfg;
-    const uint32_t levels = reg->geom[reg->front].levels;
-    normal_eq_t ne;
-    double dev[6], delta[6];
-    uint32_t l, it, total = 0u;
-    int converged = 0, a;
-    memset(dev, 0, sizeof dev);
-    memset(&ne, 0, sizeof ne);
-    for (l = levels; l-- > 0u;) {
-        const double huber = c->huber_k_m * (double)(1u << l);
-        double last_step = HUGE_VAL;
-        converged = 0;
-        for (it = 0u; it < c->max_iter; it++) {
-            hda_vec3_t dw, dv;
-            double step;
-            accumulate(reg, work, env, frame, cur, l, scale, huber, &ne);
-            total++;
-            if (ne.n < HDA_REG_MIN_SAMPLES) {
-                if (l == 0u) {
-                    *iterations = total;
-                    return -1;
-                }
-                break;
-            }
-            if (solve_step(&ne, pinfo, dev, delta) != HDA_OK) {
-                *iterations = total;
-                return -1;
-            }
-            for (a = 0; a < 6; a++) {
-                dev[a] += delta[a];
-            }
-            dw = hda_v3(delta[0] / scale, delta[1] / scale, delta[2] / scale);
-            dv = hda_v3(delta[3], delta[4], delta[5]);
-            *cur = hda_pose_apply_twist(cur, dw, dv);
-            if (hda_v3_norm(dw) < c->tol_rot_rad && hda_v3_norm(dv) < c->tol_trans_m) {
-                converged = 1;
-                break;
-            }
-            /* a coarse level only starts the next one: once its steps stop shrinking (a cycle of
-             * steps as the sample set changes across the map's edge) it has given what it can */
-            step = sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2] + delta[3] * delta[3] +
-                        delta[4] * delta[4] + delta[5] * delta[5]);
-            if (l > 0u && !(step < last_step)) {
-                break;
-            }
-            last_step = step;
+    normal_eq_t *ne = &gn->ne;
+    double delta[6], step;
+    hda_vec3_t dw, dv;
+    uint32_t b, a;
+    memset(ne, 0, sizeof *ne);
+    for (b = 0; b < (uint32_t)HDA_REG_BLOCKS; b++) {
+        const normal_eq_t *nb = &gn->block[b];
+        for (a = 0; a < 36u; a++) {
+            ne->H[a] += nb->H[a];
         }
+        for (a = 0; a < 6u; a++) {
+            ne->b[a] += nb->b[a];
+        }
+        ne->rss += nb->rss;
+        ne->n += nb->n;
+        ne->inliers += nb->inliers;
     }
-    *iterations = total;
-    *ne_out = ne;
-    return converged;
+    gn->total++;
+    if (ne->n < HDA_REG_MIN_SAMPLES) {
+        if (gn->level == 0u) {
+            gn->result = -1;
+            gn->active = 0u;
+            return 0;
+        }
+        return gn_end_level(gn);
+    }
+    if (solve_step(ne, gn->pinfo, gn->dev, delta) != HDA_OK) {
+        gn->result = -1;
+        gn->active = 0u;
+        return 0;
+    }
+    for (a = 0; a < 6u; a++) {
+        gn->dev[a] += delta[a];
+    }
+    dw = hda_v3(delta[0] / gn->scale, delta[1] / gn->scale, delta[2] / gn->scale);
+    dv = hda_v3(delta[3], delta[4], delta[5]);
+    gn->cur = hda_pose_apply_twist(&gn->cur, dw, dv);
+    if (hda_v3_norm(dw) < c->tol_rot_rad && hda_v3_norm(dv) < c->tol_trans_m) {
+        gn->converged = 1;
+        return gn_end_level(gn);
+    }
+    step = sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2] + delta[3] * delta[3] +
+                delta[4] * delta[4] + delta[5] * delta[5]);
+    if (gn->level > 0u && !(step < gn->last_step)) {
+        return gn_end_level(gn);
+    }
+    gn->last_step = step;
+    if (++gn->iter >= c->max_iter) {
+        return gn_end_level(gn);
+    }
+    return 1;
 }
 
 /* ------------------------------------------------------------------ covariance */
@@ -925,21 +960,20 @@ static void report_not_converged(const hda_frame_t *frame, hda_pose_t *pose, hda
     *pose = frame->prior;
 }
 
-int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, const hda_frame_t *frame,
-                     hda_pose_t *pose, hda_frame_result_t *res)
+int hda_reg_begin(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, const hda_frame_t *frame,
+                  hda_pose_t *pose, hda_frame_result_t *res)
 {
     const hda_reg_cfg_t *c;
     hda_pose_t cur;
-    normal_eq_t ne;
     double scale, pinfo[36];
-    uint32_t iterations = 0u;
-    int gn, verdict;
+    int verdict;
 
     if (reg == NULL || work == NULL || env == NULL || env->cfg == NULL || env->sensor == NULL ||
         env->map.grid == NULL || env->map.w == NULL || env->map.wz == NULL || env->map.hits == NULL ||
         frame == NULL || frame->range == NULL || pose == NULL || res == NULL) {
         return HDA_ERR_NULL;
     }
+    reg->gn.active = 0u;
     c = env->cfg;
     *pose = frame->prior;
     res->pose = frame->prior;
@@ -997,20 +1031,39 @@ int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *
         return HDA_OK;
     }
 
-    /* Gauss-Newton */
-    memset(&ne, 0, sizeof ne);
-    gn = gauss_newton(reg, work, env, frame, pinfo, scale, &cur, &iterations, &ne);
-    res->iterations = iterations;
+    /* Gauss-Newton: the steps follow (hda_reg_gn_work, hda_reg_gn_step), then hda_reg_end */
+    {
+        hda_reg_gn_t *gn = &reg->gn;
+        memset(&gn->ne, 0, sizeof gn->ne);
+        memset(gn->dev, 0, sizeof gn->dev);
+        memcpy(gn->pinfo, pinfo, sizeof gn->pinfo);
+        gn->scale = scale;
+        gn->cur = cur;
+        gn->total = 0u;
+        gn->result = 0;
+        gn_start_level(gn, reg->geom[reg->front].levels - 1u);
+        gn->active = 1u;
+    }
+    return HDA_OK;
+}
+
+int hda_reg_end(hda_reg_t *reg, const hda_reg_env_t *env, const hda_frame_t *frame, hda_pose_t *pose,
+                hda_frame_result_t *res)
+{
+    const hda_reg_cfg_t *c = env->cfg;
+    const hda_reg_gn_t *gn = &reg->gn;
+    const hda_pose_t cur = gn->cur;
+    res->iterations = gn->total;
 
     /* covariance and acceptance */
-    if (gn < 0 || covariance(c, &ne, pinfo, scale, res) != HDA_OK) {
+    if (gn->result < 0 || covariance(c, &gn->ne, gn->pinfo, gn->scale, res) != HDA_OK) {
         report_not_converged(frame, pose, res);
         return HDA_OK;
     }
     res->correction_m = hda_v3_norm(hda_v3_sub(cur.t, frame->prior.t));
     res->correction_rad = hda_q_angle_between(frame->prior.q, cur.q);
     if (res->correction_m > c->max_correction_m || res->correction_rad > c->max_correction_rad ||
-        res->inlier_frac < c->min_inlier_frac || gn == 0) {
+        res->inlier_frac < c->min_inlier_frac || gn->result == 0) {
         report_not_converged(frame, pose, res);
         return HDA_OK;
     }
@@ -1024,4 +1077,26 @@ int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *
     reg->last_time_s = frame->time_s;
     reg->have_last = 1u;
     return HDA_OK;
+}
+
+int hda_reg_register(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, const hda_frame_t *frame,
+                     hda_pose_t *pose, hda_frame_result_t *res)
+{
+    uint32_t guard;
+    int st = hda_reg_begin(reg, work, env, frame, pose, res);
+    if (st != HDA_OK || reg->gn.active == 0u) {
+        return st;
+    }
+    /* at most max_iter steps on each level */
+    for (guard = 0u; guard < (uint32_t)HDA_REG_MAX_ITER * (uint32_t)HDA_REG_MAX_LEVELS; guard++) {
+        hda_reg_gn_work(reg, &reg->gn, work, env, frame, 0u, 1u);
+        if (!hda_reg_gn_step(&reg->gn, env)) {
+            break;
+        }
+    }
+    if (reg->gn.active != 0u) {
+        reg->gn.active = 0u; /* not reached: every level ends within max_iter steps */
+        reg->gn.result = 0;
+    }
+    return hda_reg_end(reg, env, frame, pose, res);
 }

@@ -1,7 +1,8 @@
 /* POSIX threads driver of a frame split over parts (parts.h). Each frame: the caller runs
- * hda_push_begin; every thread passes the start barrier; each runs stage s of its part and passes a
- * barrier, for every stage; the caller runs hda_push_end. A frame that hda_push_begin refuses never
- * reaches the workers. */
+ * hda_push_begin; every thread passes the start barrier; then each round: every thread runs its part
+ * (hda_push_work) and passes a barrier, the caller runs hda_push_step and sets `more`, and every
+ * thread passes a second barrier and reads it. The caller runs hda_push_end. A frame that
+ * hda_push_begin refuses never reaches the workers. */
 #define _POSIX_C_SOURCE 200809L
 #include "port/posix/parts.h"
 
@@ -27,16 +28,20 @@ static void *worker(void *arg)
         return NULL; /* another worker could not be started */
     }
     for (;;) {
-        uint32_t stage;
+        uint32_t round;
         wait_all(pool); /* the start of a frame, or the stop */
         if (pool->quit) {
             return NULL;
         }
-        for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
-            if (hda_push_work(pool->ctx, stage, w->part, pool->n) != HDA_OK) {
+        for (round = 0; round < (uint32_t)HDA_PUSH_MAX_STEPS; round++) {
+            if (hda_push_work(pool->ctx, w->part, pool->n) != HDA_OK) {
                 pool->failed = 1; /* not reached: the caller opened the frame for n parts */
             }
-            wait_all(pool);
+            wait_all(pool); /* every part's share done */
+            wait_all(pool); /* the caller's step done: more is set */
+            if (!pool->more) {
+                break;
+            }
         }
     }
 }
@@ -94,7 +99,7 @@ int hda_parts_start(hda_parts_pool_t *pool, hda_ctx_t *ctx, uint32_t n)
 
 int hda_parts_push(hda_parts_pool_t *pool, const hda_frame_t *frame, hda_frame_result_t *res)
 {
-    uint32_t stage;
+    uint32_t round;
     int st;
     if (pool == NULL || pool->ctx == NULL) {
         return HDA_ERR_NULL;
@@ -106,13 +111,25 @@ int hda_parts_push(hda_parts_pool_t *pool, const hda_frame_t *frame, hda_frame_r
     if (pool->n > 1u) {
         wait_all(pool);
     }
-    for (stage = 0; stage < HDA_PUSH_STAGES; stage++) {
-        if (hda_push_work(pool->ctx, stage, 0u, pool->n) != HDA_OK) {
+    for (round = 0; round < (uint32_t)HDA_PUSH_MAX_STEPS; round++) {
+        if (hda_push_work(pool->ctx, 0u, pool->n) != HDA_OK) {
             pool->failed = 1;
         }
         if (pool->n > 1u) {
             wait_all(pool);
         }
+        st = hda_push_step(pool->ctx);
+        /* the last round stops the workers too: more is 0 once the steps are over (or failed) */
+        pool->more = (st == HDA_PUSH_MORE && round + 1u < (uint32_t)HDA_PUSH_MAX_STEPS) ? 1 : 0;
+        if (pool->n > 1u) {
+            wait_all(pool);
+        }
+        if (!pool->more) {
+            break;
+        }
+    }
+    if (st != HDA_OK) {
+        return (st == HDA_PUSH_MORE) ? HDA_ERR_PART : st; /* not reached: a frame ends within its rounds */
     }
     st = hda_push_end(pool->ctx, res);
     return (pool->failed && st == HDA_OK) ? HDA_ERR_PART : st;

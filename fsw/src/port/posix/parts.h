@@ -1,4 +1,4 @@
-/* POSIX threads driver of a frame split over parts (hda_push_begin / hda_push_work / hda_push_end):
+/* POSIX threads driver of a frame split over parts (hda_push_begin / hda_push_work / hda_push_step / hda_push_end):
  * n - 1 worker threads and the calling thread each take one part; barriers between the stages. The
  * flight library owns no thread; this port does. docs/algorithms.md, Parts. */
 #ifndef HDA_PORT_POSIX_PARTS_H
@@ -19,6 +19,7 @@ struct hda_parts_pool {
     hda_ctx_t *ctx;
     uint32_t n;                     /* parts, the caller included */
     int quit;                       /* set by hda_parts_stop before the start barrier */
+    int more;                       /* set by the caller between a round's two barriers */
     int failed;                     /* a worker's hda_push_work returned an error */
     int ready;                      /* 0: starting, 1: run, -1: the start failed */
     pthread_mutex_t mx;             /* guards ready */
