@@ -183,7 +183,17 @@ static int frame_checks(const hda_ctx_t *ctx, const hda_frame_t *frame)
 }
 
 /* Stages of a frame between hda_push_begin and hda_push_end (ctx->part_stage). */
-enum { STAGE_GN = 0, STAGE_PIXELS = 1, STAGE_SPLAT = 2, STAGE_DONE = 3 };
+enum { STAGE_GN = 0, STAGE_PIXELS = 1, STAGE_SPLAT = 2, STAGE_REFRESH = 3, STAGE_DONE = 4 };
+
+/* The registration template follows the map, a bounded slice per frame: its rounds, or none. */
+static void start_refresh(hda_ctx_t *ctx)
+{
+    hda_reg_env_t env = reg_env(ctx);
+    ctx->part_stage = STAGE_DONE;
+    if (hda_reg_refresh_begin(&ctx->reg, &env) && hda_reg_refresh_plan(&ctx->reg, reg_work(ctx), &env)) {
+        ctx->part_stage = STAGE_REFRESH;
+    }
+}
 
 /* Registration over: the frame's pose; the back-projection is set up when the frame is used. */
 static void after_registration(hda_ctx_t *ctx, const hda_pose_t *pose)
@@ -196,7 +206,7 @@ static void after_registration(hda_ctx_t *ctx, const hda_pose_t *pose)
         hda_sr_bp_begin(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, ctx->part_frame, pose);
         ctx->part_stage = STAGE_PIXELS;
     } else {
-        ctx->part_stage = STAGE_DONE;
+        start_refresh(ctx);
     }
 }
 
@@ -261,6 +271,10 @@ int hda_push_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts)
     case STAGE_SPLAT:
         hda_sr_bp_splat(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, ctx->part_frame, part, nparts);
         break;
+    case STAGE_REFRESH:
+        env = reg_env(ctx);
+        hda_reg_refresh_work(&ctx->reg, reg_work(ctx), &env, part, nparts, &ctx->reg.rf_live[part]);
+        break;
     default:
         break; /* STAGE_DONE: nothing left to split */
     }
@@ -294,7 +308,14 @@ int hda_push_step(hda_ctx_t *ctx)
         ctx->part_stage = STAGE_SPLAT;
         break;
     case STAGE_SPLAT:
-        ctx->part_stage = STAGE_DONE;
+        start_refresh(ctx);
+        break;
+    case STAGE_REFRESH:
+        env = reg_env(ctx);
+        hda_reg_refresh_commit(&ctx->reg, ctx->part_n);
+        if (!hda_reg_refresh_plan(&ctx->reg, reg_work(ctx), &env)) {
+            ctx->part_stage = STAGE_DONE;
+        }
         break;
     default:
         break;
@@ -305,7 +326,6 @@ int hda_push_step(hda_ctx_t *ctx)
 int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res)
 {
     const hda_frame_t *frame;
-    hda_reg_env_t env;
     int st = HDA_OK;
     if (ctx == NULL || res == NULL) {
         return HDA_ERR_NULL;
@@ -321,9 +341,6 @@ int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res)
         st = hda_sr_bp_end(&ctx->sr, &ctx->sensor, &ctx->cfg.grid, &ctx->cfg.sr, frame, ctx->part_n,
                            &ctx->part_res);
     }
-    /* the registration template follows the map, a bounded slice per frame */
-    env = reg_env(ctx);
-    (void)hda_reg_refresh(&ctx->reg, reg_work(ctx), &env);
     /* A frame that saw nothing of the DEM is reported but still orders time. */
     ctx->frames++;
     ctx->last_number = frame->number;

@@ -241,16 +241,21 @@ static void test_staged_calls_refuse_misuse(void **state)
     assert_int_equal(hda_push_work(&par, 3u, 3u), HDA_ERR_PART); /* part beyond the count */
     assert_int_equal(hda_push_work(&par, 0u, 2u), HDA_ERR_PART); /* another count than begin's */
     assert_int_equal(hda_push_begin(&par, &f, 3u, &r), HDA_ERR_STATE); /* a frame is open */
-    /* the first frame (the anchor) has two rounds: the pixel pass and the cell updates */
-    assert_int_equal(hda_push_work(&par, 0u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 1u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 2u, 3u), HDA_OK);
-    assert_int_equal(hda_push_step(&par), HDA_PUSH_MORE);
-    assert_int_equal(hda_push_end(&par, &r), HDA_ERR_STATE);
-    assert_int_equal(hda_push_work(&par, 0u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 1u, 3u), HDA_OK);
-    assert_int_equal(hda_push_work(&par, 2u, 3u), HDA_OK);
-    assert_int_equal(hda_push_step(&par), HDA_OK);
+    /* the first frame (the anchor): the pixel pass, the cell updates, the first template's block and
+     * box passes; hda_push_end is refused until the last round */
+    {
+        uint32_t round;
+        int st = HDA_PUSH_MORE;
+        for (round = 0u; round < 4u; round++) {
+            assert_int_equal(hda_push_end(&par, &r), HDA_ERR_STATE);
+            assert_int_equal(hda_push_work(&par, 0u, 3u), HDA_OK);
+            assert_int_equal(hda_push_work(&par, 1u, 3u), HDA_OK);
+            assert_int_equal(hda_push_work(&par, 2u, 3u), HDA_OK);
+            st = hda_push_step(&par);
+            assert_int_equal(st, (round < 3u) ? HDA_PUSH_MORE : HDA_OK);
+        }
+        assert_true(par.reg.ready); /* the template is complete: the next frame registers */
+    }
     assert_int_equal(hda_push_end(&par, NULL), HDA_ERR_NULL);
     assert_int_equal(hda_push_end(&par, &r), HDA_OK);
     assert_int_equal(par.state, HDA_STATE_ACCUM);
@@ -267,6 +272,7 @@ static void test_staged_calls_refuse_misuse(void **state)
         assert_int_equal(hda_parts_push(&pool, &f, &r), HDA_ERR_FRAME_ORDER); /* the workers stay parked */
         f = frame_of(1);
         assert_int_equal(hda_parts_push(&pool, &f, &r), HDA_OK);
+        assert_int_equal(r.reg_status, HDA_REG_CONVERGED);
         hda_parts_stop(&pool);
     }
 }

@@ -130,13 +130,10 @@ static void test_sliced_refresh_equals_direct_box(void **state)
     make_map(1u);
     hda_reg_clear(&reg);
     reg.footprint_m = 0.8; /* half a footprint = 4 cells: box of 9 cells, blocks of 3, half 1 */
-    (void)hda_reg_refresh(&reg, &work, &e); /* the first pass: all blocks at once */
-    assert_false(reg.ready);
-    for (calls = 0u; calls < 100u && !reg.ready; calls++) {
-        (void)hda_reg_refresh(&reg, &work, &e);
-    }
+    /* the first template: the whole cycle in the first call (after the anchor frame, so that the next
+     * frame registers) */
+    (void)hda_reg_refresh(&reg, &work, &e);
     assert_true(reg.ready);
-    assert_true(calls > 1u); /* the box pass took several slices */
     assert_int_equal(reg.geom[reg.front].block, 3u);
     assert_int_equal(reg.geom[reg.front].half, 1u);
     check_front_equals_reference();
@@ -219,10 +216,13 @@ static void test_refresh_budget_bounds_each_call(void **state)
         const hda_reg_tmpl_geom_t *geo = &reg.geom[1u - reg.front];
         const uint32_t pyr_units = 4u * (geo->rows[1] * geo->cols[1]);
         const uint32_t box_row_units = geo->cols[0] * (2u * geo->half + 2u);
+        const uint32_t block_row_units = geo->block * geo->block * geo->cols[0];
+        uint32_t last = (pyr_units > box_row_units) ? pyr_units : box_row_units;
+        last = (block_row_units > last) ? block_row_units : last;
         units = hda_reg_refresh(&reg, &work, &e);
-        /* within the budget plus the last item started: a box row or the pyramid */
+        /* within the budget plus the last item started: a block row, a box row or the pyramid */
         assert_true(units > 0u);
-        assert_true(units <= HDA_REG_REFRESH_UNITS + (pyr_units > box_row_units ? pyr_units : box_row_units));
+        assert_true(units <= HDA_REG_REFRESH_UNITS + last);
     }
     cfg.enable = 0u; /* registration off: no refresh work at all */
     assert_int_equal(hda_reg_refresh(&reg, &work, &e), 0u);

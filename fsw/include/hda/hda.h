@@ -107,10 +107,11 @@ typedef struct hda_reg_work {
     float tmpl[2][HDA_REG_TMPL_TOTAL];        /**< front (in use) and back (being refreshed) templates */
     float bsum[HDA_REG_TMPL_CELLS];           /**< per block of the refresh: sum of the live cells' means */
     float bn[HDA_REG_TMPL_CELLS];             /**< per block: live cells (exact in float) */
-    float colsum[HDA_DEM_MAX_COLS];           /**< box pass: column sums of bsum */
-    float racc[HDA_DEM_MAX_COLS];             /**< block pass: per DEM column, sum of the live means of the block row's rows */
-    float rn[HDA_DEM_MAX_COLS];               /**< block pass: per DEM column, live cells in them */
-    float coln[HDA_DEM_MAX_COLS];             /**< box pass: column sums of bn */
+    /* per part (hda_push_work): */
+    float colsum[HDA_MAX_PARTS][HDA_DEM_MAX_COLS]; /**< box pass: column sums of bsum */
+    float racc[HDA_MAX_PARTS][HDA_DEM_MAX_COLS];   /**< block pass: per DEM column, sum of the live means of the block row's rows */
+    float rn[HDA_MAX_PARTS][HDA_DEM_MAX_COLS];     /**< block pass: per DEM column, live cells in them */
+    float coln[HDA_MAX_PARTS][HDA_DEM_MAX_COLS];   /**< box pass: column sums of bn */
     uint32_t pix[HDA_REG_MAX_LEVELS][HDA_FPA_MAX_PIXELS]; /**< this frame's samples per level */
     uint8_t valid[HDA_FPA_MAX_PIXELS];        /**< this frame: 1 where the pixel carries a usable range */
     uint32_t npix[HDA_REG_MAX_LEVELS];
@@ -151,7 +152,11 @@ typedef struct hda_reg {
     uint32_t front;                           /**< index of the template in use */
     uint32_t ready;                           /**< 1 when the front template holds a map */
     uint32_t stage;                           /**< refresh of the back template: 0 blocks, 1 box, 2 pyramid */
-    uint32_t cursor;                          /**< next DEM row (stage 0) or template row (stage 1) */
+    uint32_t cursor;                          /**< next template row: of blocks (stage 0) or of the box (stage 1) */
+    uint32_t rf_stage, rf_a, rf_b;            /**< the refresh's chunk in progress: rows rf_a .. rf_b - 1 of rf_stage */
+    uint32_t rf_budget;                       /**< work left to this frame's refresh */
+    uint32_t rf_units;                        /**< work done by it */
+    uint32_t rf_live[HDA_MAX_PARTS];          /**< live cells of the chunk's block rows, per part */
     uint32_t live_cells;                      /**< live DEM cells (>= min_hits hits) in the front template's pass */
     uint32_t live_acc;                        /**< live DEM cells counted so far by the pass in progress */
     double footprint_m;                       /**< pixel footprint at the last frame's mean range, m */
@@ -212,8 +217,10 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
 
 /** hda_push_step: another round of hda_push_work follows. */
 #define HDA_PUSH_MORE 1
-/** Most rounds of a frame: max_iter steps on each registration level, the pixel pass, the cells. */
-#define HDA_PUSH_MAX_STEPS ((HDA_REG_MAX_ITER) * (HDA_REG_MAX_LEVELS) + 2)
+/** Most rounds of a frame: max_iter steps on each registration level, the pixel pass, the cells,
+ *  and the template refresh's chunks (two stages of at most one chunk each a frame, or a whole first
+ *  cycle). */
+#define HDA_PUSH_MAX_STEPS ((HDA_REG_MAX_ITER) * (HDA_REG_MAX_LEVELS) + 8)
 
 /**
  * hda_push_frame in rounds, so that a caller with several cores (a GR740 has 4) can split a frame
@@ -229,7 +236,7 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
  *
  * The rounds: each Gauss-Newton step of registration (its samples in HDA_REG_BLOCKS blocks, part p
  * taking blocks p, p + n, ...), the back-projection's pixel pass (zone rows of the FPA), its cell
- * updates (stripes of HDA_SR_STRIPE_ROWS DEM rows). The map, the pose and the result are bit for bit
+ * updates (stripes of HDA_SR_STRIPE_ROWS DEM rows), the registration template's refresh (its rows). The map, the pose and the result are bit for bit
  * those of hda_push_frame, whatever n (1 .. HDA_MAX_PARTS). The frame's arrays must stay unchanged
  * until hda_push_end. hda_push_begin returns HDA_OK when the rounds are to run (the context is then
  * in HDA_STATE_FRAME until hda_push_end), else the error of hda_push_frame, and nothing is opened.

@@ -1177,14 +1177,56 @@ static int footprint_rows(const hda_grid_t *g, const hda_sr_footprint_t *fp, int
     return *r_lo <= *r_hi;
 }
 
+/* The frame weight w_f = (A0 / A)^p from the frame's first footprint in scan order: the first pixel
+ * with a usable range whose point lies below the sensor and near the grid gives it, from the
+ * footprint of its zone's centre pixel on its plane (the footprint its zone kernel is built from),
+ * or its own footprint where the zone's centre pixel has none; 1 when no pixel has a footprint. A
+ * pass of its own before the pixel pass, so that every part's kernels carry the same w_f. */
+static double frame_first_weight(const hda_sr_frame_t *fr, const hda_sensor_t *sensor, const hda_grid_t *g,
+                                 const hda_sr_cfg_t *cfg, const hda_frame_t *frame)
+{
+    const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows, npx = cols * rows;
+    const uint32_t zsp = (uint32_t)HDA_SR_ZONE_SIDE_PX;
+    const double lim = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS + 2.0, inv_cell = 1.0 / g->cell;
+    const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
+    uint32_t k;
+    for (k = 0; k < npx; k++) {
+        const uint32_t u = k % cols, v = k / cols;
+        const uint32_t u0 = (u / zsp) * zsp, u1 = (u0 + zsp < cols) ? u0 + zsp : cols;
+        const uint32_t v0 = (v / zsp) * zsp, v1 = (v0 + zsp < rows) ? v0 + zsp : rows;
+        hda_sr_footprint_t fp;
+        double e[4], det, h, fx, fy;
+        if (!pixel_usable(sensor, frame, k)) {
+            continue;
+        }
+        memset(&fp, 0, sizeof fp);
+        h = pixel_point(fr, sensor, k, (double)frame->range[k], &fp);
+        fx = (fp.px - g->x0) * inv_cell;
+        fy = (fp.py - g->y0) * inv_cell;
+        if (!(h < 0.0) || !(fx > -lim && fx < (double)g->cols + lim && fy > -lim && fy < (double)g->rows + lim)) {
+            continue;
+        }
+        if (pixel_edges_at(&sensor->cfg, &fr->R, (u0 + u1) / 2u, (v0 + v1) / 2u, h, cfg->footprint_scale, e, &det,
+                           &fp)) {
+            if (fp.ext_x > maxext || fp.ext_y > maxext) {
+                continue; /* a zone too coarse to use: its pixels are not back-projected */
+            }
+        } else if (!pixel_edges_at(&sensor->cfg, &fr->R, u, v, h, cfg->footprint_scale, e, &det, &fp)) {
+            continue;
+        }
+        footprint_matrix(e, det, &fp);
+        return frame_weight(g, cfg, &fp);
+    }
+    return 1.0;
+}
+
 void hda_sr_bp_begin(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
                      const hda_frame_t *frame, const hda_pose_t *pose)
 {
     hda_sr_frame_t *fr = &sr->fr;
-    const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows, npx = cols * rows;
+    const uint32_t rows = sensor->cfg.rows;
     const uint32_t nunits = (rows + (uint32_t)HDA_SR_ZONE_SIDE_PX - 1u) / (uint32_t)HDA_SR_ZONE_SIDE_PX;
-    hda_sr_footprint_t fp;
-    uint32_t u, k, kc;
+    uint32_t u;
     fr->R = hda_q_to_m3(pose->q);
     fr->t = pose->t;
     hda_sr_splat_prepare(&fr->sk, &sensor->cfg, cfg);
@@ -1203,22 +1245,7 @@ void hda_sr_bp_begin(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t 
         un->best_k = UINT32_MAX;
     }
     memset(fr->cells, 0, sizeof fr->cells);
-    /* the frame weight: from the pixel at the principal point, else the first pixel with a footprint */
-    fr->w_frame = 1.0;
-    {
-        const double cu = (sensor->cfg.cx < 0.0) ? 0.0 : sensor->cfg.cx + 0.5;
-        const double cv = (sensor->cfg.cy < 0.0) ? 0.0 : sensor->cfg.cy + 0.5;
-        const uint32_t iu = (cu < (double)cols) ? (uint32_t)cu : cols - 1u;
-        const uint32_t iv = (cv < (double)rows) ? (uint32_t)cv : rows - 1u;
-        kc = iv * cols + iu;
-    }
-    for (k = 0; k <= npx; k++) {
-        const uint32_t q = (k == 0u) ? kc : k - 1u;
-        if (pixel_usable(sensor, frame, q) && pixel_footprint(fr, sensor, cfg, frame, q, &fp)) {
-            fr->w_frame = frame_weight(g, cfg, &fp);
-            break;
-        }
-    }
+    fr->w_frame = frame_first_weight(fr, sensor, g, cfg, frame);
 }
 
 /* The zone state of zone-phase zi, building its kernel in the unit's slice when it has none: the

@@ -59,4 +59,17 @@ int hda_reg_end(hda_reg_t *reg, const hda_reg_env_t *env, const hda_frame_t *fra
  */
 uint32_t hda_reg_refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env);
 
+/**
+ * hda_reg_refresh in chunks, for a frame split over parts: hda_reg_refresh_begin (0: nothing to do),
+ * then while hda_reg_refresh_plan returns 1 (a chunk of rows is planned; the pyramid and the swap are
+ * done by the plan itself): hda_reg_refresh_work on every part (rows rf_a + part, + nparts, ...;
+ * *live gets the live cells of its block rows: pass &reg->rf_live[part]), then
+ * hda_reg_refresh_commit. The template does not depend on nparts.
+ */
+int hda_reg_refresh_begin(hda_reg_t *reg, const hda_reg_env_t *env);
+int hda_reg_refresh_plan(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env);
+void hda_reg_refresh_work(const hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t part,
+                          uint32_t nparts, uint32_t *live);
+void hda_reg_refresh_commit(hda_reg_t *reg, uint32_t nparts);
+
 #endif

@@ -193,45 +193,43 @@ static void add_rows(float *restrict acc, const float *restrict add, uint32_t n)
     }
 }
 
-/* Stage 0, one DEM row: its live means summed per column over the block row's k DEM rows; at the
- * block row's last DEM row, the k columns of each block summed into the block. */
-static uint32_t block_row(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t i)
+/* Stage 0, template block row B, in part `part`'s scratch: the live means of its k DEM rows summed per
+ * column, then the k columns of each block summed into the block (bsum, bn). Returns its live cells. */
+static uint32_t block_row(const hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t B,
+                          uint32_t part)
 {
     const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
     const hda_grid_t *g = env->map.grid;
     const uint32_t k = geo->block, cols = geo->cols[0], n = cols * k;
-    const size_t r0 = (size_t)i * g->cols;
-    uint32_t J, q;
-    if (i % k == 0u) {
-        for (J = 0u; J < n; J++) {
-            work->racc[J] = 0.0f;
-            work->rn[J] = 0.0f;
-        }
+    float *racc = work->racc[part], *rn = work->rn[part];
+    float *bs = work->bsum + (size_t)B * cols;
+    float *bn = work->bn + (size_t)B * cols;
+    uint32_t J, q, i, live = 0u;
+    for (J = 0u; J < n; J++) {
+        racc[J] = 0.0f;
+        rn[J] = 0.0f;
     }
-    add_live_row(env->map.w + r0, env->map.wz + r0, env->map.hits + r0, (float)env->cfg->min_hits, n, work->racc,
-                 work->rn);
-    if (i % k == k - 1u) {
-        float *bs = work->bsum + (size_t)(i / k) * cols;
-        float *bn = work->bn + (size_t)(i / k) * cols;
-        uint32_t live = 0u;
-        for (J = 0u; J < cols; J++) {
-            const float *ra = work->racc + (size_t)J * k, *rc = work->rn + (size_t)J * k;
-            float s = 0.0f, c = 0.0f;
-            for (q = 0u; q < k; q++) {
-                s += ra[q];
-                c += rc[q];
-            }
-            bs[J] = s;
-            bn[J] = c;
-            live += (uint32_t)c;
-        }
-        reg->live_acc += live;
+    for (i = B * k; i < B * k + k; i++) {
+        const size_t r0 = (size_t)i * g->cols;
+        add_live_row(env->map.w + r0, env->map.wz + r0, env->map.hits + r0, (float)env->cfg->min_hits, n, racc, rn);
     }
-    return n;
+    for (J = 0u; J < cols; J++) {
+        const float *ra = racc + (size_t)J * k, *rc = rn + (size_t)J * k;
+        float sm = 0.0f, c = 0.0f;
+        for (q = 0u; q < k; q++) {
+            sm += ra[q];
+            c += rc[q];
+        }
+        bs[J] = sm;
+        bn[J] = c;
+        live += (uint32_t)c;
+    }
+    return live;
 }
 
-/* Stage 1, one template row: box of (2 half + 1)^2 blocks; no data when under 3/4 of its cells live. */
-static uint32_t box_row(const hda_reg_t *reg, hda_reg_work_t *work, uint32_t I)
+/* Stage 1, one template row, in part `part`'s scratch: box of (2 half + 1)^2 blocks; no data when under
+ * 3/4 of its cells live. */
+static void box_row(const hda_reg_t *reg, hda_reg_work_t *work, uint32_t I, uint32_t part)
 {
     const uint32_t b = 1u - reg->front;
     const hda_reg_tmpl_geom_t *geo = &reg->geom[b];
@@ -239,17 +237,17 @@ static uint32_t box_row(const hda_reg_t *reg, hda_reg_work_t *work, uint32_t I)
     const uint32_t i0 = (I >= h) ? I - h : 0u, i1 = (I + h < rows) ? I + h : rows - 1u;
     const uint32_t side = (2u * h + 1u) * geo->block;
     const uint32_t full = side * side;
-    const float *cs = work->colsum, *cn = work->coln;
+    float *cs = work->colsum[part], *cn = work->coln[part];
     float *out = &work->tmpl[b][(size_t)I * cols];
     double acc = 0.0;
     uint32_t n = 0u, J, ii;
     for (J = 0u; J < cols; J++) {
-        work->colsum[J] = 0.0f;
-        work->coln[J] = 0.0f;
+        cs[J] = 0.0f;
+        cn[J] = 0.0f;
     }
     for (ii = i0; ii <= i1; ii++) {
-        add_rows(work->colsum, &work->bsum[(size_t)ii * cols], cols);
-        add_rows(work->coln, &work->bn[(size_t)ii * cols], cols);
+        add_rows(cs, &work->bsum[(size_t)ii * cols], cols);
+        add_rows(cn, &work->bn[(size_t)ii * cols], cols);
     }
     for (J = 0u; J < h && J < cols; J++) { /* blocks 0 .. h-1 enter before the first centre */
         acc += (double)cs[J];
@@ -266,7 +264,14 @@ static uint32_t box_row(const hda_reg_t *reg, hda_reg_work_t *work, uint32_t I)
         }
         out[J - h] = (4u * n >= 3u * full && n > 0u) ? (float)(acc / (double)n) : NAN;
     }
-    return cols * (i1 - i0 + 2u);
+}
+
+/* Work units of a box row (its cost: the rows of blocks it adds). */
+static uint32_t box_row_units(const hda_reg_tmpl_geom_t *geo, uint32_t I)
+{
+    const uint32_t rows = geo->rows[0], h = geo->half;
+    const uint32_t i0 = (I >= h) ? I - h : 0u, i1 = (I + h < rows) ? I + h : rows - 1u;
+    return geo->cols[0] * (i1 - i0 + 2u);
 }
 
 /* Stage 2: the coarser levels by 2 x 2 means (a cell needs 2 of its 4 with data). */
@@ -283,13 +288,13 @@ static uint32_t pyramid(const hda_reg_t *reg, hda_reg_work_t *work)
         for (i = 0u; i < r; i++) {
             for (j = 0u; j < c; j++) {
                 const float *p0 = &src[(size_t)(2u * i) * pc + 2u * j], *p1 = p0 + pc;
-                double s = 0.0;
+                double sm = 0.0;
                 uint32_t n = 0u;
-                if (isfinite(p0[0])) { s += (double)p0[0]; n++; }
-                if (isfinite(p0[1])) { s += (double)p0[1]; n++; }
-                if (isfinite(p1[0])) { s += (double)p1[0]; n++; }
-                if (isfinite(p1[1])) { s += (double)p1[1]; n++; }
-                dst[(size_t)i * c + j] = (n >= 2u) ? (float)(s / (double)n) : NAN;
+                if (isfinite(p0[0])) { sm += (double)p0[0]; n++; }
+                if (isfinite(p0[1])) { sm += (double)p0[1]; n++; }
+                if (isfinite(p1[0])) { sm += (double)p1[0]; n++; }
+                if (isfinite(p1[1])) { sm += (double)p1[1]; n++; }
+                dst[(size_t)i * c + j] = (n >= 2u) ? (float)(sm / (double)n) : NAN;
             }
         }
         units += 4u * r * c;
@@ -297,54 +302,124 @@ static uint32_t pyramid(const hda_reg_t *reg, hda_reg_work_t *work)
     return units;
 }
 
-/* Refresh within budget units; bounded by one full cycle. Returns the units done. */
-static uint32_t refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t budget)
+/*
+ * The refresh in chunks (a frame's refresh split over parts: hda_reg_refresh_begin, then while
+ * hda_reg_refresh_plan gives a chunk: hda_reg_refresh_work on every part, hda_reg_refresh_commit).
+ * A chunk is whole template block rows (stage 0) or template rows (stage 1) within the frame's
+ * budget; the pyramid and the swap (stage 2) are done by the plan itself. Rows are independent within
+ * a stage, each part has its own scratch rows, and the live count is an integer sum: the template
+ * does not depend on the parts.
+ */
+int hda_reg_refresh_plan(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env)
 {
-    const uint32_t max_steps = 2u * (uint32_t)HDA_DEM_MAX_ROWS + 4u;
-    uint32_t done = 0u, step;
-    for (step = 0u; step < max_steps && done < budget; step++) {
-        const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
-        if (reg->stage == 0u) {
-            done += block_row(reg, work, env, reg->cursor);
-            if (++reg->cursor >= geo->rows[0] * geo->block) {
-                reg->stage = 1u;
-                reg->cursor = 0u;
-            }
-        } else if (reg->stage == 1u) {
-            done += box_row(reg, work, reg->cursor);
-            if (++reg->cursor >= geo->rows[0]) {
-                reg->stage = 2u;
-            }
+    const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
+    if (reg->rf_budget == 0u) {
+        return 0;
+    }
+    if (reg->stage == 0u) {
+        const uint32_t per = geo->block * geo->block * geo->cols[0]; /* DEM cells of a block row */
+        uint32_t m = reg->rf_budget / per + ((reg->rf_budget % per != 0u) ? 1u : 0u);
+        if (m > geo->rows[0] - reg->cursor) {
+            m = geo->rows[0] - reg->cursor;
+        }
+        reg->rf_stage = 0u;
+        reg->rf_a = reg->cursor;
+        reg->rf_b = reg->cursor + m;
+        reg->rf_budget = (m * per < reg->rf_budget) ? reg->rf_budget - m * per : 0u;
+        reg->rf_units += m * per;
+        memset(reg->rf_live, 0, sizeof reg->rf_live);
+        return 1;
+    }
+    if (reg->stage == 1u) {
+        uint32_t I = reg->cursor;
+        do {
+            const uint32_t u = box_row_units(geo, I);
+            reg->rf_budget = (u < reg->rf_budget) ? reg->rf_budget - u : 0u;
+            reg->rf_units += u;
+            I++;
+        } while (I < geo->rows[0] && reg->rf_budget > 0u);
+        reg->rf_stage = 1u;
+        reg->rf_a = reg->cursor;
+        reg->rf_b = I;
+        return 1;
+    }
+    reg->rf_units += pyramid(reg, work);
+    reg->front = 1u - reg->front;
+    reg->ready = 1u;
+    reg->live_cells = reg->live_acc;
+    start_cycle(reg, env);
+    reg->rf_budget = 0u; /* a cycle ends the frame's refresh */
+    return 0;
+}
+
+void hda_reg_refresh_work(const hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t part,
+                          uint32_t nparts, uint32_t *live)
+{
+    uint32_t r;
+    *live = 0u;
+    for (r = reg->rf_a + part; r < reg->rf_b; r += nparts) {
+        if (reg->rf_stage == 0u) {
+            *live += block_row(reg, work, env, r, part);
         } else {
-            done += pyramid(reg, work);
-            reg->front = 1u - reg->front;
-            reg->ready = 1u;
-            reg->live_cells = reg->live_acc;
-            start_cycle(reg, env);
-            break;
+            box_row(reg, work, r, part);
         }
     }
-    return done;
+}
+
+void hda_reg_refresh_commit(hda_reg_t *reg, uint32_t nparts)
+{
+    const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
+    uint32_t p;
+    if (reg->rf_stage == 0u) {
+        for (p = 0; p < nparts && p < (uint32_t)HDA_MAX_PARTS; p++) {
+            reg->live_acc += reg->rf_live[p];
+        }
+    }
+    reg->cursor = reg->rf_b;
+    if (reg->cursor >= geo->rows[0]) {
+        reg->stage += 1u;
+        reg->cursor = 0u;
+    }
+}
+
+/* Refresh within budget units on one part; bounded by one full cycle. Returns the units done. */
+static uint32_t refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env, uint32_t budget)
+{
+    const uint32_t max_chunks = 2u * (uint32_t)HDA_DEM_MAX_ROWS + 4u;
+    uint32_t c;
+    reg->rf_budget = budget;
+    reg->rf_units = 0u;
+    for (c = 0u; c < max_chunks && hda_reg_refresh_plan(reg, work, env); c++) {
+        hda_reg_refresh_work(reg, work, env, 0u, 1u, &reg->rf_live[0]);
+        hda_reg_refresh_commit(reg, 1u);
+    }
+    return reg->rf_units;
+}
+
+int hda_reg_refresh_begin(hda_reg_t *reg, const hda_reg_env_t *env)
+{
+    reg->rf_budget = 0u;
+    reg->rf_units = 0u;
+    if (!env->cfg->enable) {
+        return 0;
+    }
+    if (reg->stage == 0u && reg->cursor == 0u) {
+        /* a cycle not yet begun (the first frame of the map, or the cycle after a swap): its geometry
+         * from the footprint of this frame */
+        start_cycle(reg, env);
+    }
+    /* the first template: the whole cycle now (after the anchor frame, which is not registered), so
+     * that the next frame registers; later ones a bounded slice per frame */
+    reg->rf_budget = (!reg->ready && reg->stage == 0u && reg->cursor == 0u) ? UINT32_MAX : HDA_REG_REFRESH_UNITS;
+    return 1;
 }
 
 uint32_t hda_reg_refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env)
 {
-    const hda_reg_tmpl_geom_t *geo;
-    uint32_t budget = HDA_REG_REFRESH_UNITS;
-    if (!env->cfg->enable) {
+    if (!hda_reg_refresh_begin(reg, env)) {
         return 0u;
     }
-    geo = &reg->geom[1u - reg->front];
-    if (geo->block == 0u) {
-        start_cycle(reg, env); /* first frame of the map */
-        geo = &reg->geom[1u - reg->front];
-    }
-    if (!reg->ready && reg->stage == 0u && reg->cursor == 0u) {
-        /* the first template: the whole block pass now (after the anchor frame, which is not
-         * registered), the box and pyramid when the next frame registers */
-        budget = geo->rows[0] * geo->block * geo->cols[0] * geo->block;
-    }
-    return refresh(reg, work, env, budget);
+    return refresh(reg, work, env, reg->rf_budget);
 }
 
 /* ------------------------------------------------------------------ samples */
