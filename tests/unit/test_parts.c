@@ -246,15 +246,17 @@ static void test_staged_calls_refuse_misuse(void **state)
     {
         uint32_t round;
         int st = HDA_PUSH_MORE;
-        for (round = 0u; round < 4u; round++) {
+        for (round = 0u; round < (uint32_t)HDA_PUSH_MAX_STEPS && st == HDA_PUSH_MORE; round++) {
             assert_int_equal(hda_push_end(&par, &r), HDA_ERR_STATE);
             assert_int_equal(hda_push_work(&par, 0u, 3u), HDA_OK);
             assert_int_equal(hda_push_work(&par, 1u, 3u), HDA_OK);
             assert_int_equal(hda_push_work(&par, 2u, 3u), HDA_OK);
             st = hda_push_step(&par);
-            assert_int_equal(st, (round < 3u) ? HDA_PUSH_MORE : HDA_OK);
         }
+        assert_int_equal(st, HDA_OK);
+        assert_true(round >= 4u); /* pixels, cells, blocks, box (and the pyramid levels) */
         assert_true(par.reg.ready); /* the template is complete: the next frame registers */
+        assert_int_equal(hda_push_step(&par), HDA_OK); /* nothing more */
     }
     assert_int_equal(hda_push_end(&par, NULL), HDA_ERR_NULL);
     assert_int_equal(hda_push_end(&par, &r), HDA_OK);

@@ -152,7 +152,7 @@ typedef struct hda_reg {
     uint32_t front;                           /**< index of the template in use */
     uint32_t ready;                           /**< 1 when the front template holds a map */
     uint32_t stage;                           /**< refresh of the back template: 0 blocks, 1 box, 2 pyramid */
-    uint32_t cursor;                          /**< next template row: of blocks (stage 0) or of the box (stage 1) */
+    uint32_t cursor;                          /**< next template row of blocks (stage 0) or of the box (stage 1); pyramid levels done (stage 2) */
     uint32_t rf_stage, rf_a, rf_b;            /**< the refresh's chunk in progress: rows rf_a .. rf_b - 1 of rf_stage */
     uint32_t rf_budget;                       /**< work left to this frame's refresh */
     uint32_t rf_units;                        /**< work done by it */
@@ -218,9 +218,8 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
 /** hda_push_step: another round of hda_push_work follows. */
 #define HDA_PUSH_MORE 1
 /** Most rounds of a frame: max_iter steps on each registration level, the pixel pass, the cells,
- *  and the template refresh's chunks (two stages of at most one chunk each a frame, or a whole first
- *  cycle). */
-#define HDA_PUSH_MAX_STEPS ((HDA_REG_MAX_ITER) * (HDA_REG_MAX_LEVELS) + 8)
+ *  and the template refresh's chunks (one of blocks, one of the box, one per pyramid level). */
+#define HDA_PUSH_MAX_STEPS ((HDA_REG_MAX_ITER) * (HDA_REG_MAX_LEVELS) + 4 + (HDA_REG_MAX_LEVELS))
 
 /**
  * hda_push_frame in rounds, so that a caller with several cores (a GR740 has 4) can split a frame

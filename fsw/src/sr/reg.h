@@ -61,8 +61,8 @@ uint32_t hda_reg_refresh(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env
 
 /**
  * hda_reg_refresh in chunks, for a frame split over parts: hda_reg_refresh_begin (0: nothing to do),
- * then while hda_reg_refresh_plan returns 1 (a chunk of rows is planned; the pyramid and the swap are
- * done by the plan itself): hda_reg_refresh_work on every part (rows rf_a + part, + nparts, ...;
+ * then while hda_reg_refresh_plan returns 1 (a chunk of rows is planned: of blocks, of the box, or of
+ * a pyramid level; the swap is done by the plan itself): hda_reg_refresh_work on every part (rows rf_a + part, + nparts, ...;
  * *live gets the live cells of its block rows: pass &reg->rf_live[part]), then
  * hda_reg_refresh_commit. The template does not depend on nparts.
  */

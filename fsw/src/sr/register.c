@@ -274,39 +274,34 @@ static uint32_t box_row_units(const hda_reg_tmpl_geom_t *geo, uint32_t I)
     return geo->cols[0] * (i1 - i0 + 2u);
 }
 
-/* Stage 2: the coarser levels by 2 x 2 means (a cell needs 2 of its 4 with data). */
-static uint32_t pyramid(const hda_reg_t *reg, hda_reg_work_t *work)
+/* Stage 2, row i of pyramid level l >= 1: 2 x 2 means of level l - 1 (a cell needs 2 of its 4 with
+ * data). */
+static void pyramid_row(const hda_reg_t *reg, hda_reg_work_t *work, uint32_t l, uint32_t i)
 {
     const uint32_t b = 1u - reg->front;
     const hda_reg_tmpl_geom_t *geo = &reg->geom[b];
-    float *t = work->tmpl[b];
-    uint32_t l, i, j, units = 0u;
-    for (l = 1u; l < geo->levels; l++) {
-        const uint32_t r = geo->rows[l], c = geo->cols[l], pc = geo->cols[l - 1u];
-        const float *src = &t[geo->off[l - 1u]];
-        float *dst = &t[geo->off[l]];
-        for (i = 0u; i < r; i++) {
-            for (j = 0u; j < c; j++) {
-                const float *p0 = &src[(size_t)(2u * i) * pc + 2u * j], *p1 = p0 + pc;
-                double sm = 0.0;
-                uint32_t n = 0u;
-                if (isfinite(p0[0])) { sm += (double)p0[0]; n++; }
-                if (isfinite(p0[1])) { sm += (double)p0[1]; n++; }
-                if (isfinite(p1[0])) { sm += (double)p1[0]; n++; }
-                if (isfinite(p1[1])) { sm += (double)p1[1]; n++; }
-                dst[(size_t)i * c + j] = (n >= 2u) ? (float)(sm / (double)n) : NAN;
-            }
-        }
-        units += 4u * r * c;
+    const uint32_t c = geo->cols[l], pc = geo->cols[l - 1u];
+    const float *src = &work->tmpl[b][geo->off[l - 1u]];
+    float *dst = &work->tmpl[b][geo->off[l]];
+    uint32_t j;
+    for (j = 0u; j < c; j++) {
+        const float *p0 = &src[(size_t)(2u * i) * pc + 2u * j], *p1 = p0 + pc;
+        double sm = 0.0;
+        uint32_t n = 0u;
+        if (isfinite(p0[0])) { sm += (double)p0[0]; n++; }
+        if (isfinite(p0[1])) { sm += (double)p0[1]; n++; }
+        if (isfinite(p1[0])) { sm += (double)p1[0]; n++; }
+        if (isfinite(p1[1])) { sm += (double)p1[1]; n++; }
+        dst[(size_t)i * c + j] = (n >= 2u) ? (float)(sm / (double)n) : NAN;
     }
-    return units;
 }
 
 /*
  * The refresh in chunks (a frame's refresh split over parts: hda_reg_refresh_begin, then while
  * hda_reg_refresh_plan gives a chunk: hda_reg_refresh_work on every part, hda_reg_refresh_commit).
  * A chunk is whole template block rows (stage 0) or template rows (stage 1) within the frame's
- * budget; the pyramid and the swap (stage 2) are done by the plan itself. Rows are independent within
+ * budget, or the rows of one pyramid level (stage 2, once the box pass is complete and budget is
+ * left); the swap is done by the plan itself. Rows are independent within
  * a stage, each part has its own scratch rows, and the live count is an integer sum: the template
  * does not depend on the parts.
  */
@@ -343,7 +338,16 @@ int hda_reg_refresh_plan(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env
         reg->rf_b = I;
         return 1;
     }
-    reg->rf_units += pyramid(reg, work);
+    if (reg->cursor + 1u < geo->levels) {
+        /* the next coarser level, its rows (stage 2: cursor counts the levels done) */
+        const uint32_t l = reg->cursor + 1u;
+        reg->rf_stage = 2u;
+        reg->rf_a = 0u;
+        reg->rf_b = geo->rows[l];
+        reg->rf_units += 4u * geo->rows[l] * geo->cols[l];
+        return 1;
+    }
+    (void)work;
     reg->front = 1u - reg->front;
     reg->ready = 1u;
     reg->live_cells = reg->live_acc;
@@ -360,8 +364,10 @@ void hda_reg_refresh_work(const hda_reg_t *reg, hda_reg_work_t *work, const hda_
     for (r = reg->rf_a + part; r < reg->rf_b; r += nparts) {
         if (reg->rf_stage == 0u) {
             *live += block_row(reg, work, env, r, part);
-        } else {
+        } else if (reg->rf_stage == 1u) {
             box_row(reg, work, r, part);
+        } else {
+            pyramid_row(reg, work, reg->cursor + 1u, r);
         }
     }
 }
@@ -370,6 +376,10 @@ void hda_reg_refresh_commit(hda_reg_t *reg, uint32_t nparts)
 {
     const hda_reg_tmpl_geom_t *geo = &reg->geom[1u - reg->front];
     uint32_t p;
+    if (reg->rf_stage == 2u) {
+        reg->cursor += 1u; /* a pyramid level done */
+        return;
+    }
     if (reg->rf_stage == 0u) {
         for (p = 0; p < nparts && p < (uint32_t)HDA_MAX_PARTS; p++) {
             reg->live_acc += reg->rf_live[p];
@@ -522,12 +532,12 @@ typedef hda_reg_ne_t normal_eq_t;
 typedef double reg_d2 __attribute__((vector_size(16)));
 #endif
 
-/* Accumulate the normal equations of the frame's level-l samples q0 .. q1 - 1 at pose. The innermost
+/* Accumulate the normal equations of the frame's level-l samples q0, q0 + dq, ... at pose. The innermost
  * loop of registration: the level's geometry is hoisted out of it, divisions are multiplications by
  * reciprocals, and the 21 + 6 sums are local (packed lower triangle) until the end. */
 static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const hda_reg_env_t *env,
                        const hda_frame_t *fr, const hda_pose_t *pose, uint32_t l, double scale, double huber,
-                       uint32_t q0, uint32_t q1, normal_eq_t *ne)
+                       uint32_t q0, uint32_t dq, normal_eq_t *ne)
 {
     const hda_sensor_t *s = env->sensor;
     const hda_grid_t *g = env->map.grid;
@@ -538,7 +548,7 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
     const uint32_t cols = geo->cols[l];
     const float *t = &work->tmpl[reg->front][geo->off[l]];
     const hda_mat3_t R = hda_q_to_m3(pose->q);
-    const uint32_t n = (q1 < work->npix[l]) ? q1 : work->npix[l];
+    const uint32_t n = work->npix[l];
     const uint32_t *pix = work->pix[l];
     const double ux0 = (pose->t.x - g->x0) * inv_cell - 0.5, vy0 = (pose->t.y - g->y0) * inv_cell - 0.5;
     double h[21], bb[6], rss = 0.0;
@@ -559,7 +569,7 @@ static void accumulate(const hda_reg_t *reg, const hda_reg_work_t *work, const h
     for (a = 0; a < 6; a++) {
         bb[a] = 0.0;
     }
-    for (q = q0; q < n; q++) {
+    for (q = q0; q < n; q += dq) {
         const uint32_t k = pix[q];
         const hda_vec3_t ap = ray_point(&R, s->ray[k], (double)fr->range[k]);
         const double u = ux0 + ap.x * inv_cell, v = vy0 + ap.y * inv_cell;
@@ -877,7 +887,7 @@ static int solve_step(const normal_eq_t *ne, const double pinfo[36], const doubl
 /* ------------------------------------------------------------------ Gauss-Newton in steps
  *
  * Coarse to fine from the prediction. Each step sums the normal equations of the level's samples at
- * the current pose in HDA_REG_BLOCKS blocks (hda_reg_gn_work: any part may take any block), then
+ * the current pose in HDA_REG_BLOCKS interleaved blocks (hda_reg_gn_work: any part may take any block), then
  * adds the blocks in block order and takes the step (hda_reg_gn_step). A level ends when the step is
  * within the tolerances (tol_rot_rad, tol_trans_m: converged), after max_iter steps, or, on a coarse
  * level, once its steps stop shrinking (a cycle of steps as the sample set changes across the map's
@@ -898,13 +908,13 @@ static void gn_start_level(hda_reg_gn_t *gn, uint32_t level)
 void hda_reg_gn_work(const hda_reg_t *reg, hda_reg_gn_t *gn, const hda_reg_work_t *work, const hda_reg_env_t *env,
                      const hda_frame_t *frame, uint32_t part, uint32_t nparts)
 {
-    const uint32_t l = gn->level, n = work->npix[l];
+    const uint32_t l = gn->level;
     const double huber = env->cfg->huber_k_m * (double)(1u << l);
     uint32_t b;
+    /* block b: samples b, b + HDA_REG_BLOCKS, ...: every block spreads over the whole FPA, so that the
+     * parts' shares cost alike */
     for (b = part; b < (uint32_t)HDA_REG_BLOCKS; b += nparts) {
-        const uint32_t q0 = (uint32_t)(((uint64_t)b * n) / HDA_REG_BLOCKS);
-        const uint32_t q1 = (uint32_t)(((uint64_t)(b + 1u) * n) / HDA_REG_BLOCKS);
-        accumulate(reg, work, env, frame, &gn->cur, l, gn->scale, huber, q0, q1, &gn->block[b]);
+        accumulate(reg, work, env, frame, &gn->cur, l, gn->scale, huber, b, (uint32_t)HDA_REG_BLOCKS, &gn->block[b]);
     }
 }
 
