@@ -199,6 +199,8 @@ bench:
 	@$(BENCH_REPLAY) $(if $(BENCH_FRAMES),--frames $(BENCH_FRAMES)) --csv $(BENCH_LUNAR).ms.csv $(BENCH_LUNAR).hdarec
 	@$(BENCH_REPLAY) $(if $(BENCH_FRAMES),--frames $(BENCH_FRAMES)) --suffix _gantry --csv $(BENCH_GANTRY).ms.csv \
 	    $(BENCH_GANTRY).hdarec | grep '^bench push_frame_ms_max_gantry '
+	@$(BENCH_REPLAY) $(if $(BENCH_FRAMES),--frames $(BENCH_FRAMES)) --parts 2 --suffix _threads2 \
+	    $(BENCH_LUNAR).hdarec | grep '^bench push_frame_ms_'
 
 bench-instr:
 	@scripts/setup.sh --bench

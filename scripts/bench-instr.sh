@@ -10,6 +10,10 @@
 #      bench push_frame_instr_mean|p99|max <n> instr   (LUNAR: the 30 Hz lunar stream)
 #      bench push_frame_instr_max_gantry <n> instr     (GANTRY)
 #      bench finish_dem_instr <n> instr, bench run_haa_instr <n> instr   (LUNAR)
+#      bench push_frame_instr_mean|p99|max_parts4, push_frame_instr_total_mean_parts4,
+#        push_frame_instr_serial_mean_parts4, push_frame_instr_max_gantry_parts4   (the frames split
+#        over 4 parts, bench_replay --parts 4: each frame's critical path, all parts' instructions,
+#        the serial part)
 #      bench ctx_bytes <n> B
 #    and writes DIR/<recording>.instr.csv (per frame: instructions of push_frame and of its stage
 #    functions) and DIR/<recording>.stages.txt (the costliest functions under each call).
@@ -37,15 +41,16 @@ trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$outdir"
 py=python3
 
-# one replay under callgrind: $1 recording, $2 suffix, $3 names to keep (comma-separated, empty = all)
+# one replay under callgrind: $1 recording, $2 suffix, $3 names to keep (comma-separated, empty = all),
+# $4 parts the frames are split over (bench_replay --parts; the figures are then the critical path)
 replay_instr() {
-    local rec=$1 suffix=$2 only=$3 name d t0 t1
-    name=$(basename "$rec" .hdarec)
+    local rec=$1 suffix=$2 only=$3 parts=${4:-1} name d t0 t1
+    name=$(basename "$rec" .hdarec)$([ "$parts" -gt 1 ] && echo ".parts$parts")
     d="$tmp/$name"
     mkdir -p "$d"
     t0=$(date +%s)
     valgrind --tool=callgrind --collect-atstart=no --compress-strings=no --compress-pos=no \
-        --callgrind-out-file="$d/cg.out" "$replay" --instr ${frames:+--frames "$frames"} "$rec" \
+        --callgrind-out-file="$d/cg.out" "$replay" --instr --parts "$parts" ${frames:+--frames "$frames"} "$rec" \
         >"$d/stdout" 2>"$d/log" ||
         { cat "$d/log" >&2; echo "bench-instr: replay of $rec failed" >&2; exit 1; }
     t1=$(date +%s)
@@ -61,6 +66,10 @@ if [ -n "$replay" ]; then
     [ -n "$lunar" ] && [ -n "$gantry" ] || { echo "bench-instr: --replay needs --lunar and --gantry" >&2; exit 1; }
     replay_instr "$lunar" "" "push_frame_instr_mean,push_frame_instr_p99,push_frame_instr_max,finish_dem_instr,run_haa_instr"
     replay_instr "$gantry" "_gantry" "push_frame_instr_max"
+    # the same frames split over 4 parts (a GR740's cores): the critical path of each frame
+    replay_instr "$lunar" "_parts4" \
+        "push_frame_instr_mean,push_frame_instr_p99,push_frame_instr_max,push_frame_instr_total_mean,push_frame_instr_serial_mean" 4
+    replay_instr "$gantry" "_gantry_parts4" "push_frame_instr_max" 4
     grep -h '^bench ctx_bytes ' "$tmp/$(basename "$lunar" .hdarec).ctx"
 fi
 
