@@ -3,6 +3,7 @@
 #   make                 library (libhda.a, libhda.so), flight app and unit tests
 #   make test            set-up, every CMocka and pytest test
 #   make demo            end-to-end lunar SIL run over the serial link
+#   make compare-outputs demo, demo-gantry and a campaign against the recorded reference outputs
 #   make check           nm / header / cppcheck checks of the flight library
 #   make cross-test      unit tests on aarch64 and big-endian powerpc under qemu-user
 #   make cross-arm       numeric core freestanding for arm-none-eabi (Cortex-R5)
@@ -82,7 +83,7 @@ endif
 PY := .venv/bin/python
 
 .PHONY: all lib app tests benches setup test unit-test pytest check cross-test cross-arm \
-        bench bench-instr demo demo-gantry compare clean help
+        bench bench-instr demo demo-gantry compare compare-outputs clean help
 .DEFAULT_GOAL := all
 
 all: lib app tests
@@ -92,7 +93,7 @@ tests: $(TEST_BINS)
 benches: $(BENCH_BINS)
 
 help:
-	@sed -n '3,15p' Makefile
+	@sed -n '3,16p' Makefile
 
 $(B)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
@@ -204,6 +205,11 @@ demo: setup all
 
 demo-gantry: setup all
 	@$(PY) -m sil demo --kind gantry --link serial --out out/demo-gantry
+
+# make demo, make demo-gantry and a 3-run campaign against the outputs recorded before issue 17's
+# restructure (tests/reference/sil17/): every figure equal, the maps bit for bit
+compare-outputs: setup all
+	@$(PYTEST_ENV) $(PY) tests/compare_outputs.py
 
 # side-by-side comparison with GDAL gdal_grid, small_gicp and KISS-ICP (issue 9)
 compare: setup all

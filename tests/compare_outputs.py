@@ -1,0 +1,152 @@
+"""Compare the harness's outputs with the reference outputs recorded before the issue-17 restructure.
+
+    python tests/compare_outputs.py [--only demo-lunar,demo-gantry,campaign] [--work DIR] [--keep]
+    make compare-outputs
+
+The references (tests/reference/sil17/) were written by main's code at 8613952, before any change:
+
+    python -m sil demo --kind lunar  --link serial --out DIR/demo-lunar     (make demo)
+    python -m sil demo --kind gantry --link serial --out DIR/demo-gantry    (make demo-gantry)
+    python -m sil campaign --kind lunar --runs 3 --seed 7 --small --workers 1 --quiet --out DIR/campaign
+
+This script runs the same command lines with the code of this tree and compares every figure of
+metrics.json, of each campaign run's runs/NNN.json and of the campaign's summary.json with the
+reference, exactly (the runs are deterministic: the same inputs give bit-identical outputs). What is
+not a figure of the run is left out: wall-clock times and rates (time_*, frames_per_s,
+wall_time_*, mean_time_per_run_s, uptime_ms) and the paths of the files. The maps of the two demos (maps.npz: dem,
+dem_raw, confidence, class, safe and the poses) are compared by their SHA-256.
+
+Exit status 0 when everything is equal; otherwise every difference is printed.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+REF = REPO / "tests" / "reference" / "sil17"
+CAMPAIGN_ARGS = ["--kind", "lunar", "--runs", "3", "--seed", "7", "--small", "--workers", "1", "--quiet"]
+CAMPAIGN_REF = REF / "campaign-lunar-small-s7"
+
+# keys that are not figures of the run: times, rates, file paths
+IGNORED_KEYS = {"frames_per_s", "uptime_ms", "path", "mean_time_per_run_s"}
+IGNORED_PREFIXES = ("time_", "wall_time_")
+
+
+def ignored(key: str) -> bool:
+    return key in IGNORED_KEYS or key.startswith(IGNORED_PREFIXES)
+
+
+def diff(ref, new, where="") -> list:
+    """Every difference between two JSON values (ignored keys left out), as 'where: ref != new' lines."""
+    out = []
+    if isinstance(ref, dict) and isinstance(new, dict):
+        for k in sorted(set(ref) | set(new)):
+            if ignored(k):
+                continue
+            w = f"{where}.{k}" if where else k
+            if k not in new:
+                out.append(f"{w}: missing in the new output")
+            elif k not in ref:
+                out.append(f"{w}: not in the reference")
+            else:
+                out += diff(ref[k], new[k], w)
+        return out
+    if isinstance(ref, list) and isinstance(new, list):
+        if len(ref) != len(new):
+            return [f"{where}: {len(ref)} items != {len(new)}"]
+        for i, (a, b) in enumerate(zip(ref, new)):
+            out += diff(a, b, f"{where}[{i}]")
+        return out
+    same = ref == new or (isinstance(ref, float) and isinstance(new, float) and math.isnan(ref) and math.isnan(new))
+    if not same or type(ref) is not type(new):
+        out.append(f"{where}: {ref!r} != {new!r}")
+    return out
+
+
+def maps_sha256(path: Path) -> dict:
+    z = np.load(path)
+    return {k: hashlib.sha256(np.ascontiguousarray(z[k]).tobytes()).hexdigest() for k in sorted(z.files)}
+
+
+def run(cmd: list, env: dict) -> None:
+    print("+ python -m sil " + " ".join(cmd), flush=True)
+    p = subprocess.run([sys.executable, "-m", "sil", *cmd], cwd=REPO, env=env, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.PIPE, text=True)
+    if p.returncode != 0:
+        sys.stderr.write(p.stderr)
+        raise SystemExit(f"python -m sil {cmd[0]} failed (exit {p.returncode})")
+
+
+def check_demo(kind: str, work: Path, env: dict) -> list:
+    out = work / f"demo-{kind}"
+    run(["demo", "--kind", kind, "--link", "serial", "--out", str(out)], env)
+    ref = json.loads((REF / f"demo-{kind}-metrics.json").read_text())
+    new = json.loads((out / "metrics.json").read_text())
+    errs = [f"demo-{kind} metrics.json {e}" for e in diff(ref, new)]
+    ref_maps = json.loads((REF / "maps-sha256.json").read_text())[f"demo-{kind}"]
+    errs += [f"demo-{kind} maps.npz {e}" for e in diff(ref_maps, maps_sha256(out / "maps.npz"))]
+    return errs
+
+
+def check_campaign(work: Path, env: dict) -> list:
+    out = work / "campaign"
+    run(["campaign", *CAMPAIGN_ARGS, "--out", str(out)], env)
+    errs = []
+    for ref_path in sorted(CAMPAIGN_REF.glob("*.json")):
+        new_path = out / ("summary.json" if ref_path.name == "summary.json" else f"runs/{ref_path.name}")
+        if not new_path.exists():
+            errs.append(f"campaign {new_path.name}: not written")
+            continue
+        errs += [f"campaign {ref_path.name} {e}" for e in
+                 diff(json.loads(ref_path.read_text()), json.loads(new_path.read_text()))]
+    return errs
+
+
+CHECKS = {"demo-lunar": lambda w, e: check_demo("lunar", w, e),
+          "demo-gantry": lambda w, e: check_demo("gantry", w, e),
+          "campaign": check_campaign}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", default=",".join(CHECKS), help="comma-separated subset of " + ", ".join(CHECKS))
+    ap.add_argument("--work", default=None, help="output directory (default: a temporary one)")
+    ap.add_argument("--keep", action="store_true", help="keep the temporary outputs")
+    args = ap.parse_args(argv)
+    names = [s for s in args.only.split(",") if s]
+    bad = [s for s in names if s not in CHECKS]
+    if bad:
+        ap.error(f"unknown check {bad}")
+    env = dict(os.environ)
+    env.setdefault("HDA_LIB", str(REPO / "build" / "host" / "libhda.so"))
+    env.setdefault("HDA_FSW", str(REPO / "build" / "host" / "hda_fsw"))
+    work = Path(args.work) if args.work else Path(tempfile.mkdtemp(prefix="sil-compare-"))
+    work.mkdir(parents=True, exist_ok=True)
+    errs = []
+    try:
+        for name in names:
+            e = CHECKS[name](work, env)
+            print(f"{name}: {'equal to the reference' if not e else f'{len(e)} differences'}", flush=True)
+            errs += e
+    finally:
+        if not args.work and not args.keep:
+            shutil.rmtree(work, ignore_errors=True)
+    for e in errs:
+        print("DIFF " + e)
+    print("outputs equal to the reference" if not errs else f"{len(errs)} differences")
+    return 0 if not errs else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
