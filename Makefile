@@ -93,7 +93,7 @@ tests: $(TEST_BINS)
 benches: $(BENCH_BINS)
 
 help:
-	@sed -n '3,16p' Makefile
+	@sed -n '3,15p' Makefile
 
 $(B)/obj/%.o: %.c
 	@mkdir -p $(dir $@)

@@ -12,13 +12,13 @@ import importlib
 import sys
 
 SUBCOMMANDS = {
-    "scenario": "sil.scenario",
+    "scenario": "sil.sim.scenario",
     "plot": "sil.plots",
     "run": "sil.run",
     "demo": "sil.demo",
     "campaign": "sil.campaign",
     "compare": "sil.compare",
-    "bound": "sil.bound",
+    "bound": "sil.score.bound",
     "record": "sil.record",
 }
 

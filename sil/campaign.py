@@ -13,7 +13,7 @@ interrupted campaign resumes. The runs go to W local worker processes, or with
 --scheduler to a Dask distributed cluster (dask.distributed.Client(ADDRESS)).
 At the end: DIR/summary.md, DIR/summary.json and DIR/summary.png (mean, worst,
 5th and 95th percentiles of each metric beside the paper's figures).
-With --bound each run also gets its resolution bound (sil/bound.py: the safe
+With --bound each run also gets its resolution bound (sil/score/bound.py: the safe
 ground that the noise-free truth band-limited at the run's closest footprint
 keeps at false negatives of at most 0.01 %), so a run that falls short of the
 paper shows how much of the shortfall its own terrain and sensor impose
@@ -28,6 +28,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
+
+from . import run as srun
+from .report import jsonable
+from .score import bound as bnd
+from .score.metrics import paper_figures
+from .sim import scenario as scn
 
 # Parameter ranges drawn per run: name -> (low, high), uniform; option names of sil.scenario.generate.
 RANGES = {
@@ -129,12 +136,10 @@ def draw_params(kind: str, seed: int, index: int, small: bool = False, bound: bo
 
 def run_one(spec: dict, link: str = "inproc") -> dict:
     """Generate and run one campaign run; returns the record kept in runs/NNN.json."""
-    from . import run as srun
-    from . import scenario as scn
     t0 = time.perf_counter()
     sc = scn.generate(spec["kind"], spec["scenario_seed"], **spec["opts"])
     t_gen = time.perf_counter() - t0
-    m = srun.run_scenario(sc, link=link, progress=False, figures=False, log=lambda *a, **k: None)
+    m = srun.run_scenario(sc, link=link, progress=False, figures=False)
     rec = {k: m[k] for k in KEEP if k in m}
     rec["sites_truly_safe_frac"] = (sum(m["sites_truly_safe"]) / len(m["sites_truly_safe"])
                                     if m["sites_truly_safe"] else 0.0)
@@ -144,7 +149,6 @@ def run_one(spec: dict, link: str = "inproc") -> dict:
                 "truth_hazard_frac": float(np.mean(sc.truth_safe[sc.truth_safe != 255] == 0))
                 if np.any(sc.truth_safe != 255) else float("nan")})
     if spec.get("bound"):
-        from . import bound as bnd
         t1 = time.perf_counter()
         p0 = bnd.closest_footprint_m(sc)
         b = bnd.bound(sc, [p0], margins=(0.0, 0.1), fn_max=0.01, rolloffs=(0.2, 0.5),
@@ -152,7 +156,7 @@ def run_one(spec: dict, link: str = "inproc") -> dict:
         rec.update({"bound_safe_identified_pct": b["best_safe_identified_pct"], "bound_best": b["best"],
                     "bound_nominal": b["nominal_best"], "bound_footprint_m": p0,
                     "time_bound_s": time.perf_counter() - t1})
-    return srun._jsonable(rec)
+    return jsonable(rec)
 
 
 def _run_path(out: Path, i: int) -> Path:
@@ -184,53 +188,28 @@ def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", sch
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     specs = [draw_params(kind, seed, i, small, bound) for i in range(runs)]
-    records = {}
-    todo = []
-    for s in specs:
-        rec = _done(out, s)
-        if rec is not None:
-            records[s["index"]] = rec
-        else:
-            todo.append(s)
+    records = {s["index"]: rec for s in specs if (rec := _done(out, s)) is not None}
+    todo = [s for s in specs if s["index"] not in records]
     if records and not summary_only:
         log(f"campaign: {len(records)} of {runs} runs already in {out / 'runs'}, {len(todo)} to run")
     if summary_only:
         log(f"campaign: summary only, {len(records)} of {runs} runs present in {out / 'runs'}")
         todo = []
         progress = False
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=runs, initial=len(records), desc=f"{kind} campaign", unit="run")
+    bar = tqdm(total=runs, initial=len(records), desc=f"{kind} campaign", unit="run") if progress else None
     t0 = time.perf_counter()
-    failures = []
 
     def take(spec, fut_result):
         try:
             rec = fut_result()
         except Exception as e:  # a failed run is kept as such, not retried silently
             rec = {"spec": spec, "error": f"{type(e).__name__}: {e}"}
-            failures.append(spec["index"])
         _save(out, rec)
         records[spec["index"]] = rec
         if bar is not None:
             bar.update(1)
 
-    if todo and scheduler:
-        from dask.distributed import Client, as_completed as d_as_completed
-        with Client(scheduler) as client:
-            futs = client.map(run_one, todo, link=link, pure=False)
-            by_key = {f.key: s for f, s in zip(futs, todo)}
-            for f in d_as_completed(futs):
-                take(by_key[f.key], f.result)
-    elif todo and workers <= 1:
-        for s in todo:
-            take(s, lambda s=s: run_one(s, link))
-    elif todo:
-        with ProcessPoolExecutor(max_workers=workers) as ex:
-            futs = {ex.submit(run_one, s, link): s for s in todo}
-            for f in as_completed(futs):
-                take(futs[f], f.result)
+    _execute(todo, link, workers, scheduler, take)
     if bar is not None:
         bar.close()
     recs = [records[i] for i in range(runs) if i in records]
@@ -240,18 +219,43 @@ def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", sch
                     "fixed_opts": SMALL[kind] if small else {},
                     "wall_time_s_this_invocation": time.perf_counter() - t0,
                     "runs_present": len(recs), "partial": len(recs) < runs})
-    from . import run as srun
-    (out / "summary.json").write_text(json.dumps(srun._jsonable(summary), indent=2, sort_keys=True) + "\n")
+    _write_summary(out, summary, recs, kind, log)
+    return summary
+
+
+def _execute(todo, link, workers, scheduler, take):
+    """Run the specs of todo: on a Dask cluster (scheduler), in this process (workers <= 1) or in worker
+    processes; take(spec, result_fn) keeps each run as it completes."""
+    if not todo:
+        return
+    if scheduler:
+        # the Dask cluster's client: an optional dependency, loaded only for --scheduler
+        from dask.distributed import Client, as_completed as d_as_completed
+        with Client(scheduler) as client:
+            futs = client.map(run_one, todo, link=link, pure=False)
+            by_key = {f.key: s for f, s in zip(futs, todo)}
+            for f in d_as_completed(futs):
+                take(by_key[f.key], f.result)
+    elif workers <= 1:
+        for s in todo:
+            take(s, lambda s=s: run_one(s, link))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            futs = {ex.submit(run_one, s, link): s for s in todo}
+            for f in as_completed(futs):
+                take(futs[f], f.result)
+
+
+def _write_summary(out: Path, summary: dict, recs: list, kind: str, log):
+    (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=2, sort_keys=True) + "\n")
     (out / "summary.md").write_text(summary_md(summary))
     try:
         plot_summary(recs, out / "summary.png", kind)
     except Exception as e:  # the plot is a convenience
         log(f"campaign: no plot ({e})")
-    return summary
 
 
 def summarise(recs: list, kind: str) -> dict:
-    from .run import paper_figures
     ok = [r for r in recs if "error" not in r]
     stats = {}
     for key, label, better, pkey in METRICS:
@@ -353,7 +357,6 @@ def plot_summary(recs: list, path, kind: str):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from .run import paper_figures
     ok = [r for r in recs if "error" not in r]
     keys = [m for m in METRICS if m[0] not in ("top_site_truly_safe", "bound_safe_identified_pct")]
     fig, axes = plt.subplots(2, 4, figsize=(14, 6.5))
@@ -388,7 +391,7 @@ def add_arguments(p):
     p.add_argument("--small", action="store_true", help="small scenarios (48x48 FPA, few frames): seconds a run")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--bound", action="store_true",
-                   help="also compute each run's resolution bound (sil/bound.py; about a minute a default run)")
+                   help="also compute each run's resolution bound (sil/score/bound.py; about a minute a default run)")
     p.add_argument("--summary-only", action="store_true",
                    help="run nothing: summarise the runs already in OUT/runs (an interrupted campaign)")
 

@@ -14,9 +14,12 @@ In one run on one scenario:
      KISS-ICP (its VoxelHashMap and point-to-point registration), each started,
      like the flight, from the navigation prior corrected by its previous frame's
      correction, the first frame anchored on its prior. Ground error relative to
-     the anchor (as sil.run scores it) and time per frame.
- (c) HAA: sil.truth.classify (numpy) against hda_haa_run on the flight DEM, same
+     the anchor (as sil/score/metrics.py scores it) and time per frame.
+ (c) HAA: sil.sim.hazards.classify (numpy) against hda_haa_run on the flight DEM, same
      criteria: agreement of the safe and class maps, time.
+The flight runs go through the flight interface in process (sil/flight/inproc.py) with the
+configuration of a run (sil/flight/config.py): the ranges quantised as a link carries them, so the
+flight maps here are those of `python -m sil run --link inproc`.
 `gdal_grid` comes from Debian gdal-bin (`make compare` installs it); small_gicp and
 kiss-icp from sil/requirements-compare.txt. A missing tool is reported, not fatal.
 """
@@ -24,6 +27,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import platform
 import shutil
 import subprocess
@@ -34,8 +38,18 @@ from pathlib import Path
 
 import numpy as np
 
-from . import fswlib, geometry as geo, run as srun, scenario as scn
-from . import truth as tr
+from .campaign import SMALL
+from .flight import haa as hb
+from .flight.config import FLIGHT_HAA, flight_config, haa_params
+from .flight.inproc import InprocFlight
+from .report import jsonable
+from .run import frame_prior
+from .score.metrics import ground_error, relative_ground_errors
+from .score.truth import truth_in_map_frame
+from .sim import geometry as geo
+from .sim import hazards
+from .sim import scenario as scn
+from .sim.grid import Grid
 
 
 def _pose_mat(pos, quat) -> np.ndarray:
@@ -58,27 +72,28 @@ def frame_points(sc, k: int, dirs=None) -> np.ndarray:
 
 
 def _flight(sc, priors=None, reg=True):
-    over = dict(srun.FLIGHT_OVERRIDES)
-    if not reg:
-        over["reg.enable"] = 0
-    fsw = fswlib.Fsw(fswlib.config_from_scenario(sc, **over))
+    """The flight in process over sc's frames (priors: N x 7 poses sent instead of the navigation prior;
+    reg False: registration off). Returns (the adapter after finish, poses, per-frame push times, finish
+    time)."""
+    fl = InprocFlight()
+    fl.configure(flight_config(sc, None if reg else {"reg": {"enable": 0}}))
     n = sc.n_frames
     poses = np.zeros((n, 7))
     dt = np.zeros(n)
     for k in range(n):
-        pos, quat = (sc.prior_pos[k], sc.prior_quat[k]) if priors is None else (priors[k, :3], priors[k, 3:])
+        prior = frame_prior(sc, k) if priors is None else tuple(priors[k])
         t0 = time.perf_counter()
-        r = fsw.push_frame(k + 1, float(sc.t[k]), sc.range[k], sc.flags[k], pos, quat)
+        r = fl.push_frame(k + 1, float(sc.t[k]), sc.range[k], prior, sc.flags[k])
         dt[k] = time.perf_counter() - t0
-        poses[k, :3], poses[k, 3:] = r.pos, r.quat
+        poses[k, :3], poses[k, 3:] = r["t"], r["q"]
     t0 = time.perf_counter()
-    fsw.finish_dem()
+    fl.finish()
     t_fin = time.perf_counter() - t0
-    return fsw, poses, dt, t_fin
+    return fl, poses, dt, t_fin
 
 
 # ------------------------------------------------------------------ (a) gridding
-def gdal_grid_dem(points: np.ndarray, grid: tr.Grid, method: str, workdir: Path) -> tuple[np.ndarray, float]:
+def gdal_grid_dem(points: np.ndarray, grid: Grid, method: str, workdir: Path) -> tuple[np.ndarray, float]:
     """Grid x,y,z points with gdal_grid onto grid (row 0 at y0); returns (dem NaN = empty, seconds)."""
     csv = workdir / "points.csv"
     if not csv.exists():
@@ -106,11 +121,10 @@ def gdal_grid_dem(points: np.ndarray, grid: tr.Grid, method: str, workdir: Path)
 
 def compare_gridding(sc, flight_poses, log=print) -> dict:
     grid = sc.grid
-    t_dem, _, _ = srun.truth_in_map_frame(sc, flight_poses)
-    fsw, _, dt, t_fin = _flight(sc, priors=flight_poses, reg=False)
-    ours = fsw.dem()
-    raw = fsw.dem_raw()
-    hits = fsw.confidence()
+    t_dem, _, _ = truth_in_map_frame(sc, flight_poses)
+    fl, _, dt, t_fin = _flight(sc, priors=flight_poses, reg=False)
+    maps = fl.maps()
+    ours, raw, hits = maps["dem"], maps["dem_raw"], maps["confidence"]
     t_ours = float(dt.sum() + t_fin)
     dirs = sc.pixel_dirs()
     t0 = time.perf_counter()
@@ -138,7 +152,7 @@ def compare_gridding(sc, flight_poses, log=print) -> dict:
                     dems[label] = gdal_grid_dem(pts, grid, method, Path(td))
                 except subprocess.CalledProcessError as e:
                     res.setdefault("errors", {})[label] = e.stderr.decode(errors="replace")[-400:]
-    mask = (hits >= int(srun.FLIGHT_HAA["c_req"])) & np.isfinite(t_dem)
+    mask = (hits >= int(FLIGHT_HAA["c_req"])) & np.isfinite(t_dem)
     for z, _ in dems.values():
         mask &= np.isfinite(z)
     res["common_cells"] = int(mask.sum())
@@ -204,8 +218,8 @@ def reg_kiss_icp(sc, voxel=0.5, max_corr=1.0, kernel=0.3):
 
 def _reg_stats(sc, poses, dt) -> dict:
     dirs = sc.pixel_dirs()
-    rel = srun.relative_ground_errors(sc, poses, dirs)
-    g = np.array([tr.ground_error(poses[k, :3], poses[k, 3:], sc.truth_pos[k], sc.truth_quat[k], dirs,
+    rel = relative_ground_errors(sc, poses, dirs)
+    g = np.array([ground_error(poses[k, :3], poses[k, 3:], sc.truth_pos[k], sc.truth_quat[k], dirs,
                                   sc.range[k]) for k in range(sc.n_frames)])
     return {"rel_ground_rms_m": float(np.sqrt(np.nanmean(rel * rel))), "rel_ground_max_m": float(np.nanmax(rel)),
             "abs_ground_rms_m": float(np.sqrt(np.nanmean(g * g))),
@@ -231,16 +245,15 @@ def compare_registration(sc, flight_poses, t_flight_frame, t_grid_frame, log=pri
 
 
 # ------------------------------------------------------------------ (c) HAA
-def compare_haa(sc, fsw, flight_poses) -> dict:
-    from . import haa_binding as hb
-    dem = fsw.dem()
-    hits = fsw.confidence()
-    params = srun.haa_params(sc, flight_poses[-1, :3], flight_poses[-1, 3:])
+def compare_haa(sc, fl, flight_poses) -> dict:
+    maps = fl.maps()
+    dem, hits = maps["dem"], maps["confidence"]
+    params = haa_params(sc, flight_poses[-1, :3], flight_poses[-1, 3:])
     t0 = time.perf_counter()
     c_cls, c_safe, _ = hb.run_haa(dem, hits, sc.grid, **params)
     t_c = time.perf_counter() - t0
     t0 = time.perf_counter()
-    r_cls, r_safe, _ = tr.classify(dem, hits, sc.grid.cell, params["radius_m"], params["h_tol_m"],
+    r_cls, r_safe, _ = hazards.classify(dem, hits, sc.grid.cell, params["radius_m"], params["h_tol_m"],
                                    math.degrees(params["slope_tol_rad"]), c_req=int(params["c_req"]),
                                    margin=float(params["margin_m"]))
     t_r = time.perf_counter() - t0
@@ -262,12 +275,11 @@ def machine() -> str:
                 break
     except OSError:
         pass
-    import os
     return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, Python {platform.python_version()}"
 
 
 def compare(sc, log=print) -> dict:
-    fsw, flight_poses, t_frame, t_fin = _flight(sc)
+    fl, flight_poses, t_frame, t_fin = _flight(sc)
     out = {"scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(sc.path or ""), "frames": sc.n_frames,
                         "fpa": f"{sc.sensor['cols']}x{sc.sensor['rows']}",
                         "grid": f"{sc.grid.rows}x{sc.grid.cols} @ {sc.grid.cell} m"}, "machine": machine()}
@@ -277,7 +289,7 @@ def compare(sc, log=print) -> dict:
     log("compare: (b) registration")
     out["registration"] = compare_registration(sc, flight_poses, t_frame, t_grid, log)
     log("compare: (c) HAA")
-    out["haa"] = compare_haa(sc, fsw, flight_poses)
+    out["haa"] = compare_haa(sc, fl, flight_poses)
     return out
 
 
@@ -342,12 +354,11 @@ def main(args) -> int:
     if args.scenario:
         sc = scn.load(args.scenario)
     else:
-        from .campaign import SMALL
         sc = scn.generate(args.kind, args.seed, **(SMALL[args.kind] if args.small else {}))
     res = compare(sc, log=lambda m: print(m, file=sys.stderr))
     print(table(res))
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
         res["ratios"] = ratios(res)
-        Path(args.out, "compare.json").write_text(json.dumps(srun._jsonable(res), indent=2) + "\n")
+        Path(args.out, "compare.json").write_text(json.dumps(jsonable(res), indent=2) + "\n")
     return 0

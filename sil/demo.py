@@ -12,7 +12,8 @@ import time
 from pathlib import Path
 
 from . import run as runmod
-from . import scenario as scn
+from .report import print_table
+from .sim import scenario as scn
 
 
 def add_arguments(p):
@@ -42,7 +43,7 @@ def main(args) -> int:
     print()
     print(f"{args.kind} scenario, seed {args.seed}, {m['frames']} frames over the {args.link} link "
           f"(scenario {t1 - t0:.0f} s, run {t2 - t1:.0f} s)")
-    runmod.print_table(m)
+    print_table(m)
     print(f"\nmetrics: {out / 'metrics.json'}\nreport:  {out / 'report.md'}")
     for f in m.get("figures", []):
         print(f"figure:  {f}")

@@ -5,11 +5,13 @@ import os
 
 import numpy as np
 
-from . import geometry as geo
-from . import truth as tr
+from .sim import geometry as geo
+from .sim import hazards as tr
+from .sim.grid import Grid
+from .sim.scenario import load
 
 
-def _plt():
+def pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -41,27 +43,27 @@ def class_rgb(cls):
     return img
 
 
-def _extent_grid(g: tr.Grid):
+def extent_grid(g: Grid):
     return [g.x0, g.x0 + g.cols * g.cell, g.y0, g.y0 + g.rows * g.cell]
 
 
-def _extent_hf(m):
+def extent_hf(m):
     return [m["x0"], m["x0"] + m["cols"] * m["cell"], m["y0"], m["y0"] + m["rows"] * m["cell"]]
 
 
 def plot_terrain(sc, path):
-    plt = _plt()
+    plt = pyplot()
     m = sc.terrain_meta
     z = np.asarray(sc.terrain, float)
     step = max(1, z.shape[0] // 1500)
     zs = z[::step, ::step]
     g = sc.grid
     fig, ax = plt.subplots(1, 2, figsize=(13, 6))
-    ext = _extent_hf(m)
+    ext = extent_hf(m)
     ax[0].imshow(hillshade(zs, m["cell"] * step), cmap="gray", origin="lower", extent=ext)
     im = ax[0].imshow(zs, cmap="terrain", origin="lower", extent=ext, alpha=0.45)
     fig.colorbar(im, ax=ax[0], label="height (m)", shrink=0.8)
-    x0, x1, y0, y1 = _extent_grid(g)
+    x0, x1, y0, y1 = extent_grid(g)
     ax[0].plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k--", lw=1, label="DEM grid")
     ax[0].plot(0, 0, "r+", ms=12, label="target")
     ax[0].set_title(f"{sc.kind} truth terrain ({m['cell'] * 100:.1f} cm samples), "
@@ -70,8 +72,8 @@ def plot_terrain(sc, path):
     ax[0].set_ylabel("y north (m)")
     ax[0].legend(loc="lower right", fontsize=8)
     dem = np.asarray(sc.truth_dem, float)
-    ax[1].imshow(hillshade(dem, g.cell), cmap="gray", origin="lower", extent=_extent_grid(g))
-    im = ax[1].imshow(dem, cmap="terrain", origin="lower", extent=_extent_grid(g), alpha=0.45)
+    ax[1].imshow(hillshade(dem, g.cell), cmap="gray", origin="lower", extent=extent_grid(g))
+    im = ax[1].imshow(dem, cmap="terrain", origin="lower", extent=extent_grid(g), alpha=0.45)
     fig.colorbar(im, ax=ax[1], label="height (m)", shrink=0.8)
     ax[1].set_title(f"truth DEM {g.rows}x{g.cols} @ {g.cell * 100:.0f} cm")
     ax[1].set_xlabel("x east (m)")
@@ -81,7 +83,7 @@ def plot_terrain(sc, path):
 
 
 def plot_frames(sc, path):
-    plt = _plt()
+    plt = pyplot()
     n = sc.n_frames
     ks = sorted(set([0, n // 2, n - 1]))
     fig, ax = plt.subplots(2, len(ks), figsize=(4.6 * len(ks), 8.5), squeeze=False)
@@ -108,7 +110,7 @@ def plot_frames(sc, path):
 
 
 def plot_trajectory(sc, path):
-    plt = _plt()
+    plt = pyplot()
     t = sc.t
     p = sc.truth_pos
     fig, ax = plt.subplots(2, 2, figsize=(12, 8.5))
@@ -152,11 +154,11 @@ def plot_trajectory(sc, path):
 
 
 def plot_truth(sc, path):
-    plt = _plt()
+    plt = pyplot()
     from matplotlib.patches import Patch
     g = sc.grid
     fig, ax = plt.subplots(1, 2, figsize=(13, 6))
-    ax[0].imshow(class_rgb(sc.truth_class), origin="lower", extent=_extent_grid(g), interpolation="nearest")
+    ax[0].imshow(class_rgb(sc.truth_class), origin="lower", extent=extent_grid(g), interpolation="nearest")
     ax[0].legend(handles=[Patch(color=c, label=l) for _, c, l in CLASS_COLOURS], loc="lower right", fontsize=8)
     ax[0].set_title("truth classification map")
     ax[0].set_xlabel("x east (m)")
@@ -166,7 +168,7 @@ def plot_truth(sc, path):
     rgb[sm == 1] = (0.2, 0.75, 0.3)
     rgb[sm == 0] = (0.85, 0.2, 0.2)
     rgb[sm == 255] = (0.55, 0.55, 0.55)
-    ax[1].imshow(rgb, origin="lower", extent=_extent_grid(g), interpolation="nearest")
+    ax[1].imshow(rgb, origin="lower", extent=extent_grid(g), interpolation="nearest")
     sc_n = int((sm != 255).sum())
     ax[1].set_title(f"truth safe-centre map: {100.0 * (sm == 1).sum() / max(sc_n, 1):.1f}% of scored nodes safe "
                     f"(r={sc.haa['radius']} m)")
@@ -198,7 +200,6 @@ def add_arguments(p):
 
 
 def main(args) -> int:
-    from .scenario import load
     sc = load(args.file)
     for p in plot_all(sc, args.out, args.prefix):
         print(p)

@@ -4,7 +4,7 @@ python -m sil record --scenario FILE.npz | --kind lunar|gantry [--seed N]
                      --out FILE.hdarec [--frames N] [--set GROUP.FIELD=VALUE] [--haa NAME=VALUE]
 
 The recording holds exactly what `python -m sil run --link inproc` hands the library: the
-hda_config_t bytes (flight_config -> InprocFlight.configure), every frame as pushed (number,
+hda_config_t bytes (flight_config -> config_struct, as InprocFlight.configure), every frame as pushed (number,
 time tag, prior pose, the float32 ranges the link decodes from its 16-bit counts, the pixel
 flags) and the hda_haa_params_t bytes of the flight HAA parameters. So replaying it is the real
 workload of the default scenarios, not a synthetic stand-in.
@@ -46,6 +46,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .flight import haa as hb
+from .flight.binding import Fsw, config_struct
+from .flight.config import flight_config, haa_params, parse_assignments, parse_overrides
+from .flight.lib import Config, HaaParams, Quat, Vec3, load
+from .flight.quantise import wire_ranges
+from .run import load_or_generate
+from .sim import scenario as scn
+
 MAGIC = b"HDAREC\x00\x01"
 END_MAGIC = b"HDAEND\x00\x01"
 VERSION = 1
@@ -80,23 +88,20 @@ class Recording:
 
 def recording_inputs(sc, config_overrides=None, haa_extra=None, max_frames=None):
     """(config bytes, HAA params bytes, frame iterator) of a scenario, as run.py's inproc path builds them."""
-    from . import haa_binding as hb
-    from . import run as runmod
-    fl = runmod.InprocFlight()
-    fl.configure(runmod.flight_config(sc, config_overrides))  # hda_init validates it
-    cfg = bytes(fl.fsw.cfg)
-    lib = fl.fsw.lib
+    c = config_struct(flight_config(sc, config_overrides))
+    Fsw(c)  # hda_init validates it
+    cfg = bytes(c)
+    lib = load()
     if len(cfg) != lib.hda_config_size():
         raise RecordError(f"config mirror {len(cfg)} B != sizeof(hda_config_t) {lib.hda_config_size()} B")
-    fl.close()
     n = sc.n_frames if max_frames is None else min(int(max_frames), sc.n_frames)
     last = n - 1
-    params = runmod.haa_params(sc, sc.prior_pos[last], sc.prior_quat[last], haa_extra)
+    params = haa_params(sc, sc.prior_pos[last], sc.prior_quat[last], haa_extra)
     haa = bytes(hb.make_params(**params))
 
     def frames():
         for k in range(n):
-            rngf = np.ascontiguousarray(runmod.wire_ranges(sc.range[k])[2], dtype=np.float32)
+            rngf = np.ascontiguousarray(wire_ranges(sc.range[k])[2], dtype=np.float32)
             flags = np.ascontiguousarray(sc.flags[k], dtype=np.uint8)
             prior = tuple(float(v) for v in sc.prior_pos[k]) + tuple(float(v) for v in sc.prior_quat[k])
             yield k + 1, float(sc.t[k]), prior, rngf, flags
@@ -137,12 +142,11 @@ def read(path, lib=None) -> Recording:
     if ver != VERSION:
         raise RecordError(f"{path}: format version {ver} != {VERSION}")
     if lib is not None:
-        from . import haa_binding as hb
         if cfg_sz != lib.hda_config_size():
             raise RecordError(f"{path}: config {cfg_sz} B != sizeof(hda_config_t) {lib.hda_config_size()} B "
                               "(recorded by another library version: record again)")
-        if haa_sz != C.sizeof(hb.Params):
-            raise RecordError(f"{path}: HAA params {haa_sz} B != sizeof(hda_haa_params_t) {C.sizeof(hb.Params)} B")
+        if haa_sz != C.sizeof(HaaParams):
+            raise RecordError(f"{path}: HAA params {haa_sz} B != sizeof(hda_haa_params_t) {C.sizeof(HaaParams)} B")
     npx = cols * rows
     rec_sz = FRAME_HDR.size + 5 * npx
     want = HEADER.size + cfg_sz + haa_sz + n * rec_sz + len(END_MAGIC)
@@ -177,10 +181,8 @@ def replay(rec: Recording, lib_path=None, max_frames=None) -> dict:
     """Replay a recording through the library in this process, as bench_replay.c does: returns poses
     (N, 7), the push statuses, dem, dem_raw, confidence and the HAA result (vehicle pose of the HAA
     parameters = the last push_frame result's pose)."""
-    from . import fswlib
-    from . import haa_binding as hb
-    cfg = fswlib.Config.from_buffer_copy(rec.config)
-    fsw = fswlib.Fsw(cfg, lib_path)
+    cfg = Config.from_buffer_copy(rec.config)
+    fsw = Fsw(cfg, lib_path)
     n = rec.n_frames if max_frames is None else min(int(max_frames), rec.n_frames)
     poses = np.zeros((n, 7))
     status = np.zeros(n, int)
@@ -190,9 +192,9 @@ def replay(rec: Recording, lib_path=None, max_frames=None) -> dict:
         poses[k, :3], poses[k, 3:] = r.pos, r.quat
         status[k] = r.status
     fsw.finish_dem()
-    p = hb.Params.from_buffer_copy(rec.haa_params)
-    p.vehicle_pos = hb.Vec3(*poses[-1, :3])
-    p.vehicle_att = hb.Quat(*poses[-1, 3:])
+    p = HaaParams.from_buffer_copy(rec.haa_params)
+    p.vehicle_pos = Vec3(*poses[-1, :3])
+    p.vehicle_att = Quat(*poses[-1, 3:])
     res = fsw.run_haa(p)
     return {"poses": poses, "status": status, "dem": fsw.dem(), "dem_raw": fsw.dem_raw(),
             "confidence": fsw.confidence(), "haa": res}
@@ -213,15 +215,13 @@ def add_arguments(p):
 
 
 def main(args) -> int:
-    from . import run as runmod
-    from . import scenario as scn
     t0 = time.perf_counter()
-    sc = runmod.load_or_generate(args)
+    sc = load_or_generate(args)
     dig = sc.meta.get("generator_digest")
     if dig is not None and dig != scn.generator_digest():
         print(f"record: warning: {args.scenario} was generated by other simulator code "
               f"(digest {dig}, now {scn.generator_digest()})", file=sys.stderr)
-    n = write(args.out, sc, runmod._kv(args.set), runmod._kv(args.haa), args.frames)
+    n = write(args.out, sc, parse_overrides(args.set), parse_assignments(args.haa), args.frames)
     size = Path(args.out).stat().st_size
     print(f"{args.out}: {sc.kind} seed {sc.seed}, {n} frames {sc.sensor['cols']}x{sc.sensor['rows']}, "
           f"{size / 1e6:.1f} MB, {time.perf_counter() - t0:.1f} s")

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import truth as tr
-from .plots import CLASS_COLOURS, _extent_grid, _plt, class_rgb, hillshade
+from .plots import CLASS_COLOURS, class_rgb, extent_grid, hillshade, pyplot
+from .sim import hazards as tr
 
 
 def _safe_rgb(sm, truth=None):
@@ -25,13 +25,13 @@ def _safe_rgb(sm, truth=None):
 
 
 def plot_run(sc, maps: dict, sites: list, out_dir, truth_safe=None) -> list:
-    """truth_safe: the truth safe-centre map the run was scored against (the map frame, sil/run.py
+    """truth_safe: the truth safe-centre map the run was scored against (the map frame, sil/score/metrics.py
     score); default the scenario's own (the landing-site frame)."""
-    plt = _plt()
+    plt = pyplot()
     from matplotlib.patches import Circle, Patch
     out = Path(out_dir)
     g = sc.grid
-    ext = _extent_grid(g)
+    ext = extent_grid(g)
     paths = []
 
     dem = np.asarray(maps["dem"], float)

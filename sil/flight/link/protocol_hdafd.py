@@ -1,7 +1,7 @@
 """pyserial URL handler `hdafd://<fd>`: a serial port object over an already-open file
 descriptor (the master side of our pseudo-terminal), so python-can's slcan interface can
 run on the pty pair created with os.openpty() without a second device path.
-Registered by sil.link.client (serial.protocol_handler_packages += ['sil.link'])."""
+Registered by sil.flight.link.client (serial.protocol_handler_packages += ["sil.flight.link"])."""
 import os
 
 from serial import serialposix

@@ -1,7 +1,7 @@
 """Processor-in-the-loop (issue 18): the bare-metal hda_fsw image (`make pil`, fsw/src/port/baremetal/)
 under qemu-system-aarch64 -M virt -cpu cortex-a53 -icount shift=0, driven over the serial link.
 
-    with PilClient() as fsw:               # FswClient's interface (sil/link/client.py)
+    with PilClient() as fsw:               # the flight interface (sil/flight/interface.py)
         fsw.configure(...); fsw.push_frame(...); fsw.finish_dem(); fsw.run_haa(...)
         fsw.pil_metrics()                  # AArch64 instruction counts of every library call
 
@@ -13,7 +13,7 @@ telemetry; the client takes those out of the stream.
 
 `python -m sil run --scenario FILE --link pil --out DIR` (and `make demo-pil`) run a scenario this way;
 metrics.json then holds `pil` (per-frame counts and their mean / p99 / max, finish and HAA counts).
-`python -m sil.pil compare A/maps.npz B/maps.npz` compares the maps of two runs bit for bit."""
+`python -m sil.flight.pil compare A/maps.npz B/maps.npz` compares the maps of two runs bit for bit."""
 from __future__ import annotations
 
 import argparse
@@ -30,7 +30,7 @@ from .link import msg, spp
 from .link.client import FswClient
 from .link.errors import ERR_MSG, LinkError
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 LAUNCHER = REPO / "scripts" / "pil-qemu.sh"
 IMAGE = Path(os.environ.get("HDA_PIL_IMAGE", REPO / "build" / "pil" / "hda_fsw.elf"))
 QEMU = os.environ.get("HDA_PIL_QEMU", "qemu-system-aarch64")
@@ -97,6 +97,10 @@ class PilClient(FswClient):
         th = getattr(getattr(self, "tr", None), "thread", None)
         if th is not None:
             th.join(timeout=timeout)
+
+    def extra_metrics(self) -> dict:
+        """The flight interface's extra metrics: pil_metrics."""
+        return self.pil_metrics()
 
     def pil_metrics(self) -> dict:
         """metrics.json's `pil`: instruction counts on the emulated Cortex-A53 (-icount shift=0: one
@@ -183,7 +187,7 @@ def compare_libm(host_txt, pil_txt) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m sil.pil", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m sil.flight.pil", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("compare", help="compare the maps.npz of two runs bit for bit")
     c.add_argument("a")

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import io
 import json
 import math
@@ -13,11 +14,13 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
+from tqdm import tqdm
 
 from . import lidar as lid
 from . import terrain as ter
 from . import trajectory as traj
-from . import truth as tr
+from . import hazards
+from .grid import Grid
 
 FORMAT_VERSION = 1
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
@@ -99,7 +102,7 @@ def _build_params(kind, opts):
     g = dict(DEFAULT_GRID[kind])
     for k, v in groups["grid"].items():
         g[k[len("grid_"):]] = v
-    params["grid"] = tr.Grid.centred(int(g["rows"]), int(g["cols"]), float(g["cell"]))
+    params["grid"] = Grid.centred(int(g["rows"]), int(g["cols"]), float(g["cell"]))
     haa = dict(DEFAULT_HAA)
     for k, v in groups["haa"].items():
         haa[k[len("haa_"):]] = float(v)
@@ -145,9 +148,9 @@ class Scenario:
         return self.meta["sensor"]
 
     @property
-    def grid(self) -> tr.Grid:
+    def grid(self) -> Grid:
         g = self.meta["grid"]
-        return tr.Grid(g["x0"], g["y0"], g["cell"], g["rows"], g["cols"])
+        return Grid(g["x0"], g["y0"], g["cell"], g["rows"], g["cols"])
 
     @property
     def haa(self) -> dict:
@@ -240,10 +243,9 @@ def load(path) -> Scenario:
 def generator_digest() -> str:
     """Hash of the simulator's sources (stored in every scenario's meta): a cached scenario made by
     other generator code is regenerated, not silently reused (sil demo, the test fixtures)."""
-    import hashlib
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for f in ("scenario.py", "terrain.py", "trajectory.py", "lidar.py", "truth.py", "geometry.py"):
+    for f in ("scenario.py", "terrain.py", "trajectory.py", "lidar.py", "hazards.py", "grid.py", "geometry.py"):
         h.update((here / f).read_bytes())
     return h.hexdigest()[:12]
 
@@ -272,8 +274,8 @@ def generate(kind: str, seed: int, progress: bool = False, log: Callable[[str], 
     grid = P["grid"]
     haa = P["haa"]
     # truth maps from the DEM as stored (float32), so they can be recomputed from the file
-    dem = tr.truth_dem(terr.fine, grid).astype(np.float32)
-    cls, safe, _ = tr.classify(dem, None, grid.cell, haa["radius"], haa["h_tol"], haa["slope_deg"])
+    dem = hazards.truth_dem(terr.fine, grid).astype(np.float32)
+    cls, safe, _ = hazards.classify(dem, None, grid.cell, haa["radius"], haa["h_tol"], haa["slope_deg"])
     say("truth maps ready")
     sensor = lid.FlashLidar(P["sensor"], rng_for(seed, STREAM_SENSOR))
     rng_f = rng_for(seed, STREAM_FRAMES)
@@ -283,7 +285,6 @@ def generate(kind: str, seed: int, progress: bool = False, log: Callable[[str], 
     flags = np.zeros((n, sp.rows, sp.cols), dtype=np.uint8)
     it = range(n)
     if progress:
-        from tqdm import tqdm
         it = tqdm(it, desc=f"{kind} frames", unit="frame")
     for k in it:
         rng_img[k], flags[k] = sensor.frame(terr, pos[k], quat[k], rng_f)

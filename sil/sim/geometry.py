@@ -6,6 +6,8 @@ in float64.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -91,6 +93,13 @@ def quat_from_rotvec(w):
     # sin(half)/ang with a series near zero
     k = np.where(ang > 1e-12, np.sin(half) / np.where(ang > 1e-12, ang, 1.0), 0.5 - ang * ang / 48.0)
     return np.concatenate([np.cos(half), w * k], axis=-1)
+
+
+def quat_from_axis_angle(axis, ang):
+    """Unit quaternion (w, x, y, z) of a rotation by ang (rad) about axis (any length, not zero)."""
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    return np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * a])
 
 
 def quat_to_rotvec(q):

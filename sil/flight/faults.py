@@ -1,4 +1,5 @@
-"""SIL fault injection (`python -m sil run ... --faults SPEC`).
+"""SIL fault injection (`python -m sil run ... --faults SPEC`): FaultyFlight, a flight adapter that wraps
+another (sil/flight/interface.py) and injects the faults of SPEC on their way to it.
 
 SPEC is a comma-separated list of KIND=VALUE (docs/robustness.md section 7):
 
@@ -25,22 +26,26 @@ SPEC is a comma-separated list of KIND=VALUE (docs/robustness.md section 7):
                       cellnan | footprint | all
   seed=N              random generator of the injectors (default 1)
 
-Every injector records what it injected (Injector.injected); what the flight side reported
-(frame statuses, REJECT reasons, counter deltas of STATUS) is collected in Injector.report().
+FaultyFlight records what it injected (FaultyFlight.injected); what the flight side reported (frame
+statuses, REJECT reasons, counter deltas of STATUS) is collected in FaultyFlight.report(), which a run
+writes as metrics.json's 'faults' (extra_metrics). The link faults use the link client's public
+packet-level calls (frame_packets, send_packet, send_bytes, sync, command).
 """
 from __future__ import annotations
 
 import math
-import queue
-import time
 import types
 from collections import Counter
 
 import numpy as np
 
-from . import lidar
-from .link import cobs, msg
-from .link.errors import LinkError, ERR_TIMEOUT, status_name
+from ..sim import geometry as geo
+from ..sim import lidar
+from .interface import Flight
+from .lib import HdaError
+from .link import msg
+from .link.errors import status_name
+from .quantise import wire_ranges
 
 FLOAT_KINDS = {"ber": 0.0, "drop": 0.0, "dup": 0.0, "reorder": 0.0, "truncate": 0.0, "lose": 0.0, "dead": 0.0,
                "outlier_burst": 0.0, "burst_p": 0.5, "prior_jump": 0.0, "prior_jump_deg": 0.0, "jump_p": 0.1,
@@ -97,30 +102,13 @@ def parse(spec) -> dict:
     return out
 
 
-def _rot_small(axis, ang):
-    """Unit quaternion (w, x, y, z) of a rotation by ang about axis."""
-    a = np.asarray(axis, float)
-    a = a / np.linalg.norm(a)
-    return np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * a])
+class FaultyFlight(Flight):
+    """The flight adapter inner with the faults of spec (module doc) injected, for scenario sc."""
 
-
-def _qmul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
-
-
-def _qconj(q):
-    return np.array([q[0], -q[1], -q[2], -q[3]])
-
-
-class Injector:
-    """Fault injection for one run_scenario call (sil/run.py, the '# FAULTS' lines)."""
-
-    def __init__(self, spec, link, sc):
+    def __init__(self, inner, spec, sc):
         self.p = parse(spec)
-        self.link = link
+        self.inner = inner
+        self.link = link = inner.link
         self.sc = sc
         self.rng = np.random.default_rng(self.p["seed"])
         if link == "inproc" and any(self.p[k] > 0 for k in LINK_KINDS):
@@ -178,36 +166,56 @@ class Injector:
             out.append((kind, c))
         return out
 
-    def configure(self, fl, cfg):
+    def configure(self, cfg):
         """Each invalid configuration first (its status recorded), then the good one."""
+        fl = self.inner
         if self.link != "inproc":
             self.status0 = fl.status()
         for kind, c in self._bad_configs(cfg):
             self.injected["badcfg_" + kind] += 1
-            code = self._attempt(fl, fl.configure, c, msg.CONFIGURE, msg.encode_config)
+            code = self._attempt(fl.configure, c, msg.CONFIGURE, msg.encode_config)
             self.config_status[kind] = status_name(code)
         return fl.configure(cfg)
 
-    def _attempt(self, fl, call, arg, apid, encode) -> int:
+    def _attempt(self, call, arg, apid, encode) -> int:
         """Status code of one bad command: in-process the library's exception, over a link the
         status the flight process answers."""
         if self.link != "inproc":
-            return command(fl, apid, encode(arg))
-        from .fswlib import HdaError
+            return self.inner.command(apid, encode(arg))
         try:
             call(arg)
             return 0
         except HdaError as e:
             return e.code
 
-    def run_haa(self, fl, params):
+    def run_haa(self, params):
+        fl = self.inner
         if "footprint" in self.p["badcfg"].split("+"):
             g = self.sc.meta["grid"]
             bad = dict(params, radius_m=float(max(g["rows"], g["cols"]) * g["cell"]))
             self.injected["badcfg_footprint"] += 1
-            code = self._attempt(fl, fl.run_haa, bad, msg.RUN_HAA, msg.encode_haa)
+            code = self._attempt(fl.run_haa, bad, msg.RUN_HAA, msg.encode_haa)
             self.haa_status["footprint"] = status_name(code)
         return fl.run_haa(params)
+
+    def finish(self):
+        self.inner.finish()
+
+    def maps(self):
+        return self.inner.maps()
+
+    def status(self):
+        return self.inner.status()
+
+    def alive(self):
+        return self.inner.alive()
+
+    def close(self):
+        self.inner.close()
+
+    def extra_metrics(self) -> dict:
+        """The inner adapter's extra metrics and 'faults': the report (which ends with a STATUS request)."""
+        return {**self.inner.extra_metrics(), "faults": self.report()}
 
     def _note(self, k, kind, n=1):
         self.injected[kind] += n
@@ -247,8 +255,8 @@ class Injector:
             a = R.uniform(0, 2 * math.pi)
             prior[:3] += p["prior_jump"] * np.array([math.cos(a), math.sin(a), 0.0])
             if p["prior_jump_deg"] > 0:
-                dq = _rot_small(R.standard_normal(3), math.radians(p["prior_jump_deg"]))
-                q = _qmul(dq, prior[3:])
+                dq = geo.quat_from_axis_angle(R.standard_normal(3), math.radians(p["prior_jump_deg"]))
+                q = geo.quat_mul(dq, prior[3:])
                 prior[3:] = q / np.linalg.norm(q)
             self._note(k, "prior_jump_frames")
         nan_field = None
@@ -277,31 +285,27 @@ class Injector:
             return True
         return False
 
-    def push_frame(self, fl, k, rng_m, flags, prior, t, wire_ranges):
-        """One frame with its faults; the pose dict, or None when nothing came back for it (lost,
-        dropped, rejected, or delayed: the caller keeps the prior)."""
+    def push_frame(self, number, time_s, ranges_m, prior, flags=None):
+        """One frame with its faults. A frame that gets no pose back (lost, dropped, rejected, or delayed)
+        answers its prior with status and reg_status -1 (settle replaces it at the end)."""
+        k = int(number) - 1
+        prior = tuple(prior)
+        none = {"t": prior[:3], "q": prior[3:], "reg_status": -1, "status": -1}
         if self.lose(k):
-            return None
-        r, flg, prior, t, nan_field = self.frame_data(k, rng_m, flags, prior, t)
+            return none
+        r, flg, prior_f, t, nan_field = self.frame_data(k, ranges_m, flags, prior, time_s)
         if self.link == "inproc":
-            return self._push_inproc(fl, k, r, flg, prior, t)
-        counts, scale, rngf = wire_ranges(r)
-        fmt = msg.RANGE_U16
-        data = counts
-        if nan_field == "ranges":
-            fmt, data, scale = msg.RANGE_F32, np.where(np.isfinite(r), rngf, r).astype(np.float32), None
-        elif nan_field == "scale":
-            scale = [float("nan"), float("inf")][int(self.rng.integers(2))]
-        bodies = self._bodies(fl, k + 1, t, data, prior, flg, fmt, scale)
-        return self._push_link(fl, k, bodies)
+            out = self._push_inproc(k, r, flg, prior_f, t, nan_field)
+        else:
+            out = self._push_link(k, r, flg, prior_f, t, nan_field)
+        return out or none
 
-    def _push_inproc(self, fl, k, r, flg, prior, t):
-        rf = np.where(np.isfinite(r), msg.counts_to_float(msg.quantise(r, msg_scale(r), msg.RANGE_U16),
-                                                          msg_scale(r)), r).astype(np.float32)
-        res = fl.fsw.push_frame(k + 1, float(t), rf, flg, prior[:3], prior[3:], allowed=range(-1000, 1000))
-        d = {"status": res.status, "t": tuple(res.pos), "q": tuple(res.quat), "reg_status": res.reg_status,
-             "px_used": res.px_used, "px_flagged": res.px_flagged, "px_no_return": res.px_no_return,
-             "px_off_dem": res.px_off_dem, "px_outlier": res.px_outlier}
+    def _push_inproc(self, k, r, flg, prior, t, nan_field):
+        if nan_field == "ranges":  # the non-finite ranges reach the library as they are
+            rf = np.where(np.isfinite(r), wire_ranges(r)[2], r).astype(np.float32)
+            d = self.inner.push_frame(k + 1, float(t), rf, prior, flg, fmt=msg.RANGE_F32)
+        else:
+            d = self.inner.push_frame(k + 1, float(t), r, prior, flg)
         return self._record(k, d)
 
     def _record(self, k, d, late=False):
@@ -316,19 +320,19 @@ class Injector:
         self.served[k] = True
         return d
 
-    @staticmethod
-    def _bodies(fl, number, t, data, prior, flg, fmt, scale):
-        return fl.frame_packets_bodies(number, t, data, prior, flg, fmt, scale)
-
-    def _push_link(self, fl, k, bodies):
+    def _push_link(self, k, r, flg, prior, t, nan_field):
         p, R = self.p, self.rng
-        if p["split"] > 1 and len(bodies) == 1:
-            bodies = _split_bodies(bodies[0], p["split"])
-        pkts = [fl.packet(msg.FRAME, b) for b in bodies]
+        counts, scale, rngf = wire_ranges(r)
+        fmt, data = msg.RANGE_U16, counts
+        if nan_field == "ranges":
+            fmt, data, scale = msg.RANGE_F32, np.where(np.isfinite(r), rngf, r).astype(np.float32), None
+        elif nan_field == "scale":
+            scale = [float("nan"), float("inf")][int(self.rng.integers(2))]
+        pkts = self.inner.frame_packets(k + 1, t, data, prior, flg, fmt, scale, chunks=p["split"])
         if not any(p[x] > 0 for x in LINK_KINDS) and not self.held:
-            return self._send_and_sync(fl, [(k, pk) for pk in pkts], k)
-        wire = []   # (k, bytes-or-packet, raw?) in send order
-        for i, pk in enumerate(pkts):
+            return self._send_and_sync([(k, pk) for pk in pkts], k)
+        wire = []   # (k, packet) in send order
+        for pk in pkts:
             if p["drop"] > 0 and R.random() < p["drop"]:
                 self._note(k, "drop")
                 continue
@@ -346,18 +350,19 @@ class Injector:
             if p["dup"] > 0 and R.random() < p["dup"]:
                 self._note(k, "dup")
                 wire.append((k, pk))
-        return self._send_and_sync(fl, wire, k)
+        return self._send_and_sync(wire, k)
 
-    def _send_and_sync(self, fl, wire, k):
+    def _send_and_sync(self, wire, k):
         """Send the packets (with byte errors on the serial stream), then a STATUS request: every
         telemetry packet before its ACK is this frame's (the FSW answers in order)."""
+        fl = self.inner
         for kk, pk in wire:
             if self.p["ber"] > 0:
-                fl.tr.write(self._ber(kk, b"\x00" + cobs.frame(pk)))
+                fl.send_bytes(self._ber(kk, fl.wire_bytes(pk)))
             else:
                 fl.send_packet(pk)
         out = None
-        for apid, body in sync(fl):
+        for apid, body in fl.sync():
             if apid == msg.POSE:
                 d = msg.decode_pose(body)
                 kk = int(d["number"]) - 1
@@ -383,12 +388,12 @@ class Injector:
         self._note(k, "ber_packets")
         return bytes(b)
 
-    def flush(self, fl, poses_out):
+    def settle(self, poses_out):
         """After the frame loop: delayed packets still held go out; fill the pose of every frame that
         got no pose back with its prior carried by the nearest served frame's correction."""
         if self.held and self.link != "inproc":
             wire, self.held = self.held, []
-            self._send_and_sync(fl, wire, -1)
+            self._send_and_sync(wire, -1)
         sc = self.sc
         served = np.flatnonzero(self.served)
         for k in range(sc.n_frames):
@@ -400,12 +405,13 @@ class Injector:
             pp, pq = np.asarray(sc.prior_pos[k], float), np.asarray(sc.prior_quat[k], float)
             if served.size:
                 j = int(served[np.argmin(np.abs(served - k))])
-                dq = _qmul(poses_out[j, 3:], _qconj(np.asarray(sc.prior_quat[j], float)))
-                pq = _qmul(dq, pq)
+                dq = geo.quat_mul(poses_out[j, 3:], geo.quat_conj(np.asarray(sc.prior_quat[j], float)))
+                pq = geo.quat_mul(dq, pq)
                 pp = pp + (poses_out[j, :3] - np.asarray(sc.prior_pos[j], float))
             poses_out[k, :3], poses_out[k, 3:] = pp, pq / np.linalg.norm(pq)
+        return poses_out
 
-    def report(self, fl) -> dict:
+    def report(self) -> dict:
         """The metrics' 'faults' section; ends with a STATUS request (the FSW must still answer)."""
         rep = {"spec": {k: v for k, v in self.p.items() if v != {**FLOAT_KINDS, **INT_KINDS, **STR_KINDS}[k]},
                "injected": dict(self.injected), "frame_status": dict(self.frame_status),
@@ -413,8 +419,9 @@ class Injector:
                "pixels": dict(self.px), "config_status": self.config_status, "haa_status": self.haa_status,
                "frames_served": int(self.served.sum()), "served_frames": [int(k) for k in np.flatnonzero(self.served)], "frames_sent": int(self.sc.n_frames - self.injected["lose"]),
                "frame_log": {str(k): v for k, v in sorted(self.log.items())}}
+        fl = self.inner
         if self.link == "inproc":
-            rep["answering"] = fl.fsw is not None
+            rep["answering"] = fl.alive()
             return rep
         st = fl.status()
         rep["answering"] = True
@@ -422,71 +429,5 @@ class Injector:
         c0 = self.status0["counters"] if self.status0 else {}
         rep["counter_deltas"] = {k: int(v - c0.get(k, 0)) for k, v in st["counters"].items()
                                  if k.startswith(("rej_", "seq_", "tx_", "cmd_err"))}
-        rep["process_alive"] = fl.proc.poll() is None
+        rep["process_alive"] = fl.alive()
         return rep
-
-
-def msg_scale(r):
-    from .link.client import default_scale
-    return default_scale(r, msg.RANGE_U16)
-
-
-def _split_bodies(body, n):
-    """Re-split one whole-frame FRAME body into n row chunks."""
-    h = msg.decode_frame(body)
-    rows, cols = h["rows"], h["cols"]
-    rng = h["ranges"]
-    fl = h.get("flags")
-    fl = None if fl is None else np.asarray(fl).reshape(rows, cols)
-    prior = tuple(h["prior"])
-    scale = h["range_scale"] if h["format"] != msg.RANGE_F32 else None
-    rpp = max(1, -(-rows // n))
-    out = []
-    for r0 in range(0, rows, rpp):
-        r1 = min(rows, r0 + rpp)
-        out.append(msg.encode_frame(h["number"], h["time_s"], rng[r0:r1], prior, None if fl is None else fl[r0:r1],
-                                    h["format"], scale, row0=r0, nrows=r1 - r0, total_rows=rows))
-    return out
-
-
-def command(fl, apid, body):
-    """Send one TC and return its ACK status, or the REJECT reason if it was rejected."""
-    seq = fl.seq
-    fl.send_packet(fl.packet(apid, body))
-    code = None
-    for a, b in sync(fl, timeout=max(fl.timeout, 60.0)):
-        if a == msg.ACK:
-            ack = msg.decode_ack(b)
-            if ack["apid"] == apid and ack["seq"] == seq:
-                code = ack["status"]
-        elif a == msg.REJECT and code is None:
-            rej = msg.decode_reject(b)
-            if rej["seq"] == seq:
-                code = rej["reason"]
-    if code is None:
-        raise LinkError(ERR_TIMEOUT, "no answer to APID 0x%03X" % apid)
-    return code
-
-
-def sync(fl, timeout=None):
-    """Send a STATUS request and return every telemetry packet (apid, body) before its ACK, ACKs of
-    other commands included. Raises LinkError on a timeout (the FSW stopped answering)."""
-    seq = fl.seq
-    fl.send_packet(fl.packet(msg.STATUS_REQUEST))
-    deadline = time.monotonic() + (timeout or fl.timeout)
-    out = []
-    while True:
-        left = deadline - time.monotonic()
-        if left <= 0:
-            raise LinkError(ERR_TIMEOUT, "no STATUS ACK (seq %d): hda_fsw not answering" % seq)
-        try:
-            a, _, body = fl.rx.get(timeout=min(left, 0.5))
-        except queue.Empty:
-            if fl.proc.poll() is not None:
-                raise LinkError(-89, "hda_fsw exited with %s" % fl.proc.returncode) from None
-            continue
-        if a == msg.ACK:
-            ack = msg.decode_ack(body)
-            if ack["apid"] == msg.STATUS_REQUEST and ack["seq"] == seq:
-                return out
-        out.append((a, body))

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .truth import Grid
+from ..sim.grid import Grid
 
 
 def valid_mask(dem: np.ndarray, hits: np.ndarray | None, min_hits: int = 3, border: int = 0) -> np.ndarray:

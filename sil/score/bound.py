@@ -42,10 +42,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..sim import hazards
+from ..sim import scenario as scn
 from . import demeval
-from . import scenario as scn
-from . import truth
-from .run import paper_figures
+from .metrics import metrics, paper_figures
 
 
 def band_limit(dem: np.ndarray, cell: float, fc: float, rolloff: float = 0.2) -> np.ndarray:
@@ -109,9 +109,9 @@ def best_tolerance(dem, truth_safe, cell, haa, margin, fn_max, h_max=None, h_min
     grid = np.round(np.arange(h_min, h_max + 0.5 * step, step), 6)
 
     def score(h):
-        _, safe, _ = truth.classify(dem, None, cell, radius=float(haa["radius"]), h_tol=float(h),
+        _, safe, _ = hazards.classify(dem, None, cell, radius=float(haa["radius"]), h_tol=float(h),
                                     slope_deg=float(haa["slope_deg"]), margin=margin)
-        return truth.metrics(safe, truth_safe)
+        return metrics(safe, truth_safe)
 
     cache = {} if at_h_max is None else {len(grid) - 1: at_h_max}
 
@@ -150,9 +150,9 @@ def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5
             d = band_limit(tdem, g.cell, fc, ro)
             mask = np.isfinite(d) & np.isfinite(tdem)
             win = {"rolloff": ro, "rms_vs_truth_m": demeval.rms_error(d, tdem, mask)}
-            _, safe, _ = truth.classify(d, None, g.cell, radius=float(haa["radius"]), h_tol=float(haa["h_tol"]),
+            _, safe, _ = hazards.classify(d, None, g.cell, radius=float(haa["radius"]), h_tol=float(haa["h_tol"]),
                                         slope_deg=float(haa["slope_deg"]))
-            win["nominal"] = truth.metrics(safe, sc.truth_safe)
+            win["nominal"] = metrics(safe, sc.truth_safe)
             rk = demeval.rock_peaks({"bl": d}, sc.truth_dem, sc.rocks, g)
             win["rock_recovery_median"] = rk["bl"]["median"] if rk.get("n") else float("nan")
             win["rocks"] = int(rk.get("n", 0))
@@ -183,7 +183,7 @@ def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5
     for r in rows:
         r["envelope_safe_identified_pct"] = max(q["best_safe_identified_pct"] for q in rows
                                                 if q["pixel_m"] >= r["pixel_m"])
-    m = truth.metrics(sc.truth_safe, sc.truth_safe)
+    m = metrics(sc.truth_safe, sc.truth_safe)
     return {"scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(getattr(sc, "path", ""))},
             "closest_footprint_m": p0, "closest_slant_range_m": r0, "fn_max_pct": fn_max,
             "truth_hazardous_fraction": m["truth_hazardous"] / m["scored"] if m["scored"] else float("nan"),

@@ -23,10 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..interface import MAP_NAMES, Flight
+from ..quantise import default_scale
 from . import cobs, msg, spp
 from .errors import LinkError, ERR_TIMEOUT, ERR_IO
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 # HDA_FSW: another build of the application (make test SAN=1 points it at build/san/hda_fsw)
 DEFAULT_EXE = Path(os.environ.get("HDA_FSW", REPO / "build" / "host" / "hda_fsw"))
 CAN_ID_TC = 0x6A0
@@ -49,18 +51,6 @@ FSW_ISOTP_TIMEOUT_MS = min(60000, int(10000 * TIMEOUT_SCALE))
 def scaled(seconds):
     """A failure-detection timeout in seconds, stretched by HDA_TIMEOUT_SCALE."""
     return float(seconds) * TIMEOUT_SCALE
-
-
-def default_scale(ranges_m, fmt=msg.RANGE_U16):
-    """Smallest 1 mm * 2^k that holds the largest finite range in the format's counts."""
-    r = np.asarray(ranges_m, dtype=np.float64)
-    fin = r[np.isfinite(r)]
-    top = float(fin.max()) if fin.size else 1.0
-    cmax = 65535 if fmt == msg.RANGE_U16 else 0xFFFFFFFF
-    s = 1e-3
-    while top / s > cmax:
-        s *= 2.0
-    return s
 
 
 class _SerialTransport:
@@ -99,7 +89,12 @@ class _SerialTransport:
             view = view[n:]
 
     def send_packet(self, pkt):
-        self.write(b"\x00" + cobs.frame(pkt))
+        self.write(self.wire_bytes(pkt))
+
+    @staticmethod
+    def wire_bytes(pkt):
+        """The bytes of one packet on the serial line (a delimiter, then the COBS frame)."""
+        return b"\x00" + cobs.frame(pkt)
 
     def close(self):
         self.stop = True
@@ -107,11 +102,12 @@ class _SerialTransport:
 
 class _CanTransport:
     def __init__(self, fd, on_packet, fd_mode=True, tc_id=CAN_ID_TC, tm_id=CAN_ID_TM):
+        # the CAN link's own dependencies (python-can, can-isotp, pyserial): loaded only for a CAN link
         import can
         import isotp
         import serial
-        if "sil.link" not in serial.protocol_handler_packages:
-            serial.protocol_handler_packages.append("sil.link")
+        if "sil.flight.link" not in serial.protocol_handler_packages:
+            serial.protocol_handler_packages.append("sil.flight.link")
         self.can = can
         self.on_packet = on_packet
         self.fd_mode = fd_mode
@@ -170,7 +166,7 @@ class _CanTransport:
             self.bus.shutdown()
 
 
-class FswClient:
+class FswClient(Flight):
     """hda_fsw over a pseudo-terminal. link: 'serial' or 'can' (SLCAN + ISO-TP, CAN FD unless can_fd=False)."""
 
     def __init__(self, link="serial", exe=None, can_fd=True, timeout=20.0, stderr=None, isotp_timeout_ms=None):
@@ -208,12 +204,6 @@ class FswClient:
         self.closed = False
 
     # ------------------------------------------------------------ plumbing
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
     def _on_packet(self, pkt):
         try:
             h, body = spp.decode(pkt)
@@ -276,6 +266,61 @@ class FswClient:
                 return msg.decode_reject(body)
         raise LinkError(ERR_TIMEOUT, "no REJECT")
 
+    def send_bytes(self, data):
+        """Raw bytes onto the link (a serial line: framed packets, possibly corrupted)."""
+        self.tr.write(data)
+
+    def wire_bytes(self, pkt):
+        """The bytes of one packet on this link's line (serial only)."""
+        if self.link != "serial":
+            raise ValueError("raw line bytes are the serial link's")
+        return self.tr.wire_bytes(pkt)
+
+    def alive(self):
+        """The flight process still runs."""
+        return self.proc.poll() is None
+
+    def sync(self, timeout=None):
+        """Send a STATUS request and return every telemetry packet (apid, body) before its ACK, ACKs of
+        other commands included. Raises LinkError on a timeout (the FSW stopped answering)."""
+        seq = self.seq
+        self.send_packet(self.packet(msg.STATUS_REQUEST))
+        deadline = time.monotonic() + (timeout or self.timeout)
+        out = []
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise LinkError(ERR_TIMEOUT, "no STATUS ACK (seq %d): hda_fsw not answering" % seq)
+            try:
+                a, _, body = self.rx.get(timeout=min(left, 0.5))
+            except queue.Empty:
+                if self.proc.poll() is not None:
+                    raise LinkError(ERR_IO, "hda_fsw exited with %s" % self.proc.returncode) from None
+                continue
+            if a == msg.ACK:
+                ack = msg.decode_ack(body)
+                if ack["apid"] == msg.STATUS_REQUEST and ack["seq"] == seq:
+                    return out
+            out.append((a, body))
+
+    def command(self, apid, body):
+        """Send one TC and return its ACK status, or the REJECT reason if it was rejected."""
+        seq = self.seq
+        self.send_packet(self.packet(apid, body))
+        code = None
+        for a, b in self.sync(timeout=max(self.timeout, 60.0)):
+            if a == msg.ACK:
+                ack = msg.decode_ack(b)
+                if ack["apid"] == apid and ack["seq"] == seq:
+                    code = ack["status"]
+            elif a == msg.REJECT and code is None:
+                rej = msg.decode_reject(b)
+                if rej["seq"] == seq:
+                    code = rej["reason"]
+        if code is None:
+            raise LinkError(ERR_TIMEOUT, "no answer to APID 0x%03X" % apid)
+        return code
+
     def drain(self):
         while True:
             try:
@@ -292,8 +337,9 @@ class FswClient:
         return self.transact(msg.RESET, msg.encode_reset())[0]
 
     @staticmethod
-    def frame_packets_bodies(number, time_s, ranges, prior, flags=None, fmt=msg.RANGE_U16, scale=None):
-        """FRAME bodies for one frame, split by rows so each fits a packet."""
+    def frame_packets_bodies(number, time_s, ranges, prior, flags=None, fmt=msg.RANGE_U16, scale=None, chunks=1):
+        """FRAME bodies for one frame, split by rows so each fits a packet (the one row chunking of the
+        harness). chunks > 1: a frame that fits one packet is sent as that many row chunks instead."""
         ranges = np.asarray(ranges)
         rows, cols = ranges.shape
         if fmt != msg.RANGE_F32 and scale is None:
@@ -301,6 +347,8 @@ class FswClient:
         es = 2 if fmt == msg.RANGE_U16 else 4
         per_row = cols * (es + (1 if flags is not None else 0))
         rpp = max(1, (spp.MAX_BODY - msg.FRAME_HDR_LEN) // per_row)
+        if chunks > 1 and rpp >= rows:
+            rpp = max(1, -(-rows // chunks))
         fl = None if flags is None else np.asarray(flags, dtype=np.uint8).reshape(rows, cols)
         bodies = []
         for r0 in range(0, rows, rpp):
@@ -310,9 +358,15 @@ class FswClient:
                                            total_rows=rows))
         return bodies
 
+    def frame_packets(self, number, time_s, ranges, prior, flags=None, fmt=msg.RANGE_U16, scale=None, chunks=1):
+        """The FRAME telecommand packets of one frame, each with its sequence count (advanced), not sent."""
+        return [self.packet(msg.FRAME, b)
+                for b in self.frame_packets_bodies(number, time_s, ranges, prior, flags, fmt, scale, chunks)]
+
     def push_frame(self, number, time_s, ranges, prior, flags=None, fmt=msg.RANGE_U16, scale=None):
-        """Send one frame (ranges in metres, rows x cols; prior pose dict {'t','q'} or 7-tuple). Returns the
-        pose telemetry dict (its 'status' is the hda_push_frame status; no exception on a frame error)."""
+        """Send one frame (ranges in metres, rows x cols, quantised to fmt's counts with default_scale unless
+        scale is given; prior pose dict {'t','q'} or 7-tuple). Returns the pose telemetry dict (its 'status'
+        is the hda_push_frame status; no exception on a frame error)."""
         pose = None
         for body in self.frame_packets_bodies(number, time_s, ranges, prior, flags, fmt, scale):
             ack, tms = self.transact(msg.FRAME, body, check=False)
@@ -327,6 +381,10 @@ class FswClient:
 
     def finish_dem(self):
         return self.transact(msg.FINISH_DEM, b"", timeout=max(self.timeout_s, 60.0))[0]
+
+    def finish(self):
+        """The flight interface's finish (sil/flight/interface.py): FINISH_DEM."""
+        self.finish_dem()
 
     def run_haa(self, params=None):
         ack, tms = self.transact(msg.RUN_HAA, msg.encode_haa(params), timeout=max(self.timeout_s, 60.0),
@@ -372,6 +430,10 @@ class FswClient:
         if out is None or got != ack["info"]:
             raise LinkError(ERR_TIMEOUT, "map %s: %d of %d tiles" % (name, got, ack["info"]))
         return out
+
+    def maps(self):
+        """The flight interface's maps: every map downloaded, {name: array}."""
+        return {name: self.download_map(name) for name in MAP_NAMES}
 
     def status(self):
         ack, tms = self.transact(msg.STATUS_REQUEST)
