@@ -4,7 +4,7 @@
 #   make test            set-up, every CMocka and pytest test
 #   make demo            end-to-end lunar SIL run over the serial link
 #   make compare-outputs demo, demo-gantry and a campaign against the recorded reference outputs
-#   make check           nm / header / cppcheck checks of the flight library
+#   make check           nm / header / cppcheck checks of the flight library, the SIL import rule
 #   make cross-test      unit tests on aarch64 and big-endian powerpc under qemu-user
 #   make cross-arm       numeric core freestanding for arm-none-eabi (Cortex-R5)
 #   make pil / demo-pil  bare-metal image for qemu-system-aarch64 / the lunar demo through it (PIL)
@@ -83,7 +83,7 @@ endif
 PY := .venv/bin/python
 
 .PHONY: all lib app tests benches setup test unit-test pytest check cross-test cross-arm \
-        bench bench-instr demo demo-gantry compare compare-outputs clean help
+        bench bench-instr demo demo-gantry compare compare-outputs check-sil clean help
 .DEFAULT_GOAL := all
 
 all: lib app tests
@@ -136,8 +136,15 @@ pytest: lib app
 	@$(PYTEST_ENV) $(PY) -m pytest -q tests/python $(PYTEST_ARGS)
 
 # ---------------------------------------------------------------- checks
-check: lib
+check: lib check-sil
 	@scripts/check.sh $(LIBA) "$(CORE_SRCS)" $(HEADERS)
+
+# the SIL harness's import rule (issue 17): sil.sim < sil.score, sil.flight < the commands; no private-name
+# and no function-local imports (scripts/check_sil_imports.py). SIL_PKG: another copy of the package
+# (tests/python/test_import_rule.py checks that a deliberate violation fails here)
+SIL_PKG ?= sil
+check-sil:
+	@$(PY) scripts/check_sil_imports.py $(SIL_PKG)
 
 # ---------------------------------------------------------------- cross
 cross-test:
