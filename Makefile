@@ -183,7 +183,7 @@ $(BENCH_LUNAR).npz:
 $(BENCH_GANTRY).npz:
 	@mkdir -p $(dir $@)
 	$(PY) -m sil scenario --kind gantry --seed 1 --quiet --out $@
-$(BENCH_DIR)/%.hdarec: $(BENCH_DIR)/%.npz $(LIBSO) sil/record.py sil/run.py
+$(BENCH_DIR)/%.hdarec: $(BENCH_DIR)/%.npz $(LIBSO) sil/record.py sil/run.py sil/flight/config.py sil/flight/quantise.py
 	HDA_LIB=$(abspath $(LIBSO)) $(PY) -m sil record --scenario $< --out $@
 
 # rebuilt once valgrind's header is installed (bench_replay --instr needs its client requests);
@@ -318,7 +318,7 @@ ifeq ($(SAN),1)
 # MAKEFLAGS emptied: tests that run `make build/host/libhda.so` must not inherit SAN=1
 # libstdc++ preloaded with libasan: ASan's __cxa_throw interceptor needs it at start-up
 # (matplotlib's C++ extensions otherwise abort in an ASan CHECK)
-# HDA_TIMEOUT_SCALE: the harness's failure-detection timeouts (sil/link/client.py) stretched for the
+# HDA_TIMEOUT_SCALE: the harness's failure-detection timeouts (sil/flight/link/client.py) stretched for the
 # slower sanitized build, so that its outcome does not depend on the load of the machine
 PYTEST_ENV += HDA_TIMEOUT_SCALE=4 MAKEFLAGS= MAKELEVEL= LD_PRELOAD="$(shell $(CC) -print-file-name=libasan.so) $(shell $(CC) -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
               UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
@@ -336,7 +336,7 @@ report: setup
 #                 qemu-system-aarch64 -M virt -cpu cortex-a53; picolibc for libm and memcpy (Debian
 #                 picolibc-aarch64-linux-gnu), no stdio, no heap
 # make demo-pil   the default lunar scenario through the image under qemu (-icount shift=0) over the serial
-#                 link, scored like any run, with the per-call AArch64 instruction counts (sil/pil.py)
+#                 link, scored like any run, with the per-call AArch64 instruction counts (sil/flight/pil.py)
 PIL_CC := aarch64-linux-gnu-gcc
 PIL_O ?= build/pil
 PIL_BM := fsw/src/port/baremetal
@@ -385,5 +385,5 @@ pil-libm: $(PIL_PROBE) $(B)/libm_probe
 	@$(B)/libm_probe > $(PIL_O)/libm_host.txt
 	@timeout 120 qemu-system-aarch64 -M virt -cpu cortex-a53 -m 256M -nodefaults -display none -monitor none \
 	    -no-reboot -serial stdio -kernel $(PIL_PROBE) < /dev/null > $(PIL_O)/libm_pil.txt
-	@$(PY) -m sil.pil libm $(PIL_O)/libm_host.txt $(PIL_O)/libm_pil.txt
+	@$(PY) -m sil.flight.pil libm $(PIL_O)/libm_host.txt $(PIL_O)/libm_pil.txt
 .PHONY: pil-libm

@@ -1,6 +1,6 @@
 #!/bin/sh
 # The bare-metal hda_fsw image (make pil) under qemu-system-aarch64, with hda_fsw's command line, so that
-# the harness starts it like the POSIX application (sil/pil.py, sil.link.client.FswClient):
+# the harness starts it like the POSIX application (sil/flight/pil.py, sil.flight.link.client.FswClient):
 #   scripts/pil-qemu.sh --link serial:PATH [--quiet]
 # PATH is the tty (the harness's pseudo-terminal) that becomes the PL011 UART of the virt machine.
 # -icount shift=0: deterministic instruction-counted time, one guest instruction per virtual nanosecond

@@ -9,6 +9,7 @@ from .sim import geometry as geo
 from .sim import hazards as tr
 from .sim.grid import Grid
 from .sim.scenario import load
+from .score.metrics import pose_error
 
 
 def pyplot():
@@ -138,7 +139,7 @@ def plot_trajectory(sc, path):
     ax[1, 0].set_ylabel("m")
     ax[1, 0].legend()
     ax[1, 0].set_title("attitude variation: boresight ground point")
-    dp, da = tr.pose_error(sc.prior_pos, sc.prior_quat, sc.truth_pos, sc.truth_quat)
+    dp, da = pose_error(sc.prior_pos, sc.prior_quat, sc.truth_pos, sc.truth_quat)
     ax[1, 1].plot(t, dp, label="|prior - truth| position (m)")
     ax2 = ax[1, 1].twinx()
     ax2.plot(t, da, "C1", label="attitude error (deg)")

@@ -90,22 +90,36 @@ class HeightField:
         self._nbr, self._nbc = nbr, nbc
 
     def cast(self, o, d, t_max=np.inf):
-        """First intersection of rays o + t d (d unit) with the surface.
+        """First intersection of rays o + t d (d unit) with the surface: t (metres along d), NaN for a
+        miss."""
+        return self.cast_entry(o, d, t_max)[0]
 
-        Returns t (metres along d) with NaN for a miss.  Also sets
-        self.last_entry_below (bool per ray): the ray entered the domain's
-        vertical boundary below the surface (hit reported at the entry)."""
+    def cast_entry(self, o, d, t_max=np.inf):
+        """cast, and per ray whether it entered the domain's vertical boundary below the surface (the hit
+        is then reported at the entry): (t, entry_below)."""
         o = np.atleast_2d(np.asarray(o, dtype=np.float64))
         d = np.atleast_2d(np.asarray(d, dtype=np.float64))
         o, d = np.broadcast_arrays(o, d)
-        n = o.shape[0]
         c = self.cell
         gx0 = (o[:, 0] - self.x0) / c - 0.5
         gy0 = (o[:, 1] - self.y0) / c - 0.5
         ax = d[:, 0] / c
         ay = d[:, 1] / c
+        t_lo, t_hi, t_lo_xy, zlo = self._clip(o, d, gx0, gy0, ax, ay, t_max)
+        n = o.shape[0]
+        hit = np.full(n, np.nan)
+        below = np.zeros(n, dtype=bool)
+        act = np.nonzero(t_lo <= t_hi)[0]
+        if act.size:
+            act = self._entries_below(o, d, act, t_lo_xy, zlo, t_hi, hit, below)
+        self._march(o, d, gx0, gy0, ax, ay, act, t_lo.copy(), t_hi, hit)
+        return hit, below
+
+    def _clip(self, o, d, gx0, gy0, ax, ay, t_max):
+        """Slab clip of each ray to the x, y domain and the z band of the surface: (t_lo, t_hi, the x, y
+        entry t_lo_xy, the band's entry zlo)."""
+        n = o.shape[0]
         oz, dz = o[:, 2], d[:, 2]
-        # slab clip: x, y domain and the z band of the surface
         t_lo = np.zeros(n)
         t_hi = np.full(n, float(t_max))
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -127,23 +141,28 @@ class HeightField:
         t_lo_xy = t_lo.copy()
         t_lo = np.maximum(t_lo, zlo)
         t_hi = np.minimum(t_hi, zhi)
-        hit = np.full(n, np.nan)
-        self.last_entry_below = np.zeros(n, dtype=bool)
-        act = np.nonzero(t_lo <= t_hi)[0]
-        if act.size:
-            # a ray entering the xy boundary already below the surface
-            te = t_lo_xy[act]
-            fin = np.isfinite(te) & (te >= 0) & (te >= zlo[act]) & (te <= t_hi[act])
-            if np.any(fin):
-                k = act[fin]
-                px = o[k, 0] + te[fin] * d[k, 0]
-                py = o[k, 1] + te[fin] * d[k, 1]
-                below = (o[k, 2] + te[fin] * dz[k]) < self.height(px, py)
-                kb = k[below]
-                hit[kb] = t_lo_xy[kb]
-                self.last_entry_below[kb] = True
-                act = act[~np.isin(act, kb)]
-        t = t_lo.copy()
+        return t_lo, t_hi, t_lo_xy, zlo
+
+    def _entries_below(self, o, d, act, t_lo_xy, zlo, t_hi, hit, below):
+        """The rays of act that enter the x, y boundary already below the surface: hit at the entry, marked
+        in below; returns the other rays of act."""
+        te = t_lo_xy[act]
+        fin = np.isfinite(te) & (te >= 0) & (te >= zlo[act]) & (te <= t_hi[act])
+        if not np.any(fin):
+            return act
+        k = act[fin]
+        px = o[k, 0] + te[fin] * d[k, 0]
+        py = o[k, 1] + te[fin] * d[k, 1]
+        under = (o[k, 2] + te[fin] * d[k, 2]) < self.height(px, py)
+        kb = k[under]
+        hit[kb] = t_lo_xy[kb]
+        below[kb] = True
+        return act[~np.isin(act, kb)]
+
+    def _march(self, o, d, gx0, gy0, ax, ay, act, t, t_hi, hit):
+        """Block march of the rays act from t to t_hi: each block whose maximum height the ray reaches is
+        searched patch by patch (_fine); the first hit goes into hit."""
+        oz, dz = o[:, 2], d[:, 2]
         b = float(BLOCK)
         bmax = self._bmax
         # per-ray inverse slopes (a zero slope gets a huge inverse: boundary never reached)
@@ -182,7 +201,6 @@ class HeightField:
             t[act] = tb_
             keep = (~found) & (tb_ < t_hi[act])
             act = act[keep]
-        return hit
 
     def _fine(self, o, d, gx0, gy0, ax, ay, idx, s0, s1):
         """Patch-by-patch exact search over [s0, s1] for rays idx."""
@@ -260,10 +278,10 @@ class Terrain:
         self.coarse = coarse
 
     def cast(self, o, d, t_max=np.inf):
-        t = self.fine.cast(o, d, t_max)
+        t, entry_below = self.fine.cast_entry(o, d, t_max)
         if self.coarse is None:
             return t
-        need = np.isnan(t) | self.fine.last_entry_below
+        need = np.isnan(t) | entry_below
         if np.any(need):
             o2 = np.atleast_2d(o)
             d2 = np.atleast_2d(d)

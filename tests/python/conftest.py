@@ -15,7 +15,7 @@ CACHE = ROOT / "build" / "test-scenarios"
 
 
 def cached_scenario(name: str, kind: str, seed: int, **opts):
-    from sil import scenario as scn
+    from sil.sim import scenario as scn
     CACHE.mkdir(parents=True, exist_ok=True)
     path = CACHE / f"{name}-{scn.generator_digest()}.npz"
     if not path.exists():

@@ -97,8 +97,8 @@ def test_gdal_grid_dem_is_on_the_flight_grid(tmp_path):
     if not shutil.which("gdal_grid"):
         pytest.skip("gdal_grid not installed (make compare installs gdal-bin)")
     from sil import compare
-    from sil import truth as tr
-    g = tr.Grid(100.0, -20.0, 1.0, 10, 10)
+    from sil.sim.grid import Grid
+    g = Grid(100.0, -20.0, 1.0, 10, 10)
     xs, ys = np.meshgrid(g.xc(), g.yc())
     pts = np.c_[xs.ravel(), ys.ravel(), ys.ravel() + 0.01 * xs.ravel()]
     z, _ = compare.gdal_grid_dem(pts, g, "average:radius1=0.4:radius2=0.4:min_points=1:nodata=nan", tmp_path)
@@ -107,7 +107,7 @@ def test_gdal_grid_dem_is_on_the_flight_grid(tmp_path):
 
 def test_compare_runs_the_three_comparisons():
     from sil import compare
-    from sil import scenario as scn
+    from sil.sim import scenario as scn
     sc = scn.generate("lunar", 3, **TINY)
     res = compare.compare(sc, log=lambda m: None)
     g = res["gridding"]["methods"]

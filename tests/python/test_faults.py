@@ -1,4 +1,4 @@
-"""SIL fault injection (sil/faults.py, docs/robustness.md section 7): one case per fault kind, mostly on the
+"""SIL fault injection (sil/flight/faults.py, docs/robustness.md section 7): one case per fault kind, mostly on the
 small lunar scenario over the serial link, CAN for the packet faults it carries. Every case checks that
 hda_fsw did not crash or hang (a watchdog per test; the client's timeouts), that the fault was absorbed or
 rejected with its own code / counter, and that the next good packet was served (the STATUS request that
@@ -9,8 +9,9 @@ import signal
 
 import pytest
 
-from sil import faults as flt
+from sil.flight import faults as flt
 from sil import run
+from sil.flight.inproc import InprocFlight
 
 WATCHDOG_S = 120
 
@@ -58,7 +59,7 @@ def test_spec_parser():
         with pytest.raises(ValueError):
             flt.parse(bad)
     with pytest.raises(ValueError):
-        flt.Injector("drop=0.1", "inproc", None)
+        flt.FaultyFlight(InprocFlight(), "drop=0.1", None)
 
 
 # ------------------------------------------------------------------ link faults
@@ -138,7 +139,7 @@ def test_lost_frames(lunar_small):
 
 # registration off for the pixel-count checks: on the small scenario (frames far apart) most frames do not
 # register and are left out of the map, which would hide the pixel counts
-NOREG = {"reg.enable": 0}
+NOREG = {"reg": {"enable": 0}}
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,5 @@
-"""Gantry scenario, truth DEM in: the C HAA (through sil/haa_binding.py)
-agrees 100% per pixel with the SIL truth maps (sil/truth.py, written
+"""Gantry scenario, truth DEM in: the C HAA (through sil/flight/haa.py)
+agrees 100% per pixel with the SIL truth maps (sil/sim/hazards.py, written
 independently), and every chosen site is truly safe."""
 from __future__ import annotations
 
@@ -18,14 +18,15 @@ if str(ROOT) not in sys.path:
 @pytest.fixture(scope="module")
 def gantry():
     subprocess.run(["make", "-s", "build/host/libhda.so"], cwd=ROOT, check=True)
-    from sil import scenario
+    from sil.sim import scenario
     # the terrain has its own random stream: the truth DEM does not depend on the frames
     return scenario.generate("gantry", 1, max_frames=2)
 
 
 @pytest.mark.parametrize("step", [1, 4])
 def test_gantry_truth_dem_agrees_with_truth_maps(gantry, step):
-    from sil import haa_binding, truth
+    from sil.flight import haa as haa_binding
+    from sil.score import metrics as mt
     sc = gantry
     g, h = sc.grid, sc.haa
     cls, safe, res = haa_binding.run_haa(sc.truth_dem, None, g, radius_m=h["radius"], h_tol_m=h["h_tol"],
@@ -49,4 +50,4 @@ def test_gantry_truth_dem_agrees_with_truth_maps(gantry, step):
     assert int((ts == 1).sum()) > 0 and int((ts == 0).sum()) > 0  # both kinds present
     assert res["n_sites"] >= 1
     xy = np.array([[s["x"], s["y"]] for s in res["sites"]])
-    assert truth.site_truly_safe(xy, sc.truth_safe, g).all()
+    assert mt.site_truly_safe(xy, sc.truth_safe, g).all()

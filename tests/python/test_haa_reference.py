@@ -1,6 +1,6 @@
-"""The C HAA (hda_haa_run through sil/haa_binding.py) against a brute-force
+"""The C HAA (hda_haa_run through sil/flight/haa.py) against a brute-force
 numpy reference of the hazard criteria written here, independently of the C
-code and of sil/truth.py: every footprint fitted cell by cell with
+code and of sil/sim/hazards.py: every footprint fitted cell by cell with
 np.linalg.lstsq on small random DEMs (rocks, holes, slopes, no-data holes,
 low-confidence patches).
 
@@ -30,9 +30,9 @@ EPS_SLOPE = 1e-9  # rad
 @pytest.fixture(scope="module")
 def haa():
     subprocess.run(["make", "-s", "build/host/libhda.so"], cwd=ROOT, check=True)
-    from sil import haa_binding
-    haa_binding.lib()
-    return haa_binding
+    from sil.flight import haa, lib
+    lib.load()
+    return haa
 
 
 # ------------------------------------------------------------------ reference

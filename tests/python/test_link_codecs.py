@@ -11,8 +11,8 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "vectors"))
 
-from sil.link import cobs, crc, isotp, msg, slcan, spp  # noqa: E402
-from sil.link.errors import LinkError, ERR_CRC, ERR_LENGTH, ERR_FRAMING, ERR_SEQUENCE  # noqa: E402
+from sil.flight.link import cobs, crc, isotp, msg, slcan, spp  # noqa: E402
+from sil.flight.link.errors import LinkError, ERR_CRC, ERR_LENGTH, ERR_FRAMING, ERR_SEQUENCE  # noqa: E402
 import gen_link_vectors  # noqa: E402
 
 VEC = json.loads((ROOT / "tests" / "vectors" / "link_vectors.json").read_text())
@@ -220,7 +220,7 @@ def _py_flat(fields, group=None):
 
 
 def test_python_config_layout_is_the_c_description():
-    """sil/link/msg.py's CONFIGURE and RUN_HAA layouts are the field lists that msg.c walks: the same
+    """sil/flight/link/msg.py's CONFIGURE and RUN_HAA layouts are the field lists that msg.c walks: the same
     members, types and order (issue 16: the two sides are described once and cannot drift)."""
     py_cfg = [f for g, fl in msg.CONFIG_GROUPS for f in _py_flat(fl, g)]
     assert py_cfg == _c_fields("HDA_MSG_CONFIG_FIELDS")
@@ -231,8 +231,8 @@ def test_python_config_layout_is_the_c_description():
 def test_python_defaults_are_the_library_defaults():
     """msg.config_default() / haa_default() equal hda_config_default / hda_haa_params_default of the
     library, member by member."""
-    from sil import fswlib, haa_binding
-    if not Path(fswlib.os.environ.get("HDA_LIB", fswlib.DEFAULT_LIB)).exists():
+    from sil.flight import binding as fswlib, haa as haa_binding, lib
+    if not lib.lib_path().exists():
         pytest.skip("libhda.so not built")
     c = fswlib.default_config()
     for g, fl in msg.CONFIG_GROUPS:

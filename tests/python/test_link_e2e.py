@@ -13,9 +13,9 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import link_scene  # noqa: E402
-from sil.link import cobs, msg, spp  # noqa: E402
-from sil.link.client import DEFAULT_EXE, FswClient, CAN_ID_TC  # noqa: E402
-from sil.link.errors import ERR_CRC, ERR_LENGTH, ERR_APID, ERR_OVERFLOW, ERR_FRAMING  # noqa: E402
+from sil.flight.link import cobs, msg, spp  # noqa: E402
+from sil.flight.link.client import DEFAULT_EXE, FswClient, CAN_ID_TC  # noqa: E402
+from sil.flight.link.errors import ERR_CRC, ERR_LENGTH, ERR_APID, ERR_OVERFLOW, ERR_FRAMING  # noqa: E402
 
 pytestmark = pytest.mark.skipif(not DEFAULT_EXE.exists(), reason="hda_fsw not built")
 
@@ -118,7 +118,7 @@ def _collect_until_acks(c, want):
     """Telemetry until an ACK has come for every (apid, seq) in want (event-driven: the client's
     scaled timeout only bounds a failure). Returns [(apid, body dict or None)] in arrival order."""
     import time
-    from sil.link.client import scaled
+    from sil.flight.link.client import scaled
     got, seen = [], set()
     deadline = time.monotonic() + scaled(60.0)
     while not want <= seen:

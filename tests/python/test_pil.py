@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 import link_scene
-from sil import pil
+from sil.flight import pil
 from sil import run as R
-from sil.link.client import FswClient
+from sil.flight.link.client import FswClient
 
 ROOT = pil.REPO
 

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sil import fswlib
+from sil.flight import lib as fswlib
+from sil.flight.quantise import wire_ranges
 from sil import record as rec_mod
 from sil import run as R
 
@@ -36,7 +37,7 @@ def _same(a, b):
 
 def test_header_and_frames(recorded, lunar_small):
     path, n, _, _ = recorded
-    lib = fswlib.load_library()
+    lib = fswlib.load()
     r = rec_mod.read(path, lib)
     assert n == r.n_frames == lunar_small.n_frames
     assert (r.cols, r.rows, r.kind, r.seed) == (48, 48, "lunar", 3)
@@ -45,14 +46,14 @@ def test_header_and_frames(recorded, lunar_small):
     assert _same(r.time_s, lunar_small.t.astype(np.float64))
     assert _same(r.prior[:, :3], lunar_small.prior_pos) and _same(r.prior[:, 3:], lunar_small.prior_quat)
     for k in range(n):  # the floats the link decodes, not the simulator's
-        assert _same(r.range[k], R.wire_ranges(lunar_small.range[k])[2].astype(np.float32))
+        assert _same(r.range[k], wire_ranges(lunar_small.range[k])[2].astype(np.float32))
         assert _same(r.flags[k], lunar_small.flags[k].astype(np.uint8))
     assert Path(path).stat().st_size == 48 + len(r.config) + len(r.haa_params) + n * (68 + 5 * 48 * 48) + 8
 
 
 def test_python_replay_equals_inproc_run(recorded):
     path, _, m, maps = recorded
-    out = rec_mod.replay(rec_mod.read(path, fswlib.load_library()))
+    out = rec_mod.replay(rec_mod.read(path, fswlib.load()))
     assert _same(out["poses"], maps["poses"])
     assert _same(out["dem"], maps["dem"]) and _same(out["dem_raw"], maps["dem_raw"])
     assert _same(out["confidence"], maps["confidence"])
@@ -62,7 +63,7 @@ def test_python_replay_equals_inproc_run(recorded):
 
 
 def _bench_replay() -> Path:
-    lib = Path(os.environ.get("HDA_LIB", fswlib.DEFAULT_LIB)).resolve()
+    lib = fswlib.lib_path().resolve()
     exe = lib.parent / "bench" / "bench_replay"
     try:
         rel = exe.relative_to(ROOT)
@@ -83,7 +84,7 @@ def test_c_replay_equals_inproc_run(recorded, tmp_path):
     lines = dict(ln.split(" ", 2)[1:] for ln in p.stdout.splitlines() if ln.startswith("bench "))
     assert set(lines) == {"push_frame_ms_mean", "push_frame_ms_p99", "push_frame_ms_max", "finish_dem_ms",
                           "run_haa_ms", "ctx_bytes"}
-    assert lines["ctx_bytes"] == f"{fswlib.load_library().hda_ctx_size()} B"
+    assert lines["ctx_bytes"] == f"{fswlib.load().hda_ctx_size()} B"
     rows = np.genfromtxt(csv, delimiter=",", names=True)
     assert rows.size == n
     poses = np.stack([rows[c] for c in ("tx", "ty", "tz", "qw", "qx", "qy", "qz")], axis=1)

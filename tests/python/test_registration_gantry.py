@@ -13,7 +13,7 @@ def gantry_runs(gantry_default):
     sc = gantry_default
     return {label: R.run_scenario(sc, link="inproc", poses="prior", config_overrides=ov, progress=False,
                                   figures=False)
-            for label, ov in (("registered", {}), ("prior_only", {"reg.enable": 0}))}
+            for label, ov in (("registered", {}), ("prior_only", {"reg": {"enable": 0}}))}
 
 
 def test_gantry_registered_poses_within_a_tenth_of_a_pixel(gantry_runs):

@@ -9,19 +9,22 @@ import copy
 import numpy as np
 import pytest
 
-from sil import fswlib as fl
-from sil import geometry as geo
+from sil.flight.binding import REG_CONVERGED, REG_DEGENERATE, REG_NOT_CONVERGED
+from sil.flight.config import flight_config
+from sil.flight.inproc import InprocFlight
+from sil.sim import geometry as geo
 from sil import run as R
-from sil import trajectory as traj
-from sil import truth as tr
+from sil.score import metrics as mt
+from sil.sim import trajectory as traj
+from sil.score import metrics as mt
 
 
 @pytest.fixture(scope="module")
 def runs(lunar_default):
     sc = lunar_default
     out = {}
-    for label, poses, ov in (("truth", "truth", {"reg.enable": 0}), ("registered", "prior", {}),
-                             ("prior_only", "prior", {"reg.enable": 0})):
+    for label, poses, ov in (("truth", "truth", {"reg": {"enable": 0}}), ("registered", "prior", {}),
+                             ("prior_only", "prior", {"reg": {"enable": 0}})):
         out[label] = R.run_scenario(sc, link="inproc", poses=poses, config_overrides=ov, progress=False,
                                     figures=False)
     return out
@@ -31,16 +34,16 @@ def runs(lunar_default):
 def big_prior_runs(lunar_default):
     """The same frames with navigation priors off by up to 2 m and 0.3 degree (issue 5): a
     1.5 m / 0.25 degree bias plus a 0.05 m/sqrt(s) / 0.01 deg/sqrt(s) random walk, drawn by the
-    simulator's own error model (sil.trajectory.nav_prior) with a fixed seed."""
+    simulator's own error model (sil.sim.trajectory.nav_prior) with a fixed seed."""
     sc = copy.copy(lunar_default)
     p = traj.NavErrorParams(pos_bias_m=1.5, pos_rw_m=0.05, att_bias_deg=0.25, att_rw_deg=0.01)
     sc.prior_pos, sc.prior_quat = traj.nav_prior(sc.t, sc.truth_pos, sc.truth_quat, p,
                                                  np.random.default_rng(20261212))
     err_pos = np.linalg.norm(sc.prior_pos - sc.truth_pos, axis=1)
-    err_att = np.array([tr.pose_error(sc.prior_pos[k], sc.prior_quat[k], sc.truth_pos[k], sc.truth_quat[k])[1]
+    err_att = np.array([mt.pose_error(sc.prior_pos[k], sc.prior_quat[k], sc.truth_pos[k], sc.truth_quat[k])[1]
                         for k in range(sc.n_frames)])
     out = {"max_pos_err": float(err_pos.max()), "max_att_err_deg": float(err_att.max())}
-    for label, ov in (("registered", {}), ("prior_only", {"reg.enable": 0})):
+    for label, ov in (("registered", {}), ("prior_only", {"reg": {"enable": 0}})):
         out[label] = R.run_scenario(sc, link="inproc", poses="prior", config_overrides=ov, progress=False,
                                     figures=False)
     return out
@@ -85,7 +88,8 @@ def test_large_prior_error_converges_or_is_reported(lunar_default):
     either registered close to the truth (relative to the anchor) or reported
     NOT_CONVERGED and kept out of the map; never silently wrong."""
     sc = lunar_default
-    f = fl.Fsw(fl.config_from_scenario(sc))
+    f = InprocFlight()
+    f.configure(flight_config(sc))
     rot = geo.quat_from_rotvec(np.radians(1.0) * np.array([0.6, 0.8, 0.0]))
     dirs = sc.pixel_dirs()
     poses = np.zeros((sc.n_frames, 7))
@@ -95,16 +99,16 @@ def test_large_prior_error_converges_or_is_reported(lunar_default):
         if k > 0:
             pos = pos + np.array([3.0, -4.0, 0.0])
             quat = geo.quat_mul(rot, quat)
-        r = f.push_frame(k + 1, float(sc.t[k]), sc.range[k], sc.flags[k], pos, quat)
-        poses[k, :3], poses[k, 3:] = r.pos, r.quat
-        status.append(r.reg_status)
-        if r.reg_status == fl.REG_NOT_CONVERGED:
-            assert r.px_used == 0
-            assert np.allclose(r.pos, pos)
-    rel = R.relative_ground_errors(sc, poses, dirs)
+        r = f.push_frame(k + 1, float(sc.t[k]), sc.range[k], tuple(pos) + tuple(quat), sc.flags[k])
+        poses[k, :3], poses[k, 3:] = r["t"], r["q"]
+        status.append(r["reg_status"])
+        if r["reg_status"] == REG_NOT_CONVERGED:
+            assert r["px_used"] == 0
+            assert np.allclose(r["t"], pos)
+    rel = mt.relative_ground_errors(sc, poses, dirs)
     status = np.array(status)
-    ok = (status == fl.REG_CONVERGED) | (status == fl.REG_DEGENERATE)
+    ok = (status == REG_CONVERGED) | (status == REG_DEGENERATE)
     # converged frames are right (well under the 5 m offset) ...
     assert np.all(rel[ok] < 0.5), rel[ok].max()
     # ... and the others say so
-    assert np.all(status[~ok][1:] == fl.REG_NOT_CONVERGED)
+    assert np.all(status[~ok][1:] == REG_NOT_CONVERGED)

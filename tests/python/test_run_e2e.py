@@ -52,9 +52,10 @@ def test_run_outputs_and_scores(runs, lunar_small):
     assert (d / "report.md").exists()
     assert (d / "classification_sites.png").stat().st_size > 10000
     # the scores are the truth module's metrics on the downlinked safe-centre map
-    from sil import truth as tr
-    _, _, t_safe = R.truth_in_map_frame(lunar_small, maps["poses"])
-    ref = tr.metrics(maps["safe"], t_safe)
+    from sil.score import metrics as mt
+    from sil.score.truth import truth_in_map_frame
+    _, _, t_safe = truth_in_map_frame(lunar_small, maps["poses"])
+    ref = mt.metrics(maps["safe"], t_safe)
     assert m["false_negative"] == ref["false_negative"] and m["false_positive"] == ref["false_positive"]
     # rates are consistent with the counts
     assert m["false_negative_pct"] == pytest.approx(100.0 * m["false_negative"] / m["scored"])

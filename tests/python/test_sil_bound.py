@@ -8,8 +8,10 @@ import types
 import numpy as np
 import pytest
 
-from sil import bound
-from sil import truth as tr
+from sil.score import bound
+from sil.sim import hazards as hz
+from sil.score import metrics as mt
+from sil.sim.grid import Grid
 
 CELL = 0.07
 
@@ -40,11 +42,11 @@ def test_band_limit_keeps_no_data_cells():
 
 def _rock_field(n=160, h=0.40, d=0.60):
     """Flat ground with one flat-topped rock of height h and diameter d in the middle."""
-    grid = tr.Grid.centred(n, n, CELL)
+    grid = Grid.centred(n, n, CELL)
     xc, yc = grid.xc()[None, :], grid.yc()[:, None]
     dem = np.where(np.hypot(xc, yc) <= d / 2, h, 0.0).astype(np.float32)
     haa = {"radius": 1.5, "h_tol": 0.30, "slope_deg": 10.0}
-    _, safe, _ = tr.classify(dem, None, CELL, **haa)
+    _, safe, _ = hz.classify(dem, None, CELL, **haa)
     return dem, safe, grid, haa
 
 
@@ -55,8 +57,8 @@ def test_best_tolerance_matches_a_brute_force_scan():
     h, met = bound.best_tolerance(blurred, safe, CELL, haa, 0.0, fn_max)
     scan = []
     for hh in np.round(np.arange(0.05, 0.30 + 1e-9, 0.01), 6):
-        _, s, _ = tr.classify(blurred, None, CELL, radius=1.5, h_tol=float(hh), slope_deg=10.0)
-        if tr.metrics(s, safe)["false_negative_pct"] <= fn_max:
+        _, s, _ = hz.classify(blurred, None, CELL, radius=1.5, h_tol=float(hh), slope_deg=10.0)
+        if mt.metrics(s, safe)["false_negative_pct"] <= fn_max:
             scan.append(float(hh))
     assert scan and h == max(scan) and h < 0.30
     assert met["false_negative_pct"] <= fn_max

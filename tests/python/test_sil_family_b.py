@@ -14,8 +14,8 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from sil import scenario as scn  # noqa: E402
-from sil import terrain as ter  # noqa: E402
+from sil.sim import scenario as scn  # noqa: E402
+from sil.sim import terrain as ter  # noqa: E402
 
 SMALL = dict(fine_half=12.0, coarse_half=60.0, crater_d_max=15.0, grid_rows=256, grid_cols=256,
              max_frames=0)

@@ -1,4 +1,4 @@
-"""The truth terrain carried into the map frame (sil/run.py truth_dem_in_map_frame): exact on an
+"""The truth terrain carried into the map frame (sil/score/truth.py truth_dem_in_map_frame): exact on an
 analytic plane under a rotation and translation, and equal to the translated truth DEM when the
 anchor transform is a pure translation."""
 from __future__ import annotations
@@ -7,10 +7,11 @@ import types
 
 import numpy as np
 
-from sil import geometry as geo
-from sil import run as R
-from sil import terrain as ter
-from sil import truth as tr
+from sil.sim import geometry as geo
+from sil.score.truth import truth_dem_in_map_frame
+from sil.sim import terrain as ter
+from sil.sim import hazards as hz
+from sil.sim.grid import Grid
 
 
 def _scene(z_fn, cell_fine=0.05, half=12.0, grid_n=200, grid_cell=0.1):
@@ -19,7 +20,7 @@ def _scene(z_fn, cell_fine=0.05, half=12.0, grid_n=200, grid_cell=0.1):
     xs = x0 + (np.arange(n) + 0.5) * cell_fine
     z = z_fn(xs[None, :], xs[:, None]).astype(np.float32)
     hf = ter.HeightField(x0, x0, cell_fine, z)
-    grid = tr.Grid.centred(grid_n, grid_n, grid_cell)
+    grid = Grid.centred(grid_n, grid_n, grid_cell)
     model = types.SimpleNamespace(fine=hf)
     return types.SimpleNamespace(grid=grid, terrain_model=lambda: model), hf
 
@@ -29,7 +30,7 @@ def test_rotated_plane_is_exact():
     sc, _ = _scene(lambda x, y: a * x + b * y + c + 0 * x * y)
     e_r = geo.quat_to_rot(geo.quat_from_rotvec(np.radians(0.3) * np.array([0.6, -0.8, 0.0])))
     e_t = np.array([0.7, -0.4, 0.25])
-    dem = R.truth_dem_in_map_frame(sc, e_r, e_t)
+    dem = truth_dem_in_map_frame(sc, e_r, e_t)
     # the plane n . p = c with n = (-a, -b, 1) maps to (R n) . (p - t) = c
     n = e_r @ np.array([-a, -b, 1.0])
     g = sc.grid
@@ -45,10 +46,10 @@ def test_rotated_plane_is_exact():
 def test_pure_translation_matches_the_shifted_truth_dem():
     sc, hf = _scene(lambda x, y: 0.3 * np.sin(1.7 * x) * np.cos(1.1 * y) + 0.02 * x)
     e_t = np.array([0.37, -0.21, 0.05])
-    dem = R.truth_dem_in_map_frame(sc, np.eye(3), e_t)
+    dem = truth_dem_in_map_frame(sc, np.eye(3), e_t)
     g = sc.grid
-    shifted = tr.Grid(g.x0 - e_t[0], g.y0 - e_t[1], g.cell, g.rows, g.cols)
-    ref = tr.truth_dem(hf, shifted) + e_t[2]
+    shifted = Grid(g.x0 - e_t[0], g.y0 - e_t[1], g.cell, g.rows, g.cols)
+    ref = hz.truth_dem(hf, shifted) + e_t[2]
     ok = np.isfinite(dem) & np.isfinite(ref)
     assert ok.mean() > 0.95
     # bilinear sub-samples against the area mean: equal to the curvature of the surface

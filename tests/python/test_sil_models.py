@@ -11,9 +11,9 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from sil import geometry as geo  # noqa: E402
-from sil import lidar as lid  # noqa: E402
-from sil import terrain as ter  # noqa: E402
+from sil.sim import geometry as geo  # noqa: E402
+from sil.sim import lidar as lid  # noqa: E402
+from sil.sim import terrain as ter  # noqa: E402
 
 
 def test_crater_population_follows_power_law():

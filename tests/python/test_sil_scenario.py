@@ -12,10 +12,12 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from sil import geometry as geo  # noqa: E402
-from sil import scenario as scn  # noqa: E402
-from sil import trajectory as traj  # noqa: E402
-from sil import truth as tr  # noqa: E402
+from sil.sim import geometry as geo  # noqa: E402
+from sil.sim import scenario as scn  # noqa: E402
+from sil.sim import trajectory as traj  # noqa: E402
+from sil.sim import hazards as hz  # noqa: E402
+from sil.score import metrics as mt  # noqa: E402
+from sil.sim.grid import Grid  # noqa: E402
 
 SMALL_LUNAR = dict(fine_half=10.0, coarse_half=60.0, crater_d_max=15.0, grid_rows=200, grid_cols=200,
                    cols=32, rows=32, max_frames=3, stride=60)
@@ -63,9 +65,9 @@ def test_file_format(small_lunar):
     assert set(meta["haa"]) == {"radius", "h_tol", "slope_deg"}
     assert meta["kind"] == "lunar" and meta["seed"] == 7 and meta["rate_hz"] == 30.0
     sc = scn.load(a)
-    assert sc.grid == tr.Grid(-7.0, -7.0, 0.07, 200, 200)
+    assert sc.grid == Grid(-7.0, -7.0, 0.07, 200, 200)
     # truth maps are exactly the criteria applied to the stored truth DEM
-    cls, safe, _ = tr.classify(sc.truth_dem, None, sc.grid.cell, **sc.haa)
+    cls, safe, _ = hz.classify(sc.truth_dem, None, sc.grid.cell, **sc.haa)
     assert np.array_equal(cls, sc.truth_class) and np.array_equal(safe, sc.truth_safe)
     # the stored terrain reproduces the noise-free ranges: mean |range - cast| small
     terr = sc.terrain_model()
@@ -98,7 +100,7 @@ def test_gantry_trajectory_and_nav_prior():
     assert np.all(np.diff(pos[:, 2]) < 0) and np.abs(pos[:, :2]).max() < 1.0
     nav = traj.NavErrorParams(pos_bias_m=5.0, pos_rw_m=0.0, att_bias_deg=1.0, att_rw_deg=0.0)
     pp, pq = traj.nav_prior(t, pos, quat, nav, np.random.default_rng(1))
-    dp, da = tr.pose_error(pp, pq, pos, quat)
+    dp, da = mt.pose_error(pp, pq, pos, quat)
     assert np.allclose(dp, 5.0) and np.allclose(da, 1.0)
 
 

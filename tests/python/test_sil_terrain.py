@@ -9,7 +9,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from sil.terrain import HeightField, Terrain
+from sil.sim.terrain import HeightField, Terrain
 
 MM = 1e-3
 

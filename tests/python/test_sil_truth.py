@@ -12,8 +12,11 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from sil import truth as tr  # noqa: E402
-from sil.terrain import HeightField  # noqa: E402
+from sil.sim import hazards as hz  # noqa: E402
+from sil.score import metrics as mt  # noqa: E402
+from sil.sim.grid import Grid  # noqa: E402
+from sil.score import demeval as de  # noqa: E402
+from sil.sim.terrain import HeightField  # noqa: E402
 
 CELL = 0.1
 R = 1.5
@@ -80,7 +83,7 @@ def analytic_terrain(rows=60, cols=110):
     """Flat plane z = 0, a 40 cm box rock (0.6 m x 0.6 m, cells [30..35] x
     [20..25]) and a 15 degree ramp rising eastward from x = 6.0 m to the east
     edge (x measured from the grid's west edge)."""
-    g = tr.Grid(0.0, 0.0, CELL, rows, cols)
+    g = Grid(0.0, 0.0, CELL, rows, cols)
     xc, yc = g.xc(), g.yc()
     dem = np.zeros((rows, cols))
     dem[30:36, 20:26] = 0.40
@@ -92,7 +95,7 @@ def analytic_terrain(rows=60, cols=110):
 
 def test_analytic_terrain_matches_brute_force_and_facts():
     g, dem, ramp0 = analytic_terrain()
-    cls, safe, extra = tr.classify(dem, None, CELL, R, 0.30, 10.0)
+    cls, safe, extra = hz.classify(dem, None, CELL, R, 0.30, 10.0)
     bcls, bsafe = brute_force(dem, None, CELL)
     assert np.array_equal(cls, bcls)
     assert np.array_equal(safe, bsafe)
@@ -102,14 +105,14 @@ def test_analytic_terrain_matches_brute_force_and_facts():
     # edge rule
     assert np.all(safe[:m] == 255) and np.all(safe[rows - m:] == 255)
     assert np.all(safe[:, :m] == 255) and np.all(safe[:, cols - m:] == 255)
-    assert np.all((cls[:m] & tr.CLASS_OUTSIDE) != 0)
-    assert np.all((cls[m:rows - m, m:cols - m] & tr.CLASS_OUTSIDE) == 0)
+    assert np.all((cls[:m] & hz.CLASS_OUTSIDE) != 0)
+    assert np.all((cls[m:rows - m, m:cols - m] & hz.CLASS_OUTSIDE) == 0)
     # every box cell is a rock (0.40 m against a plane raised by < 0.1 m)
-    assert np.all((cls[30:36, 20:26] & tr.CLASS_ROCK) != 0)
-    rock = (cls & tr.CLASS_ROCK) != 0
+    assert np.all((cls[30:36, 20:26] & hz.CLASS_ROCK) != 0)
+    rock = (cls & hz.CLASS_ROCK) != 0
     assert not rock[:, 40:].any()         # no rock on the ramp side
     # nodes whose footprint covers a box cell are unsafe; flat nodes far from it are safe
-    di, dj, _ = tr.footprint_offsets(R, CELL)
+    di, dj, _ = hz.footprint_offsets(R, CELL)
     near = np.zeros_like(rock)
     for a, b in zip(di, dj):
         near |= np.roll(np.roll(rock, a, 0), b, 1)
@@ -122,9 +125,9 @@ def test_analytic_terrain_matches_brute_force_and_facts():
     on_ramp = fits & (xc[None, :] - R > ramp0 + 0.05)
     assert on_ramp.sum() > 100
     assert np.allclose(extra["slope_deg"][on_ramp], 15.0, atol=1e-9)
-    assert np.all((cls[on_ramp] & tr.CLASS_SLOPE) != 0) and np.all(safe[on_ramp] == 0)
+    assert np.all((cls[on_ramp] & hz.CLASS_SLOPE) != 0) and np.all(safe[on_ramp] == 0)
     # flat footprints: slope 0, not SLOPE
-    assert np.all((cls[flat_far] & tr.CLASS_SLOPE) == 0)
+    assert np.all((cls[flat_far] & hz.CLASS_SLOPE) == 0)
 
 
 def test_nodata_confidence_margin_vs_brute_force():
@@ -135,26 +138,26 @@ def test_nodata_confidence_margin_vs_brute_force():
     dem[10:14, 50:60] = np.nan                       # a no-data patch
     hits = rng.integers(0, 6, dem.shape)
     for margin, c_req in ((0.0, 1), (0.3, 2)):
-        cls, safe, _ = tr.classify(dem, hits, CELL, R, 0.30, 10.0, c_req=c_req, margin=margin)
+        cls, safe, _ = hz.classify(dem, hits, CELL, R, 0.30, 10.0, c_req=c_req, margin=margin)
         bcls, bsafe = brute_force(dem, hits, CELL, c_req=c_req, margin=margin)
         assert np.array_equal(cls, bcls)
         assert np.array_equal(safe, bsafe)
     # no-data cells are low confidence even with hits None
-    cls, _, _ = tr.classify(dem, None, CELL)
-    assert np.all((cls[np.isnan(dem)] & tr.CLASS_LOWCONF) != 0)
+    cls, _, _ = hz.classify(dem, None, CELL)
+    assert np.all((cls[np.isnan(dem)] & hz.CLASS_LOWCONF) != 0)
 
 
 def test_truth_dem_block_mean_and_area_weights():
     rng = np.random.default_rng(6)
     z = rng.normal(0, 1, (60, 90))
     hf = HeightField(-1.5, -1.0, 0.05, z.astype(np.float32))
-    g = tr.Grid(-1.5, -1.0, 0.15, 20, 30)            # ratio 3, aligned
-    dem = tr.truth_dem(hf, g)
+    g = Grid(-1.5, -1.0, 0.15, 20, 30)            # ratio 3, aligned
+    dem = hz.truth_dem(hf, g)
     bm = hf.z.reshape(20, 3, 30, 3).mean(axis=(1, 3))
     assert np.allclose(dem, bm, atol=1e-12)
     # non-integer ratio: compare with a direct area-weighted sum of one cell
-    g2 = tr.Grid(-1.42, -0.93, 0.07, 30, 40)
-    dem2 = tr.truth_dem(hf, g2)
+    g2 = Grid(-1.42, -0.93, 0.07, 30, 40)
+    dem2 = hz.truth_dem(hf, g2)
     i, j = 7, 11
     cx0, cy0 = g2.x0 + j * 0.07, g2.y0 + i * 0.07
     num = 0.0
@@ -166,14 +169,14 @@ def test_truth_dem_block_mean_and_area_weights():
             num += ox * oy * hf.z[a, b]
     assert dem2[i, j] == pytest.approx(num / 0.07 ** 2, abs=1e-9)
     # cells beyond the fine samples are NaN
-    g3 = tr.Grid(-2.0, -1.0, 0.1, 10, 10)
-    assert np.isnan(tr.truth_dem(hf, g3)[:, 0]).all()
+    g3 = Grid(-2.0, -1.0, 0.1, 10, 10)
+    assert np.isnan(hz.truth_dem(hf, g3)[:, 0]).all()
 
 
 def test_metrics_definitions():
     truth = np.array([[255, 1, 1, 1, 0], [0, 0, 1, 0, 255]], np.uint8)
     est = np.array([[1, 1, 0, 255, 0], [1, 0, 1, 0, 0]], np.uint8)
-    m = tr.metrics(est, truth)
+    m = mt.metrics(est, truth)
     # scored 8: truth safe 4 (est 1,0,255,1 -> 2 safe), truth hazardous 4 (est 0,1,0,0 -> 3 detected)
     assert m["scored"] == 8 and m["truth_safe"] == 4 and m["truth_hazardous"] == 4
     assert m["hazards_detected_pct"] == pytest.approx(75.0)
@@ -183,17 +186,19 @@ def test_metrics_definitions():
 
 
 def test_site_pose_dem_helpers():
-    g = tr.Grid(0.0, 0.0, 1.0, 4, 4)
+    g = Grid(0.0, 0.0, 1.0, 4, 4)
     ts = np.zeros((4, 4), np.uint8)
     ts[2, 1] = 1
-    assert list(tr.site_truly_safe([[1.5, 2.5], [2.5, 1.5], [9.0, 9.0]], ts, g)) == [True, False, False]
+    assert list(mt.site_truly_safe([[1.5, 2.5], [2.5, 1.5], [9.0, 9.0]], ts, g)) == [True, False, False]
     q = np.array([1.0, 0, 0, 0])
-    dp, da = tr.pose_error([1.0, 2.0, 3.0], q, [1.0, 2.0, 4.0], q)
+    dp, da = mt.pose_error([1.0, 2.0, 3.0], q, [1.0, 2.0, 4.0], q)
     assert dp == pytest.approx(1.0) and da == pytest.approx(0.0)
     dirs = np.array([[0.0, 0.0, 1.0], [0.1, 0.0, 0.995]])
-    assert tr.ground_error([0.3, 0.4, 0.0], q, [0.0, 0.0, 0.0], q, dirs, np.array([100.0, 100.0])) == pytest.approx(0.5)
-    e = tr.dem_error(np.array([1.0, 2.0, np.nan]), np.array([1.5, 2.5, 0.0]))
-    assert e["rms"] == pytest.approx(0.5) and e["bias"] == pytest.approx(-0.5) and e["n"] == 2
+    assert mt.ground_error([0.3, 0.4, 0.0], q, [0.0, 0.0, 0.0], q, dirs, np.array([100.0, 100.0])) == pytest.approx(0.5)
+    # the one DEM RMS error (sil/score/demeval.py): cells of the mask where the truth is defined
+    e = de.rms_error(np.array([1.0, 2.0, 7.0, np.nan]), np.array([1.5, 2.5, np.nan, 0.0]),
+                     np.array([True, True, True, False]))
+    assert e == pytest.approx(0.5)
 
 
 def test_fn_split_by_excess_over_the_limit():
@@ -207,17 +212,17 @@ def test_fn_split_by_excess_over_the_limit():
     jj = np.arange(cols)
     ramp = np.tan(math.radians(10.3)) * (jj - 140) * cell
     dem += np.where(jj >= 140, ramp, 0.0)[None, :]  # a 10.3 degree band in the east, away from the rocks
-    cls, safe, extra = tr.classify(dem, None, cell)
-    est = np.where(safe == tr.SAFE_UNSCORED, tr.SAFE_UNSCORED, tr.SAFE_YES).astype(np.uint8)
-    fs = tr.fn_split(est, safe, extra, cell)
+    cls, safe, extra = hz.classify(dem, None, cell)
+    est = np.where(safe == hz.SAFE_UNSCORED, hz.SAFE_UNSCORED, hz.SAFE_YES).astype(np.uint8)
+    fs = mt.fn_split(est, safe, extra, cell)
     fn = (safe == 0)
     assert fs["false_negative"] == int(fn.sum())
     # rock reasons: nodes whose footprint reaches a rock cell (feature height relative to the plane
     # slightly below the rock's own height: the plane rises by the rock's volume over the footprint)
-    odi, odj, _ = tr.footprint_offsets(R, cell)
+    odi, odj, _ = hz.footprint_offsets(R, cell)
     near_rock = np.zeros_like(fn)
     large_rock = np.zeros_like(fn)
-    rock_cells = (cls & tr.CLASS_ROCK) != 0
+    rock_cells = (cls & hz.CLASS_ROCK) != 0
     for di, dj in zip(odi.tolist(), odj.tolist()):
         sh = np.roll(np.roll(rock_cells, -di, 0), -dj, 1)
         near_rock |= sh & (np.arange(cols)[None, :] < 60)
@@ -234,5 +239,5 @@ def test_fn_split_by_excess_over_the_limit():
     assert fs["fn_large"] == int((large_rock & fn).sum())
     assert fs["fn_near"] + fs["fn_large"] + fs["fn_other"] == fs["false_negative"]
     # a correct estimate has no FN at all
-    fs0 = tr.fn_split(safe, safe, extra, cell)
+    fs0 = mt.fn_split(safe, safe, extra, cell)
     assert fs0["false_negative"] == 0 and fs0["fn_large"] == 0 and fs0["max_missed_height_m"] == 0.0

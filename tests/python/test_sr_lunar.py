@@ -6,8 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sil import demeval as de
-from sil import fswlib as fl
+from sil.score import demeval as de
+from sil.flight.config import flight_config
+from sil.flight.inproc import InprocFlight
+from sil.run import push_frames
 
 FLAT_BOUND_M = 0.20  # stated bound: 99.9th percentile of |DEM - truth| on flat, rock-free ground
 
@@ -15,16 +17,19 @@ FLAT_BOUND_M = 0.20  # stated bound: 99.9th percentile of |DEM - truth| on flat,
 @pytest.fixture(scope="module")
 def sr(lunar_default):
     sc = lunar_default
-    f = fl.Fsw(fl.config_from_scenario(sc, **{"reg.enable": 0}))
-    fl.run_frames(f, sc, poses="truth")
-    f.finish_dem()
-    out = {"raw": f.dem_raw(), "dem": f.dem(), "hits": f.confidence(), "psf": f.psf()}
+    f = InprocFlight()
+    f.configure(flight_config(sc, {"reg": {"enable": 0}}))
+    push_frames(f, sc, poses="truth")
+    f.finish()
+    maps = f.maps()
+    out = {"raw": maps["dem_raw"], "dem": maps["dem"], "hits": maps["confidence"], "psf": f.fsw.psf()}
     singles = []
     for k in (sc.n_frames - 1, sc.n_frames - 2, sc.n_frames // 2):
-        f1 = fl.Fsw(fl.config_from_scenario(sc, **{"reg.enable": 0, "sr.filter_iters": 0}))
-        f1.push_frame(1, 0.0, sc.range[k], sc.flags[k], sc.truth_pos[k], sc.truth_quat[k])
-        f1.finish_dem()
-        singles.append(f1.dem_raw())
+        f1 = InprocFlight()
+        f1.configure(flight_config(sc, {"reg": {"enable": 0}, "sr": {"filter_iters": 0}}))
+        f1.push_frame(1, 0.0, sc.range[k], tuple(sc.truth_pos[k]) + tuple(sc.truth_quat[k]), sc.flags[k])
+        f1.finish()
+        singles.append(f1.maps()["dem_raw"])
     out["singles"] = singles
     out["mask"] = de.valid_mask(out["raw"], out["hits"], min_hits=3, border=25)
     return out

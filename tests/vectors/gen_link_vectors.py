@@ -1,4 +1,4 @@
-"""Generate the shared link test vectors from the Python codecs (sil/link):
+"""Generate the shared link test vectors from the Python codecs (sil/flight/link):
    tests/vectors/link_vectors.json  (read by tests/python/test_link_codecs.py)
    tests/vectors/link_vectors.h     (read by the CMocka tests tests/unit/test_*.c)
 Run once: .venv/bin/python tests/vectors/gen_link_vectors.py (pytest checks they are current)."""
@@ -12,7 +12,7 @@ sys.path.insert(0, str(HERE.parents[1]))
 
 import numpy as np  # noqa: E402
 
-from sil.link import cobs, crc, isotp, msg, slcan, spp  # noqa: E402
+from sil.flight.link import cobs, crc, isotp, msg, slcan, spp  # noqa: E402
 
 
 def pattern(n, seed):
