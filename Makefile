@@ -213,7 +213,7 @@ demo: setup all
 demo-gantry: setup all
 	@$(PY) -m sil demo --kind gantry --link serial --out out/demo-gantry
 
-# make demo, make demo-gantry and a 3-run campaign against the outputs recorded before issue 17's
+# make demo, make demo-gantry, a 3-run campaign and six fault-injection runs against the outputs recorded before issue 17's
 # restructure (tests/reference/sil17/): every figure equal, the maps bit for bit
 compare-outputs: setup all
 	@$(PYTEST_ENV) $(PY) tests/compare_outputs.py

@@ -9,6 +9,12 @@ The references (tests/reference/sil17/) were written by main's code at 8613952, 
     python -m sil demo --kind gantry --link serial --out DIR/demo-gantry    (make demo-gantry)
     python -m sil campaign --kind lunar --runs 3 --seed 7 --small --workers 1 --quiet --out DIR/campaign
 
+and, for the fault-injecting adapter, six fault runs (faults/specs.txt: link, spec) on a small scenario:
+
+    python -m sil scenario --kind lunar --seed 3 --stride 50 --cols 48 --rows 48 --fov 3.0
+                           --set grid_rows=192 --set grid_cols=192 --set grid_cell=0.1 --out DIR/small.npz
+    python -m sil run --scenario DIR/small.npz --link LINK --faults SPEC --no-figures --out DIR/faults-N
+
 This script runs the same command lines with the code of this tree and compares every figure of
 metrics.json, of each campaign run's runs/NNN.json and of the campaign's summary.json with the
 reference, exactly (the runs are deterministic: the same inputs give bit-identical outputs). What is
@@ -113,9 +119,30 @@ def check_campaign(work: Path, env: dict) -> list:
     return errs
 
 
+SMALL_SCENARIO = ["scenario", "--kind", "lunar", "--seed", "3", "--stride", "50", "--cols", "48", "--rows", "48",
+                  "--fov", "3.0", "--set", "grid_rows=192", "--set", "grid_cols=192", "--set", "grid_cell=0.1",
+                  "--quiet"]
+
+
+def check_faults(work: Path, env: dict) -> list:
+    scen = work / "small.npz"
+    run([*SMALL_SCENARIO, "--out", str(scen)], env)
+    errs = []
+    specs = (REF / "faults" / "specs.txt").read_text().splitlines()
+    for i, line in enumerate(specs, 1):
+        link, spec = line.split(None, 1)
+        out = work / f"faults-{i}"
+        run(["run", "--scenario", str(scen), "--link", link, "--faults", spec, "--no-figures", "--out", str(out)], env)
+        ref = json.loads((REF / "faults" / f"run-{i}-metrics.json").read_text())
+        new = json.loads((out / "metrics.json").read_text())
+        errs += [f"faults run {i} ({link} {spec}) {e}" for e in diff(ref, new)]
+    return errs
+
+
 CHECKS = {"demo-lunar": lambda w, e: check_demo("lunar", w, e),
           "demo-gantry": lambda w, e: check_demo("gantry", w, e),
-          "campaign": check_campaign}
+          "campaign": check_campaign,
+          "faults": check_faults}
 
 
 def main(argv=None) -> int:
