@@ -181,7 +181,7 @@ def _save(out: Path, rec: dict):
     tmp.replace(p)
 
 
-def run_campaign(kind, runs, seed, workers=2, out="campaign", link="inproc", scheduler=None, small=False,
+def run_campaign(kind, runs, seed, *, workers=2, out="campaign", link="inproc", scheduler=None, small=False,
                  progress=True, log=print, summary_only=False, bound=False) -> dict:
     """Run (or resume) a campaign and summarise it. summary_only: run nothing, summarise the runs
     already in DIR/runs (an interrupted campaign), labelled partial."""

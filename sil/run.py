@@ -33,7 +33,7 @@ from .score.metrics import score
 from .sim import scenario as scn
 
 
-def run_scenario(sc, link="inproc", out_dir=None, realtime=False, poses="prior", config_overrides=None,
+def run_scenario(sc, *, link="inproc", out_dir=None, realtime=False, poses="prior", config_overrides=None,
                  haa_extra=None, progress=True, figures=True, exe=None, faults=None) -> dict:
     """Stream a scenario through the flight software; returns the metrics dict. config_overrides:
     {group: {field: value}}; faults: a fault specification (sil/flight/faults.py)."""
