@@ -38,9 +38,9 @@ def run_scenario(sc, *, link="inproc", out_dir=None, realtime=False, poses="prio
     """Stream a scenario through the flight software; returns the metrics dict. config_overrides:
     {group: {field: value}}; faults: a fault specification (sil/flight/faults.py)."""
     fl = open_flight(link, exe)
-    if faults:
-        fl = FaultyFlight(fl, faults, sc)
     try:
+        if faults:  # a spec refused here still closes the adapter
+            fl = FaultyFlight(fl, faults, sc)
         fl.configure(flight_config(sc, config_overrides))
         frames = push_frames(fl, sc, poses, realtime, progress)
         frames.poses = fl.settle(frames.poses)
