@@ -71,7 +71,7 @@ def frame_points(sc, k: int, dirs=None) -> np.ndarray:
     return d[ok] * r[ok, None]
 
 
-def _flight(sc, priors=None, reg=True):
+def run_flight(sc, priors=None, reg=True):
     """The flight in process over sc's frames (priors: N x 7 poses sent instead of the navigation prior;
     reg False: registration off). Returns (the adapter after finish, poses, per-frame push times, finish
     time)."""
@@ -122,7 +122,7 @@ def gdal_grid_dem(points: np.ndarray, grid: Grid, method: str, workdir: Path) ->
 def compare_gridding(sc, flight_poses, log=print) -> dict:
     grid = sc.grid
     t_dem, _, _ = truth_in_map_frame(sc, flight_poses)
-    fl, _, dt, t_fin = _flight(sc, priors=flight_poses, reg=False)
+    fl, _, dt, t_fin = run_flight(sc, priors=flight_poses, reg=False)
     maps = fl.maps()
     ours, raw, hits = maps["dem"], maps["dem_raw"], maps["confidence"]
     t_ours = float(dt.sum() + t_fin)
@@ -279,13 +279,13 @@ def machine() -> str:
 
 
 def compare(sc, log=print) -> dict:
-    fl, flight_poses, t_frame, t_fin = _flight(sc)
+    fl, flight_poses, t_frame, t_fin = run_flight(sc)
     out = {"scenario": {"kind": sc.kind, "seed": int(sc.seed), "path": str(sc.path or ""), "frames": sc.n_frames,
                         "fpa": f"{sc.sensor['cols']}x{sc.sensor['rows']}",
                         "grid": f"{sc.grid.rows}x{sc.grid.cols} @ {sc.grid.cell} m"}, "machine": machine()}
     log("compare: (a) DEM gridding")
     out["gridding"] = compare_gridding(sc, flight_poses, log)
-    _, _, t_grid, _ = _flight(sc, priors=flight_poses, reg=False)
+    _, _, t_grid, _ = run_flight(sc, priors=flight_poses, reg=False)
     log("compare: (b) registration")
     out["registration"] = compare_registration(sc, flight_poses, t_frame, t_grid, log)
     log("compare: (c) HAA")
