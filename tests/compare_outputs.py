@@ -15,6 +15,11 @@ and, for the fault-injecting adapter, six fault runs (faults/specs.txt: link, sp
                            --set grid_rows=192 --set grid_cols=192 --set grid_cell=0.1 --out DIR/small.npz
     python -m sil run --scenario DIR/small.npz --link LINK --faults SPEC --no-figures --out DIR/faults-N
 
+Optional (--only pil, about 4 min; needs qemu-system-aarch64 and make pil): the default lunar scenario
+through the bare-metal image, its metrics and AArch64 instruction counts:
+
+    python -m sil run --scenario DIR/demo-lunar/lunar-seed1.npz --link pil --no-figures --out DIR/pil
+
 This script runs the same command lines with the code of this tree and compares every figure of
 metrics.json, of each campaign run's runs/NNN.json and of the campaign's summary.json with the
 reference, exactly (the runs are deterministic: the same inputs give bit-identical outputs). What is
@@ -139,15 +144,29 @@ def check_faults(work: Path, env: dict) -> list:
     return errs
 
 
+def check_pil(work: Path, env: dict) -> list:
+    scen = work / "demo-lunar" / "lunar-seed1.npz"
+    if not scen.exists():
+        scen.parent.mkdir(parents=True, exist_ok=True)
+        run(["scenario", "--kind", "lunar", "--seed", "1", "--quiet", "--out", str(scen)], env)
+    out = work / "pil"
+    run(["run", "--scenario", str(scen), "--link", "pil", "--no-figures", "--out", str(out)], env)
+    ref = json.loads((REF / "pil-lunar-metrics.json").read_text())
+    return [f"pil metrics.json {e}" for e in diff(ref, json.loads((out / "metrics.json").read_text()))]
+
+
 CHECKS = {"demo-lunar": lambda w, e: check_demo("lunar", w, e),
           "demo-gantry": lambda w, e: check_demo("gantry", w, e),
           "campaign": check_campaign,
-          "faults": check_faults}
+          "faults": check_faults,
+          "pil": check_pil}
+DEFAULT = ("demo-lunar", "demo-gantry", "campaign", "faults")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", default=",".join(CHECKS), help="comma-separated subset of " + ", ".join(CHECKS))
+    ap.add_argument("--only", default=",".join(DEFAULT),
+                    help="comma-separated subset of " + ", ".join(CHECKS) + " (default: all but pil)")
     ap.add_argument("--work", default=None, help="output directory (default: a temporary one)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary outputs")
     args = ap.parse_args(argv)
