@@ -3,7 +3,8 @@
 #   make                 library (libhda.a, libhda.so), flight app and unit tests
 #   make test            set-up, every CMocka and pytest test
 #   make demo            end-to-end lunar SIL run over the serial link
-#   make check           nm / header / cppcheck checks of the flight library
+#   make compare-outputs demo, demo-gantry and a campaign against the recorded reference outputs
+#   make check           nm / header / cppcheck checks of the flight library, the SIL import rule
 #   make cross-test      unit tests on aarch64 and big-endian powerpc under qemu-user
 #   make cross-arm       numeric core freestanding for arm-none-eabi (Cortex-R5)
 #   make pil / demo-pil  bare-metal image for qemu-system-aarch64 / the lunar demo through it (PIL)
@@ -82,7 +83,7 @@ endif
 PY := .venv/bin/python
 
 .PHONY: all lib app tests benches setup test unit-test pytest check cross-test cross-arm \
-        bench bench-instr demo demo-gantry compare clean help
+        bench bench-instr demo demo-gantry compare compare-outputs check-sil clean help
 .DEFAULT_GOAL := all
 
 all: lib app tests
@@ -143,8 +144,15 @@ pytest: lib app
 	@$(PYTEST_ENV) $(PY) -m pytest -q tests/python $(PYTEST_ARGS)
 
 # ---------------------------------------------------------------- checks
-check: lib
+check: lib check-sil
 	@scripts/check.sh $(LIBA) "$(CORE_SRCS)" $(HEADERS)
+
+# the SIL harness's import rule (issue 17): sil.sim < sil.score, sil.flight < the commands; no private-name
+# and no function-local imports (scripts/check_sil_imports.py). SIL_PKG: another copy of the package
+# (tests/python/test_import_rule.py checks that a deliberate violation fails here)
+SIL_PKG ?= sil
+check-sil:
+	@$(PY) scripts/check_sil_imports.py $(SIL_PKG)
 
 # ---------------------------------------------------------------- cross
 cross-test:
@@ -183,7 +191,7 @@ $(BENCH_LUNAR).npz:
 $(BENCH_GANTRY).npz:
 	@mkdir -p $(dir $@)
 	$(PY) -m sil scenario --kind gantry --seed 1 --quiet --out $@
-$(BENCH_DIR)/%.hdarec: $(BENCH_DIR)/%.npz $(LIBSO) sil/record.py sil/run.py
+$(BENCH_DIR)/%.hdarec: $(BENCH_DIR)/%.npz $(LIBSO) sil/record.py sil/run.py sil/flight/config.py sil/flight/quantise.py
 	HDA_LIB=$(abspath $(LIBSO)) $(PY) -m sil record --scenario $< --out $@
 
 # rebuilt once valgrind's header is installed (bench_replay --instr needs its client requests);
@@ -214,6 +222,11 @@ demo: setup all
 
 demo-gantry: setup all
 	@$(PY) -m sil demo --kind gantry --link serial --out out/demo-gantry
+
+# make demo, make demo-gantry, a 3-run campaign and six fault-injection runs against the outputs recorded before issue 17's
+# restructure (tests/reference/sil17/): every figure equal, the maps bit for bit
+compare-outputs: setup all
+	@$(PYTEST_ENV) $(PY) tests/compare_outputs.py
 
 # side-by-side comparison with GDAL gdal_grid, small_gicp and KISS-ICP (issue 9)
 compare: setup all
@@ -315,7 +328,7 @@ ifeq ($(SAN),1)
 # MAKEFLAGS emptied: tests that run `make build/host/libhda.so` must not inherit SAN=1
 # libstdc++ preloaded with libasan: ASan's __cxa_throw interceptor needs it at start-up
 # (matplotlib's C++ extensions otherwise abort in an ASan CHECK)
-# HDA_TIMEOUT_SCALE: the harness's failure-detection timeouts (sil/link/client.py) stretched for the
+# HDA_TIMEOUT_SCALE: the harness's failure-detection timeouts (sil/flight/link/client.py) stretched for the
 # slower sanitized build, so that its outcome does not depend on the load of the machine
 PYTEST_ENV += HDA_TIMEOUT_SCALE=4 MAKEFLAGS= MAKELEVEL= LD_PRELOAD="$(shell $(CC) -print-file-name=libasan.so) $(shell $(CC) -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
               UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
@@ -333,7 +346,7 @@ report: setup
 #                 qemu-system-aarch64 -M virt -cpu cortex-a53; picolibc for libm and memcpy (Debian
 #                 picolibc-aarch64-linux-gnu), no stdio, no heap
 # make demo-pil   the default lunar scenario through the image under qemu (-icount shift=0) over the serial
-#                 link, scored like any run, with the per-call AArch64 instruction counts (sil/pil.py)
+#                 link, scored like any run, with the per-call AArch64 instruction counts (sil/flight/pil.py)
 PIL_CC := aarch64-linux-gnu-gcc
 PIL_O ?= build/pil
 PIL_BM := fsw/src/port/baremetal
@@ -382,5 +395,5 @@ pil-libm: $(PIL_PROBE) $(B)/libm_probe
 	@$(B)/libm_probe > $(PIL_O)/libm_host.txt
 	@timeout 120 qemu-system-aarch64 -M virt -cpu cortex-a53 -m 256M -nodefaults -display none -monitor none \
 	    -no-reboot -serial stdio -kernel $(PIL_PROBE) < /dev/null > $(PIL_O)/libm_pil.txt
-	@$(PY) -m sil.pil libm $(PIL_O)/libm_host.txt $(PIL_O)/libm_pil.txt
+	@$(PY) -m sil.flight.pil libm $(PIL_O)/libm_host.txt $(PIL_O)/libm_pil.txt
 .PHONY: pil-libm
