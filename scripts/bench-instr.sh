@@ -45,7 +45,10 @@ py=python3
 # $4 parts the frames are split over (bench_replay --parts; the figures are then the critical path)
 replay_instr() {
     local rec=$1 suffix=$2 only=$3 parts=${4:-1} name d t0 t1
-    name=$(basename "$rec" .hdarec)$([ "$parts" -gt 1 ] && echo ".parts$parts")
+    name=$(basename "$rec" .hdarec)
+    if [ "$parts" -gt 1 ]; then
+        name="$name.parts$parts"
+    fi
     d="$tmp/$name"
     mkdir -p "$d"
     t0=$(date +%s)

@@ -85,6 +85,18 @@ def diff(ref, new, where="") -> list:
     return out
 
 
+RECORD = False  # --record: write the new outputs as the references instead of comparing
+
+
+def against(ref_path: Path, new, label: str) -> list:
+    """The differences of new against the JSON reference at ref_path; with --record, new is written there."""
+    if RECORD:
+        ref_path.parent.mkdir(parents=True, exist_ok=True)
+        ref_path.write_text(json.dumps(new, indent=1, sort_keys=True) + "\n")
+        return []
+    return [f"{label} {e}" for e in diff(json.loads(ref_path.read_text()), new)]
+
+
 def maps_sha256(path: Path) -> dict:
     z = np.load(path)
     return {k: hashlib.sha256(np.ascontiguousarray(z[k]).tobytes()).hexdigest() for k in sorted(z.files)}
@@ -102,11 +114,15 @@ def run(cmd: list, env: dict) -> None:
 def check_demo(kind: str, work: Path, env: dict) -> list:
     out = work / f"demo-{kind}"
     run(["demo", "--kind", kind, "--link", "serial", "--out", str(out)], env)
-    ref = json.loads((REF / f"demo-{kind}-metrics.json").read_text())
-    new = json.loads((out / "metrics.json").read_text())
-    errs = [f"demo-{kind} metrics.json {e}" for e in diff(ref, new)]
-    ref_maps = json.loads((REF / "maps-sha256.json").read_text())[f"demo-{kind}"]
-    errs += [f"demo-{kind} maps.npz {e}" for e in diff(ref_maps, maps_sha256(out / "maps.npz"))]
+    errs = against(REF / f"demo-{kind}-metrics.json", json.loads((out / "metrics.json").read_text()),
+                   f"demo-{kind} metrics.json")
+    maps_path = REF / "maps-sha256.json"
+    all_maps = json.loads(maps_path.read_text()) if maps_path.exists() else {}
+    if RECORD:
+        all_maps[f"demo-{kind}"] = maps_sha256(out / "maps.npz")
+        maps_path.write_text(json.dumps(all_maps, indent=1, sort_keys=True) + "\n")
+        return []
+    errs += [f"demo-{kind} maps.npz {e}" for e in diff(all_maps[f"demo-{kind}"], maps_sha256(out / "maps.npz"))]
     return errs
 
 
@@ -114,13 +130,14 @@ def check_campaign(work: Path, env: dict) -> list:
     out = work / "campaign"
     run(["campaign", *CAMPAIGN_ARGS, "--out", str(out)], env)
     errs = []
-    for ref_path in sorted(CAMPAIGN_REF.glob("*.json")):
-        new_path = out / ("summary.json" if ref_path.name == "summary.json" else f"runs/{ref_path.name}")
+    names = ([p.name for p in sorted((out / "runs").glob("*.json"))] + ["summary.json"] if RECORD else
+             [p.name for p in sorted(CAMPAIGN_REF.glob("*.json"))])
+    for name in names:
+        new_path = out / ("summary.json" if name == "summary.json" else f"runs/{name}")
         if not new_path.exists():
             errs.append(f"campaign {new_path.name}: not written")
             continue
-        errs += [f"campaign {ref_path.name} {e}" for e in
-                 diff(json.loads(ref_path.read_text()), json.loads(new_path.read_text()))]
+        errs += against(CAMPAIGN_REF / name, json.loads(new_path.read_text()), f"campaign {name}")
     return errs
 
 
@@ -138,9 +155,8 @@ def check_faults(work: Path, env: dict) -> list:
         link, spec = line.split(None, 1)
         out = work / f"faults-{i}"
         run(["run", "--scenario", str(scen), "--link", link, "--faults", spec, "--no-figures", "--out", str(out)], env)
-        ref = json.loads((REF / "faults" / f"run-{i}-metrics.json").read_text())
-        new = json.loads((out / "metrics.json").read_text())
-        errs += [f"faults run {i} ({link} {spec}) {e}" for e in diff(ref, new)]
+        errs += against(REF / "faults" / f"run-{i}-metrics.json", json.loads((out / "metrics.json").read_text()),
+                        f"faults run {i} ({link} {spec})")
     return errs
 
 
@@ -151,8 +167,7 @@ def check_pil(work: Path, env: dict) -> list:
         run(["scenario", "--kind", "lunar", "--seed", "1", "--quiet", "--out", str(scen)], env)
     out = work / "pil"
     run(["run", "--scenario", str(scen), "--link", "pil", "--no-figures", "--out", str(out)], env)
-    ref = json.loads((REF / "pil-lunar-metrics.json").read_text())
-    return [f"pil metrics.json {e}" for e in diff(ref, json.loads((out / "metrics.json").read_text()))]
+    return against(REF / "pil-lunar-metrics.json", json.loads((out / "metrics.json").read_text()), "pil metrics.json")
 
 
 CHECKS = {"demo-lunar": lambda w, e: check_demo("lunar", w, e),
@@ -169,7 +184,12 @@ def main(argv=None) -> int:
                     help="comma-separated subset of " + ", ".join(CHECKS) + " (default: all but pil)")
     ap.add_argument("--work", default=None, help="output directory (default: a temporary one)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary outputs")
+    ap.add_argument("--record", action="store_true",
+                    help="write the outputs as the new references (after an intended change of the flight "
+                         "software's results; say so in the commit)")
     args = ap.parse_args(argv)
+    global RECORD
+    RECORD = args.record
     names = [s for s in args.only.split(",") if s]
     bad = [s for s in names if s not in CHECKS]
     if bad:
