@@ -50,8 +50,13 @@ INC := -Ifsw/include -Ifsw/src
 ALL_CFLAGS := $(WARN) $(BASEFLAGS) $(PIC) $(CFLAGS) $(SANFLAGS) $(INC) $(EXTRA_CFLAGS)
 DEPFLAGS = -MMD -MP
 
-# Library: everything under fsw/src except the application and the OS port.
-LIB_SRCS := $(sort $(shell find fsw/src -name '*.c' ! -path 'fsw/src/app/*' ! -path 'fsw/src/port/*'))
+# Library: everything under fsw/src except the application, the OS port and the ground side.
+LIB_SRCS := $(sort $(shell find fsw/src -name '*.c' ! -path 'fsw/src/app/*' ! -path 'fsw/src/port/*' \
+                ! -path 'fsw/src/ground/*'))
+# Ground/test library: the codecs only the ground needs (telecommand encoders, telemetry decoders).
+# The unit tests and fuzz harnesses link it; hda_fsw and libhda.so (sil's ctypes binding calls
+# no message codec) do not.
+GROUND_SRCS := $(sort $(wildcard fsw/src/ground/*.c))
 # Numeric core: the part that must build freestanding (no OS, no I/O).
 CORE_SRCS := $(filter fsw/src/core/% fsw/src/sr/% fsw/src/haa/% fsw/src/hda.c,$(LIB_SRCS))
 APP_SRCS := $(sort $(wildcard fsw/src/app/*.c fsw/src/port/posix/*.c))
@@ -60,11 +65,13 @@ BENCH_SRCS := $(sort $(wildcard bench/bench_*.c))
 HEADERS := $(sort $(wildcard fsw/include/hda/*.h))
 
 LIB_OBJS := $(LIB_SRCS:%.c=$(B)/obj/%.o)
+GROUND_OBJS := $(GROUND_SRCS:%.c=$(B)/obj/%.o)
 APP_OBJS := $(APP_SRCS:%.c=$(B)/obj/%.o)
 TEST_BINS := $(TEST_SRCS:tests/unit/%.c=$(B)/tests/%)
 BENCH_BINS := $(BENCH_SRCS:bench/%.c=$(B)/bench/%)
 
 LIBA := $(B)/libhda.a
+LIBG := $(B)/libhda_ground.a
 LIBSO := $(B)/libhda.so
 APP := $(B)/hda_fsw
 
@@ -86,7 +93,7 @@ PY := .venv/bin/python
 .DEFAULT_GOAL := all
 
 all: lib app tests
-lib: $(LIBA) $(if $(PIC),$(LIBSO))
+lib: $(LIBA) $(LIBG) $(if $(PIC),$(LIBSO))
 app: $(if $(APP_SRCS),$(APP))
 tests: $(TEST_BINS)
 benches: $(BENCH_BINS)
@@ -103,16 +110,21 @@ $(LIBA): $(LIB_OBJS)
 	rm -f $@
 	$(AR) rcs $@ $^
 
+$(LIBG): $(GROUND_OBJS)
+	@mkdir -p $(dir $@)
+	rm -f $@
+	$(AR) rcs $@ $^
+
 $(LIBSO): $(LIB_OBJS)
 	$(CC) -shared $(SANFLAGS) -o $@ $^ -lm
 
 $(APP): $(APP_OBJS) $(LIBA)
 	$(CC) $(SANFLAGS) -o $@ $(APP_OBJS) $(LIBA) -lm
 
-$(B)/tests/%: tests/unit/%.c $(LIBA)
+$(B)/tests/%: tests/unit/%.c $(LIBG) $(LIBA)
 	@mkdir -p $(dir $@)
 	$(CC) $(TEST_WARN) $(BASEFLAGS) $(CFLAGS) $(SANFLAGS) $(INC) -Itests/unit $(CMOCKA_INC) $(DEPFLAGS) \
-	    $< $(TEST_SUPPORT) -o $@ $(TEST_LDFLAGS) $(TEST_SUPPORT_LDFLAGS) $(LIBA) $(CMOCKA_LIB) -lm
+	    $< $(TEST_SUPPORT) -o $@ $(TEST_LDFLAGS) $(TEST_SUPPORT_LDFLAGS) $(LIBG) $(LIBA) $(CMOCKA_LIB) -lm
 
 $(B)/bench/%: bench/%.c $(LIBA)
 	@mkdir -p $(dir $@)
@@ -135,8 +147,9 @@ pytest: lib app
 	@$(PYTEST_ENV) $(PY) -m pytest -q tests/python $(PYTEST_ARGS)
 
 # ---------------------------------------------------------------- checks
-check: lib
+check: lib app
 	@scripts/check.sh $(LIBA) "$(CORE_SRCS)" $(HEADERS)
+	@scripts/check-ground.sh $(LIBA) $(LIBG) $(APP)
 
 # ---------------------------------------------------------------- cross
 cross-test:
@@ -231,7 +244,7 @@ FUZZ_SECONDS ?= 60
 FUZZ_CC ?= clang
 FUZZ_HARNESS := $(sort $(wildcard tests/fuzz/fuzz_*.c))
 FUZZ_TARGETS := $(FUZZ_HARNESS:tests/fuzz/fuzz_%.c=%)
-FUZZ_LIB_SRCS := $(LIB_SRCS) fsw/src/app/fsw.c
+FUZZ_LIB_SRCS := $(LIB_SRCS) $(GROUND_SRCS) fsw/src/app/fsw.c
 FUZZ_HDRS := tests/fuzz/fuzz.h tests/fuzz/fuzz_hda.h
 
 # --- replay build (gcc, the project's flags, SANFLAGS when SAN=1)

@@ -123,7 +123,7 @@ def load_library(path: str | os.PathLike | None = None) -> C.CDLL:
     for fn, args in (("hda_init", [C.c_void_p, C.POINTER(Config)]), ("hda_reset", [C.c_void_p]),
                      ("hda_push_frame", [C.c_void_p, C.POINTER(Frame), C.POINTER(FrameResult)]),
                      ("hda_finish_dem", [C.c_void_p]),
-                     ("hda_load_dem", [C.c_void_p, C.POINTER(C.c_float), C.POINTER(C.c_uint16), C.c_size_t]),
+                     ("hda_load_dem", [C.c_void_p, C.POINTER(C.c_float), C.POINTER(C.c_uint16), C.c_uint32, C.c_uint32]),
                      ("hda_run_haa", [C.c_void_p, C.c_void_p, C.c_void_p])):
         getattr(lib, fn).argtypes = args
         getattr(lib, fn).restype = C.c_int
@@ -263,12 +263,14 @@ class Fsw:
 
     def load_dem(self, dem: np.ndarray, hits: np.ndarray | None = None):
         dem = np.ascontiguousarray(dem, dtype=np.float32)
+        if dem.ndim != 2:
+            raise ValueError("load_dem: a 2-D DEM (rows x cols), got shape %s" % (dem.shape,))
         hp = None
         if hits is not None:
             hits = np.ascontiguousarray(hits, dtype=np.uint16)
             hp = hits.ctypes.data_as(C.POINTER(C.c_uint16))
         self._check("hda_load_dem", self.lib.hda_load_dem(
-            self._ctx, dem.ctypes.data_as(C.POINTER(C.c_float)), hp, dem.size))
+            self._ctx, dem.ctypes.data_as(C.POINTER(C.c_float)), hp, dem.shape[0], dem.shape[1]))
 
     def run_haa(self, params=None, **kw):
         """Run the HAA; params is a sil.haa_binding params struct (defaults + kw)."""

@@ -236,7 +236,7 @@ int hda_finish_dem(hda_ctx_t *ctx)
     return HDA_OK;
 }
 
-int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, size_t n_cells)
+int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, uint32_t rows, uint32_t cols)
 {
     size_t n, k, n_data = 0u;
     if (ctx == NULL || dem == NULL) {
@@ -245,10 +245,10 @@ int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, size_t 
     if (!ctx_ok(ctx)) {
         return HDA_ERR_NOT_INIT;
     }
-    n = (size_t)ctx->cfg.grid.rows * ctx->cfg.grid.cols;
-    if (n_cells != n) {
-        return HDA_ERR_GRID_SIZE;
+    if (rows != ctx->cfg.grid.rows || cols != ctx->cfg.grid.cols) {
+        return HDA_ERR_DEM_SHAPE; /* the shape, not only the number of cells */
     }
+    n = (size_t)rows * cols;
     for (k = 0u; k < n; k++) {
         if (isfinite(dem[k])) {
             if (fabsf(dem[k]) > 1.0e6f) {

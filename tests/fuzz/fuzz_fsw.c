@@ -29,6 +29,7 @@
  *    plausibility window, and the next two frames of the stream are accepted (HDA_OK). */
 #include "fuzz_hda.h"
 #include "app/fsw.h"
+#include "ground/msg_ground.h"
 #include "hda/hda_status.h"
 #include "link/cobs.h"
 #include "link/isotp.h"

@@ -67,7 +67,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         dem[k] = v;
         hits[k] = (hk & 1u) ? (uint16_t)(b % 4u) : (uint16_t)(1u + (b & 1u));
     }
-    rc = hda_load_dem(&ctx, dem, (hk & 2u) ? NULL : hits, nc);
+    rc = hda_load_dem(&ctx, dem, (hk & 2u) ? NULL : hits, rows, cols);
     FZ_CHECK(rc == HDA_OK || rc == HDA_ERR_DEM_EMPTY || rc == HDA_ERR_RANGE);
     if (rc != HDA_OK) {
         return 0;

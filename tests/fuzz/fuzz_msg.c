@@ -2,6 +2,7 @@
  * A body that decodes re-encodes to one that decodes to the same fields. */
 #include "fuzz.h"
 #include "hda/hda_status.h"
+#include "ground/msg_ground.h"
 #include "link/msg.h"
 
 static uint8_t out[65536u];
@@ -161,7 +162,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             hda_wr_init(&w, out2, sizeof out2);
             FZ_CHECK(hda_msg_encode_status(&w, &s) == HDA_OK && w.n == size);
             FZ_CHECK(hda_msg_decode_status(out2, w.n, &s2) == HDA_OK);
-            s.reserved = 0u; /* reserved: sent as 0 */
             FZ_CHECK(memcmp(&s, &s2, sizeof s) == 0);
         }
     }

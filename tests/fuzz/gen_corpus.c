@@ -11,6 +11,7 @@
 
 #include "fuzz_hda.h"
 #include "link/cobs.h"
+#include "ground/msg_ground.h"
 #include "link/msg.h"
 #include "link/slcan.h"
 #include "link/spp.h"

@@ -197,35 +197,257 @@ def test_messages_roundtrip():
 
 
 # ---------------------------------------------------------------- message descriptions (msg_desc.h)
-def _c_fields(macro):
-    """[(type, member)] of one X-macro list of fsw/src/link/msg_desc.h."""
-    import re
-    text = (ROOT / "fsw" / "src" / "link" / "msg_desc.h").read_text()
-    body = text.split("#define %s(X)" % macro, 1)[1].split("\n\n", 1)[0]
-    return re.findall(r"X\((U32|F64),\s*([\w.]+)\)", body)
+# The C codecs walk the field lists of fsw/src/link/msg_desc.h. The tests below read those lists and
+# check sil/link/msg.py against them, message by message (issue 16: every body is described once, and
+# the two sides cannot drift): the Python struct formats are the lists' types in order, and a body
+# built from a list with a distinct value in every field decodes in Python to those values under the
+# member's name, and Python's encoder writes exactly that body.
+import re  # noqa: E402
+import struct  # noqa: E402
+
+_LINK = ROOT / "fsw" / "src" / "link"
+_DESC = (_LINK / "msg_desc.h").read_text()
+_MSG_H = (_LINK / "msg.h").read_text()
+_CODE = {"U8": "B", "U16": "H", "U32": "I", "I32": "i", "U64": "Q", "F32": "f", "F64": "d"}
+_NP = {"U8": "u1", "U16": ">u2", "U32": ">u4", "F32": ">f4"}
+_COUNTERS_C = re.findall(r"HDA_CNT_(\w+)(?: = 0)?,", _MSG_H.split("enum hda_fsw_counter", 1)[1].split("};", 1)[0])
+_CONST = {"HDA_CNT_N": len(_COUNTERS_C)}
 
 
-_PY_TYPE = {"I": "U32", "d": "F64"}
+def _define(name, text=_MSG_H):
+    return int(re.search(r"#define %s (0x[0-9a-fA-F]+|\d+)u" % name, text).group(1), 0)
 
 
-def _py_flat(fields, group=None):
+def _list(macro):
+    """[(kind, type, member, n)] of HDA_MSG_<macro>_FIELDS; kind X (one field), V (n of an array) or
+    R (reserved, member None)."""
+    body = _DESC.split("#define HDA_MSG_%s_FIELDS(X, V, R)" % macro, 1)[1].split("\n\n", 1)[0]
     out = []
-    for name, t in fields:
-        full = name if group is None else "%s.%s" % (group, name)
-        if t in ("3d", "4d"):
-            out += [("F64", "%s.%s" % (full, c)) for c in ("xyz" if t == "3d" else "wxyz")]
+    for kind, args in re.findall(r"\b([XVR])\(([^()]*)\)", body):
+        a = [x.strip() for x in args.split(",")]
+        if kind == "X":
+            out.append(("X", a[0], a[1], 1))
+        elif kind == "V":
+            out.append(("V", a[0], a[1], _CONST.get(a[2]) or int(a[2])))
         else:
-            out.append((_PY_TYPE[t], full))
+            out.append(("R", a[0], None, 1))
+    assert all(t in _CODE for _, t, _, _ in out), macro
     return out
 
 
-def test_python_config_layout_is_the_c_description():
-    """sil/link/msg.py's CONFIGURE and RUN_HAA layouts are the field lists that msg.c walks: the same
-    members, types and order (issue 16: the two sides are described once and cannot drift)."""
-    py_cfg = [f for g, fl in msg.CONFIG_GROUPS for f in _py_flat(fl, g)]
-    assert py_cfg == _c_fields("HDA_MSG_CONFIG_FIELDS")
-    assert _py_flat(msg.HAA_FIELDS) == _c_fields("HDA_MSG_HAA_FIELDS")
-    assert len(py_cfg) == 38 and len(_c_fields("HDA_MSG_HAA_FIELDS")) == 20
+def _table(macro, elem_arg):
+    """{id: type} of a table like HDA_MSG_MAP_ELEMS(M): M(HDA_MAP_DEM, F32) ..."""
+    body = _DESC.split("#define %s(%s)" % (macro, elem_arg), 1)[1].split("\n\n", 1)[0]
+    return {_define(i): t for i, t in re.findall(r"\b%s\((\w+),\s*(\w+)\)" % elem_arg, body)}
+
+
+def _fmt(fields):
+    return "".join(_CODE[t] * n for _, t, _, n in fields)
+
+
+def _expand(fmt):
+    """'>3d2I' -> 'dddII' (struct formats compared code by code)."""
+    return "".join(c * int(n or 1) for n, c in re.findall(r"(\d*)([a-zA-Z])", fmt.lstrip(">")))
+
+
+def _values(fields, over=None, seed=0):
+    """A distinct value for every element: {member: value or [values]} (reserved fields 0)."""
+    out = {}
+    for i, (kind, t, m, n) in enumerate(fields):
+        if kind == "R":
+            continue
+        vals = []
+        for j in range(n):
+            k = seed + 3 * i + j + 1
+            vals.append(float(k) + 0.25 if t in ("F32", "F64") else -k if t == "I32" else
+                        (2 ** 40 + k if t == "U64" else k % 250 + 1))
+        out[m] = vals if kind == "V" else vals[0]
+    out.update(over or {})
+    return out
+
+
+def _pack(fields, vals):
+    parts = []
+    for kind, t, m, n in fields:
+        v = [0] if kind == "R" else (vals[m] if kind == "V" else [vals[m]])
+        parts.append(struct.pack(">" + _CODE[t] * n, *v))
+    return b"".join(parts)
+
+
+_POSE7 = {"t.x": 0, "t.y": 1, "t.z": 2, "q.w": 3, "q.x": 4, "q.y": 5, "q.z": 6}
+
+
+def _get(d, member):
+    """The Python decoder's value of a C member ("sensor.cols", "prior.q.w", "vehicle_pos.x")."""
+    head, _, rest = member.partition(".")
+    v = d[head]
+    if not rest:
+        return list(np.ravel(v)) if isinstance(v, (tuple, list, np.ndarray)) else v
+    if isinstance(v, dict):
+        return _get(v, rest)
+    if len(v) == 7:
+        return v[_POSE7[rest]]
+    return v[("xyz" if len(v) == 3 else "wxyz").index(rest)]
+
+
+def _check_decoded(fields, vals, d, skip=()):
+    for kind, t, m, n in fields:
+        if kind != "R" and m not in skip:
+            assert _get(d, m) == vals[m], m
+
+
+def test_description_lists_are_what_the_c_side_compiles():
+    """The parser reads the lists the C compiler reads: their lengths are the ICD's figures."""
+    lens = {"CONFIG": 252, "RESET": 4, "FRAME_HDR": 88, "EMPTY": 0, "HAA": 144, "LOAD_DEM": 12, "MAP_REQ": 8,
+            "ACK": 12, "CALL_STATUS": 4, "POSE": 416, "SITES": 60, "SITE": 76, "MAP_TILE": 16,
+            "STATUS": 40 + 4 * 18, "REJECT": 12}
+    for macro, n in lens.items():
+        assert struct.calcsize(">" + _fmt(_list(macro))) == n, macro
+    listed = set(re.findall(r"#define HDA_MSG_(\w+)_FIELDS\(X, V, R\)", _DESC))
+    assert listed == set(lens), "a list without a test, or a test without a list"
+    assert [c.lower() for c in _COUNTERS_C if c != "N"] == msg.COUNTERS
+
+
+def test_python_apids_and_ids_are_the_c_ones():
+    for name in ("CONFIGURE", "RESET", "FRAME", "FINISH_DEM", "RUN_HAA", "LOAD_DEM", "MAP_REQUEST",
+                 "STATUS_REQUEST", "SHUTDOWN", "ACK", "POSE", "SITES", "MAP_TILE", "STATUS", "REJECT"):
+        assert getattr(msg, name) == _define("HDA_APID_" + name), name
+    for name in ("U16", "U32", "F32"):
+        assert getattr(msg, "RANGE_" + name) == _define("HDA_RANGE_" + name)
+    for name in ("DEM", "DEM_RAW", "CONF", "CLASS", "SAFE"):
+        assert getattr(msg, "MAP_" + name) == _define("HDA_MAP_" + name)
+    assert msg.DEFAULT_TILE_BYTES == _define("HDA_MAP_DEFAULT_TILE_BYTES")
+
+
+def test_configure_and_run_haa_match_the_description():
+    f = _list("CONFIG")
+    py = [("%s.%s" % (g, k), t) for g, fl in msg.CONFIG_GROUPS for k, t in fl]
+    assert [m for _, _, m, _ in f] == [m for m, _ in py] and _expand(msg.CONFIG_FMT) == _fmt(f)
+    vals = _values(f)
+    body = _pack(f, vals)
+    d = msg.decode_config(body)
+    _check_decoded(f, vals, d)
+    assert msg.encode_config(d) == body
+    f = _list("HAA")
+    assert _expand(msg.HAA_FMT) == _fmt(f)
+    assert [m for _, _, m, _ in f if "." not in m] == [k for k, t in msg.HAA_FIELDS if t in "Id"]
+    vals = _values(f)
+    body = _pack(f, vals)
+    d = msg.decode_haa(body)
+    _check_decoded(f, vals, d)
+    assert msg.encode_haa(d) == body
+
+
+def test_frame_matches_the_description():
+    f = _list("FRAME_HDR")
+    assert _expand(msg.FRAME_HDR_FMT) == _fmt(f) and msg.FRAME_HDR_LEN == 88
+    formats = _table("HDA_MSG_RANGE_FORMATS", "F")
+    assert set(formats) == {msg.RANGE_U16, msg.RANGE_U32, msg.RANGE_F32}
+    flag_t = re.search(r"#define HDA_MSG_FRAME_FLAG_TYPE (\w+)", _DESC).group(1)
+    for fmt_id, elem in formats.items():
+        for has_flags in (0, 1):
+            vals = _values(f, dict(cols=3, rows=5, row0=1, nrows=2, format=fmt_id, has_flags=has_flags,
+                                   range_scale=0.001))
+            ranges = np.arange(1, 7, dtype=_NP[elem]).reshape(2, 3)
+            flags = np.arange(6, dtype=_NP[flag_t]) % 2 if has_flags else None
+            body = _pack(f, vals) + ranges.tobytes() + (flags.tobytes() if has_flags else b"")
+            d = msg.decode_frame(body)
+            _check_decoded(f, vals, d)
+            assert d["ranges"].dtype == np.dtype(_NP[elem]) and d["ranges"].tolist() == ranges.tolist()
+            if has_flags:
+                assert d["flags"].tolist() == flags.tolist()
+            prior = tuple(vals["prior." + k] for k in _POSE7)
+            enc = msg.encode_frame(vals["number"], vals["time_s"],
+                                   ranges.astype(np.float32) if elem == "F32" else ranges.astype(ranges.dtype.newbyteorder("=")),
+                                   prior, flags, fmt_id, vals["range_scale"], row0=1, nrows=2, total_rows=5)
+            assert enc == body, (fmt_id, has_flags)
+
+
+def test_reset_and_empty_bodies_match_the_description():
+    f = _list("RESET")
+    for mode in (0, 7):
+        assert msg.encode_reset(mode) == _pack(f, {"mode": mode})
+    assert _list("EMPTY") == []
+
+
+def test_load_dem_matches_the_description():
+    f = _list("LOAD_DEM")
+    cell_t = re.search(r"#define HDA_MSG_LOAD_DEM_CELL (\w+)", _DESC).group(1)
+    hits_t = re.search(r"#define HDA_MSG_LOAD_DEM_HITS (\w+)", _DESC).group(1)
+    dem = np.arange(6, dtype=np.float32).reshape(2, 3) + 0.5
+    dem[0, 1] = np.nan
+    hits = np.arange(6, dtype=np.uint16).reshape(2, 3) + 300
+    for h in (None, hits):
+        vals = dict(rows=7, cols=3, row0=4, nrows=2, has_hits=0 if h is None else 1)
+        body = _pack(f, vals) + dem.astype(_NP[cell_t]).tobytes() + (b"" if h is None else h.astype(_NP[hits_t]).tobytes())
+        assert msg.encode_load_dem(dem, h, row0=4, total_rows=7) == body
+
+
+def test_map_request_and_tile_match_the_description():
+    f = _list("MAP_REQ")
+    vals = dict(map=msg.MAP_CLASS, tile=0x1234, tile_bytes=0x01020304)
+    assert msg.encode_map_request(msg.MAP_CLASS, 0x1234, 0x01020304) == _pack(f, vals)
+    f = _list("MAP_TILE")
+    elems = _table("HDA_MSG_MAP_ELEMS", "M")
+    assert {k: np.dtype(v) for k, v in msg.MAP_DTYPE.items()} == {k: np.dtype(_NP[t]) for k, t in elems.items()}
+    for map_id, t in elems.items():
+        data = (np.arange(6).reshape(2, 3) + 1).astype(_NP[t])
+        vals = _values(f, dict(map=map_id, elem=data.dtype.itemsize, rows=9, cols=3, row0=4, nrows=2))
+        body = _pack(f, vals) + data.tobytes()
+        d = msg.decode_map_tile(body)
+        _check_decoded(f, vals, d)
+        assert d["data"].tolist() == data.tolist()
+        assert msg.encode_map_tile(map_id, vals["tile"], vals["n_tiles"], 9, 3, 4, data) == body
+
+
+def test_ack_reject_match_the_description():
+    f = _list("ACK")
+    vals = _values(f)
+    body = _pack(f, vals)
+    d = msg.decode_ack(body)
+    _check_decoded(f, vals, d)
+    assert msg.encode_ack(d["apid"], d["seq"], d["status"], d["info"]) == body
+    f = _list("REJECT")
+    vals = _values(f)
+    body = _pack(f, vals)
+    d = msg.decode_reject(body)
+    _check_decoded(f, vals, d)
+    assert msg.encode_reject(d["reason"], d["apid"], d["seq"], d["total"]) == body
+
+
+def test_pose_matches_the_description():
+    f = _list("CALL_STATUS") + _list("POSE")
+    assert _expand(msg.POSE_FMT) == _fmt(f)
+    vals = _values(f)
+    body = _pack(f, vals)
+    d = msg.decode_pose(body)
+    _check_decoded(f, vals, d)
+    assert msg.encode_pose(d["status"], dict(d, cov=np.ravel(d["cov"]))) == body
+
+
+def test_sites_match_the_description():
+    head, site = _list("CALL_STATUS") + _list("SITES"), _list("SITE")
+    assert _expand(msg.SITES_HDR_FMT) == _fmt(head) and _expand(msg.SITE_FMT) == _fmt(site)
+    assert [m for _, _, m, _ in site] == msg.SITE_NAMES
+    for n in (0, 1, 3):
+        vals = _values(head, dict(n_sites=n))
+        svals = [_values(site, seed=100 * (k + 1)) for k in range(n)]
+        body = _pack(head, vals) + b"".join(_pack(site, v) for v in svals)
+        d = msg.decode_sites(body)
+        _check_decoded(head, vals, d)
+        for k in range(n):
+            _check_decoded(site, svals[k], d["sites"][k])
+        assert msg.encode_sites(d["status"], d) == body
+
+
+def test_status_matches_the_description():
+    f = _list("STATUS")
+    assert _expand(msg.STATUS_HDR_FMT) + "I" * len(msg.COUNTERS) == _fmt(f)
+    vals = _values(f, dict(n_counters=len(msg.COUNTERS)))
+    body = _pack(f, vals)
+    d = msg.decode_status(body)
+    _check_decoded(f, vals, dict(d, cnt=[d["counters"][k] for k in msg.COUNTERS]), skip=("n_counters",))
+    assert msg.encode_status(d) == body
 
 
 def test_python_defaults_are_the_library_defaults():

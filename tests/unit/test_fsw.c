@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include "hda_test.h"
 #include "../../fsw/src/app/fsw.c"
+#include "ground/msg_ground.h"
 #include "link/rowasm.h"
 #include "link/txq.h"
 
@@ -808,7 +809,7 @@ static void test_load_dem_shape_checked(void **state)
     g_start(HDA_LINK_SERIAL);
     t_configure(128);
     /* 64 x 256 has the cells of 128 x 128 but not its shape */
-    assert_int_equal(t_load(64, 256, 32), HDA_ERR_GRID_SIZE);
+    assert_int_equal(t_load(64, 256, 32), HDA_ERR_DEM_SHAPE);
     assert_int_equal(hda_fsw_ctx()->state, HDA_STATE_EMPTY);
     assert_int_equal(t_load(128, 128, 64), HDA_OK);
     assert_near(hda_dem(hda_fsw_ctx())[0], 5.0, 0.0);           /* row 0 of the upload is grid row 0 */

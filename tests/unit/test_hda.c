@@ -154,13 +154,13 @@ static void test_api_bad_arguments_and_states(void **state)
         for (k = 0; k < 160 * 160; k++) {
             dem[k] = NAN;
         }
-        assert_int_equal(hda_load_dem(&ctx, NULL, NULL, 160 * 160), HDA_ERR_NULL);
-        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 100), HDA_ERR_GRID_SIZE);
-        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160 * 160), HDA_ERR_DEM_EMPTY);
+        assert_int_equal(hda_load_dem(&ctx, NULL, NULL, 160, 160), HDA_ERR_NULL);
+        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 10, 10), HDA_ERR_DEM_SHAPE);
+        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160, 160), HDA_ERR_DEM_EMPTY);
         dem[5] = 1e9f;
-        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160 * 160), HDA_ERR_RANGE);
+        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160, 160), HDA_ERR_RANGE);
         dem[5] = 1.0f;
-        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160 * 160), HDA_OK);
+        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160, 160), HDA_OK);
         assert_int_equal(hda_confidence(&ctx)[5], UINT16_MAX);
         assert_int_equal(hda_confidence(&ctx)[6], 0);
     }
@@ -391,7 +391,7 @@ static void test_rock_gain_and_psf_compensated_threshold(void **state)
         for (k = 0; k < 160 * 160; k++) {
             dem[k] = 0.0f;
         }
-        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160 * 160), HDA_OK);
+        assert_int_equal(hda_load_dem(&ctx, dem, NULL, 160, 160), HDA_OK);
         assert_near(hda_rock_gain(&ctx), 1.0, 0.0);
         assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_ERR_HAA_QUALITY);
         hp.h_tol_psf = 0u;
@@ -420,6 +420,32 @@ static void test_rock_gain_and_psf_compensated_threshold(void **state)
     }
 }
 
+/* hda_load_dem checks the shape, not only the number of cells (issue 16, defect 2): a 64 x 256 DEM
+ * has the cells of a 128 x 128 grid, and used to be loaded into it reshaped (a ridge in its row 0
+ * landed in grid rows 0-1). It is refused with its own code and leaves the map as it was. */
+static void test_load_dem_shape_checked(void **state)
+{
+    static float dem[128 * 128];
+    hda_config_t c = small_cfg();
+    size_t k;
+    (void)state;
+    c.grid.rows = 128;
+    c.grid.cols = 128;
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    for (k = 0; k < 128u * 128u; k++) {
+        dem[k] = (k < 256u) ? 5.0f : 0.0f; /* a ridge along the uploaded 64 x 256 DEM's row 0 */
+    }
+    assert_int_equal(hda_load_dem(&ctx, dem, NULL, 64, 256), HDA_ERR_DEM_SHAPE);
+    assert_int_equal(hda_load_dem(&ctx, dem, NULL, 256, 64), HDA_ERR_DEM_SHAPE);
+    assert_int_equal(hda_load_dem(&ctx, dem, NULL, 128, 127), HDA_ERR_DEM_SHAPE);
+    assert_int_equal(hda_load_dem(&ctx, dem, NULL, 0, 0), HDA_ERR_DEM_SHAPE);
+    assert_true(ctx.state != HDA_STATE_FINISHED && !(hda_dem(&ctx)[0] == 5.0f)); /* nothing loaded */
+    assert_string_equal(hda_status_str(HDA_ERR_DEM_SHAPE), "HDA_ERR_DEM_SHAPE");
+    /* the right shape loads, row-major: row 0 and row 1 of the grid both hold the ridge */
+    assert_int_equal(hda_load_dem(&ctx, dem, NULL, 128, 128), HDA_OK);
+    assert_true(hda_dem(&ctx)[0] == 5.0f && hda_dem(&ctx)[128 + 127] == 5.0f && hda_dem(&ctx)[256] == 0.0f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -429,6 +455,7 @@ int main(void)
         cmocka_unit_test(test_dead_pixel_filled_by_motion),
         cmocka_unit_test(test_outliers_rejected_not_counted),
         cmocka_unit_test(test_rock_gain_and_psf_compensated_threshold),
+        cmocka_unit_test(test_load_dem_shape_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

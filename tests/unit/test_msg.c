@@ -2,6 +2,7 @@
  * re-encode bit for bit, and reject malformed lengths. */
 #include "hda_test.h"
 #include "hda/hda_status.h"
+#include "ground/msg_ground.h"
 #include "link/msg.h"
 #include "../vectors/link_vectors.h"
 

@@ -174,8 +174,10 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
 /** Build the DEM from the accumulators, estimate the PSF, apply the inverse filter. */
 int hda_finish_dem(hda_ctx_t *ctx);
 
-/** Load an external DEM (and confidence, NULL = full) in place of the accumulated one. */
-int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, size_t n_cells);
+/** Load an external DEM of rows x cols cells, row-major (and confidence, NULL = full), in place of the
+ *  accumulated one. rows and cols must each equal the configured grid's (HDA_ERR_DEM_SHAPE otherwise:
+ *  a 64 x 256 DEM is not a 128 x 128 one). */
+int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, uint32_t rows, uint32_t cols);
 
 /** Run the hazard avoidance algorithm on the finished DEM. */
 int hda_run_haa(hda_ctx_t *ctx, const hda_haa_params_t *params, hda_haa_result_t *res);

@@ -53,6 +53,7 @@ typedef enum hda_status {
     HDA_ERR_DEM_EMPTY = -68,      /**< no DEM cell has data */
     HDA_ERR_HAA_QUALITY = -69,    /**< the map carries no usable measured quality (PSF, hit spread) for the
                                        requirement-derived operating point */
+    HDA_ERR_DEM_SHAPE = -70,      /**< a loaded DEM's rows or cols differ from the configured grid's */
 
     /* Link / message errors (-80 .. -99). */
     HDA_ERR_CRC = -80,            /**< CRC mismatch */

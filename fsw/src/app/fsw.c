@@ -322,7 +322,7 @@ static int dl_send_tile(const dl_plan_t *p, uint16_t tile)
     const float *fmap;
     const uint16_t *cmap;
     const uint8_t *bmap;
-    uint32_t r0, nr, k, cells;
+    uint32_t r0, nr;
     int rc;
     if (g == NULL) {
         return HDA_ERR_NOT_INIT;
@@ -352,19 +352,13 @@ static int dl_send_tile(const dl_plan_t *p, uint16_t tile)
     th.nrows = (uint16_t)nr;
     w = body_writer();
     (void)hda_msg_encode_map_tile_hdr(&w, &th);
-    cells = nr * g->cols;
-    for (k = 0; k < cells; k++) {
-        size_t idx = (size_t)r0 * g->cols + k;
-        if (fmap != NULL) {
-            hda_wr_f32(&w, fmap[idx]);
-        } else if (cmap != NULL) {
-            hda_wr_u16(&w, cmap[idx]);
-        } else {
-            hda_wr_u8(&w, bmap[idx]);
+    {
+        size_t idx = (size_t)r0 * g->cols;
+        const void *src = (fmap != NULL) ? (const void *)(fmap + idx)
+                          : (cmap != NULL) ? (const void *)(cmap + idx) : (const void *)(bmap + idx);
+        if (hda_msg_put_map_cells(&w, p->map, src, (size_t)nr * g->cols) != HDA_OK || w.err != 0) {
+            return HDA_ERR_OVERFLOW;
         }
-    }
-    if (w.err != 0) {
-        return HDA_ERR_OVERFLOW;
     }
     send_tm(HDA_APID_MAP_TILE, w.n);
     return HDA_OK;
@@ -427,7 +421,8 @@ static answer_t cmd_configure(const tc_t *tc)
 
 static answer_t cmd_reset(const tc_t *tc)
 {
-    if (hda_get_be32(tc->body) != 0u) {
+    hda_msg_reset_t r;
+    if (hda_msg_decode_reset(tc->body, tc->len, &r) != HDA_OK || r.mode != 0u) {
         return refuse(HDA_ERR_MSG); /* mode: 0 is the only one (ICD 4) */
     }
     drop_transfers();
@@ -559,8 +554,11 @@ static answer_t cmd_haa(const tc_t *tc)
     memset(&res, 0, sizeof res);
     rc = hda_run_haa(&s_ctx, &p, &res);
     w = body_writer();
-    (void)hda_msg_encode_sites(&w, (int32_t)rc, &res);
-    send_tm(HDA_APID_SITES, w.n);
+    if (hda_msg_encode_sites(&w, (int32_t)rc, &res) == HDA_OK) {
+        send_tm(HDA_APID_SITES, w.n);
+    } else {
+        s_app.cnt[HDA_CNT_TX_DROPS]++; /* cannot happen: hda_run_haa returns at most HDA_MAX_SITES */
+    }
     return ack(rc, res.n_sites);
 }
 
@@ -570,7 +568,7 @@ static answer_t cmd_load_dem(const tc_t *tc)
     hda_rowasm_key_t key;
     const hda_grid_t *g;
     const uint8_t *data = NULL;
-    size_t cells, off, k;
+    size_t off;
     uint32_t flags = 0;
     int rc;
     if (hda_msg_decode_load_dem(tc->body, tc->len, &lh, &data) != HDA_OK) {
@@ -581,7 +579,7 @@ static answer_t cmd_load_dem(const tc_t *tc)
         return ack(HDA_ERR_NOT_INIT, 0);
     }
     if (lh.rows != g->rows || lh.cols != g->cols) {
-        return ack(HDA_ERR_GRID_SIZE, 0); /* the shape, not only rows x cols (ICD 4.6) */
+        return ack(HDA_ERR_DEM_SHAPE, 0); /* the shape, not only rows x cols (ICD 4.6), as hda_load_dem */
     }
     key.id = 0;
     key.rows = lh.rows;
@@ -595,23 +593,12 @@ static answer_t cmd_load_dem(const tc_t *tc)
     if (rc < 0) {
         return refuse(rc == HDA_ERR_SEQUENCE ? HDA_ERR_SEQUENCE : HDA_ERR_MSG);
     }
-    cells = (size_t)lh.nrows * lh.cols;
     off = (size_t)lh.row0 * lh.cols;
-    for (k = 0; k < cells; k++) {
-        uint32_t u = hda_get_be32(data + 4u * k);
-        float v;
-        memcpy(&v, &u, sizeof v);
-        s_app.load_dem[off + k] = v;
-        if (lh.has_hits) {
-            s_app.load_hits[off + k] = hda_get_be16(data + 4u * cells + 2u * k);
-        }
-    }
+    hda_msg_load_dem_cells(data, &lh, s_app.load_dem + off, s_app.load_hits + off);
     if (rc == HDA_ROWASM_MORE) {
         return ack(HDA_OK, s_app.lasm.next_row);
     }
-    return ack(hda_load_dem(&s_ctx, s_app.load_dem, lh.has_hits ? s_app.load_hits : NULL,
-                            (size_t)lh.rows * lh.cols),
-               0);
+    return ack(hda_load_dem(&s_ctx, s_app.load_dem, lh.has_hits ? s_app.load_hits : NULL, lh.rows, lh.cols), 0);
 }
 
 static answer_t cmd_map_request(const tc_t *tc)
@@ -681,12 +668,12 @@ static const cmd_t s_cmds[] = {
     { HDA_APID_CONFIGURE, LEN_EXACT, DLP_ABORT, HDA_MSG_CONFIG_LEN, cmd_configure },
     { HDA_APID_RESET, LEN_EXACT, DLP_ABORT, HDA_MSG_RESET_LEN, cmd_reset },
     { HDA_APID_FRAME, LEN_MIN, DLP_ABORT, HDA_MSG_FRAME_HDR_LEN, cmd_frame },
-    { HDA_APID_FINISH_DEM, LEN_EXACT, DLP_ABORT, 0u, cmd_finish },
+    { HDA_APID_FINISH_DEM, LEN_EXACT, DLP_ABORT, HDA_MSG_EMPTY_LEN, cmd_finish },
     { HDA_APID_RUN_HAA, LEN_EXACT, DLP_ABORT, HDA_MSG_HAA_LEN, cmd_haa },
     { HDA_APID_LOAD_DEM, LEN_MIN, DLP_ABORT, HDA_MSG_LOAD_DEM_HDR_LEN, cmd_load_dem },
     { HDA_APID_MAP_REQUEST, LEN_EXACT, DLP_BUSY, HDA_MSG_MAP_REQ_LEN, cmd_map_request },
-    { HDA_APID_STATUS_REQUEST, LEN_EXACT, DLP_SERVE, 0u, cmd_status },
-    { HDA_APID_SHUTDOWN, LEN_EXACT, DLP_ABORT, 0u, cmd_shutdown },
+    { HDA_APID_STATUS_REQUEST, LEN_EXACT, DLP_SERVE, HDA_MSG_EMPTY_LEN, cmd_status },
+    { HDA_APID_SHUTDOWN, LEN_EXACT, DLP_ABORT, HDA_MSG_EMPTY_LEN, cmd_shutdown },
 };
 #define N_CMDS (sizeof s_cmds / sizeof s_cmds[0])
 

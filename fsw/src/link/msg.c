@@ -1,184 +1,210 @@
-/* Message body codecs, big-endian, field by field (docs/icd.md section 4). */
+/* Message body codecs of the flight side (docs/icd.md section 4): the descriptions of msg_desc.h
+ * as tables, one walker for all of them, the telecommand decoders and the telemetry encoders. The
+ * ground side (ground/msg_ground.c) walks the same tables. */
 #include <stddef.h>
 #include <string.h>
 
 #include "hda/hda_status.h"
 #include "link/msg.h"
-#include "link/msg_desc.h"
+
+/* ------------------------------------------------------------ the descriptions as tables */
+/* MSG_S is the structure of the list being expanded (defined around each MSG_DESC). */
+#define FX(t, m) { (uint8_t)HDA_WT_SIZE_##t, 0u, 1u, (uint32_t)offsetof(MSG_S, m) },
+#define FV(t, m, n) { (uint8_t)HDA_WT_SIZE_##t, 0u, (uint16_t)(n), (uint32_t)offsetof(MSG_S, m) },
+#define FR(t) { (uint8_t)HDA_WT_SIZE_##t, 1u, 1u, 0u },
+/* compile-time checks: each member has the size of its wire type (arrays: n of them) */
+#define CX(t, m) unsigned int : (sizeof(((MSG_S *)0)->m) == HDA_WT_SIZE_##t ? 1 : -1);
+#define CV(t, m, n) unsigned int : (sizeof(((MSG_S *)0)->m) == (n) * HDA_WT_SIZE_##t ? 1 : -1);
+#define CR(t)
+#define MSG_DESC(name, LIST) \
+    struct msg_check_##name { \
+        unsigned int ok : 1; \
+        LIST(CX, CV, CR) \
+    }; \
+    static const hda_msg_field_t k_##name[] = { LIST(FX, FV, FR) }; \
+    const hda_msg_desc_t hda_msg_desc_##name = { k_##name, (uint32_t)(sizeof k_##name / sizeof k_##name[0]), \
+                                                 (uint32_t)HDA_MSG_LEN(LIST), (uint32_t)sizeof(MSG_S) };
+
+#define MSG_S hda_config_t
+MSG_DESC(config, HDA_MSG_CONFIG_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_reset_t
+MSG_DESC(reset, HDA_MSG_RESET_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_frame_hdr_t
+MSG_DESC(frame_hdr, HDA_MSG_FRAME_HDR_FIELDS)
+#undef MSG_S
+#define MSG_S hda_haa_params_t
+MSG_DESC(haa, HDA_MSG_HAA_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_load_dem_t
+MSG_DESC(load_dem, HDA_MSG_LOAD_DEM_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_map_req_t
+MSG_DESC(map_req, HDA_MSG_MAP_REQ_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_ack_t
+MSG_DESC(ack, HDA_MSG_ACK_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_call_status_t
+MSG_DESC(call_status, HDA_MSG_CALL_STATUS_FIELDS)
+#undef MSG_S
+#define MSG_S hda_frame_result_t
+MSG_DESC(pose, HDA_MSG_POSE_FIELDS)
+#undef MSG_S
+#define MSG_S hda_haa_result_t
+MSG_DESC(sites, HDA_MSG_SITES_FIELDS)
+#undef MSG_S
+#define MSG_S hda_haa_site_t
+MSG_DESC(site, HDA_MSG_SITE_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_map_tile_t
+MSG_DESC(map_tile, HDA_MSG_MAP_TILE_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_status_t
+MSG_DESC(status, HDA_MSG_STATUS_FIELDS)
+#undef MSG_S
+#define MSG_S hda_msg_reject_t
+MSG_DESC(reject, HDA_MSG_REJECT_FIELDS)
+#undef MSG_S
+
+/* The lengths the descriptions give are the ICD's figures. */
+#define LEN_IS(name, len, v) typedef char msg_len_is_##name[((len) == (v)) ? 1 : -1];
+LEN_IS(config, HDA_MSG_CONFIG_LEN, 252u)
+LEN_IS(reset, HDA_MSG_RESET_LEN, 4u)
+LEN_IS(frame_hdr, HDA_MSG_FRAME_HDR_LEN, 88u)
+LEN_IS(empty, HDA_MSG_EMPTY_LEN, 0u)
+LEN_IS(haa, HDA_MSG_HAA_LEN, 144u)
+LEN_IS(load_dem, HDA_MSG_LOAD_DEM_HDR_LEN, 12u)
+LEN_IS(map_req, HDA_MSG_MAP_REQ_LEN, 8u)
+LEN_IS(ack, HDA_MSG_ACK_LEN, 12u)
+LEN_IS(pose, HDA_MSG_POSE_LEN, 420u)
+LEN_IS(sites, HDA_MSG_SITES_HDR_LEN, 64u)
+LEN_IS(site, HDA_MSG_SITE_LEN, 76u)
+LEN_IS(map_tile, HDA_MSG_MAP_TILE_HDR_LEN, 16u)
+LEN_IS(status, HDA_MSG_STATUS_LEN, 40u + 4u * 18u)
+LEN_IS(reject, HDA_MSG_REJECT_LEN, 12u)
+
+/* ------------------------------------------------------------ the walker */
+/* One element of `size` bytes at p (host order) to the wire, big-endian. */
+static void put_elem(hda_wr_t *w, const uint8_t *p, uint8_t size)
+{
+    switch (size) {
+    case 1u: hda_wr_u8(w, p[0]); break;
+    case 2u: { uint16_t v; memcpy(&v, p, sizeof v); hda_wr_u16(w, v); break; }
+    case 4u: { uint32_t v; memcpy(&v, p, sizeof v); hda_wr_u32(w, v); break; }
+    case 8u: { uint64_t v; memcpy(&v, p, sizeof v); hda_wr_u64(w, v); break; }
+    default: w->err = HDA_ERR_MSG; break;
+    }
+}
+
+static void get_elem(hda_rd_t *r, uint8_t *p, uint8_t size)
+{
+    switch (size) {
+    case 1u: p[0] = hda_rd_u8(r); break;
+    case 2u: { uint16_t v = hda_rd_u16(r); memcpy(p, &v, sizeof v); break; }
+    case 4u: { uint32_t v = hda_rd_u32(r); memcpy(p, &v, sizeof v); break; }
+    case 8u: { uint64_t v = hda_rd_u64(r); memcpy(p, &v, sizeof v); break; }
+    default: r->err = HDA_ERR_MSG; break;
+    }
+}
+
+void hda_msg_put(hda_wr_t *w, const void *s, const hda_msg_desc_t *d)
+{
+    static const uint8_t zero[8] = { 0 };
+    const uint8_t *base = (const uint8_t *)s;
+    uint32_t i, k;
+    for (i = 0; i < d->n; i++) {
+        const hda_msg_field_t *f = &d->f[i];
+        for (k = 0; k < f->count; k++) {
+            put_elem(w, f->res ? zero : base + f->off + (size_t)k * f->size, f->size);
+        }
+    }
+}
+
+void hda_msg_get(hda_rd_t *r, void *s, const hda_msg_desc_t *d)
+{
+    uint8_t *base = (uint8_t *)s;
+    uint32_t i, k;
+    for (i = 0; i < d->n; i++) {
+        const hda_msg_field_t *f = &d->f[i];
+        for (k = 0; k < f->count; k++) {
+            if (f->res) {
+                (void)hda_rd_bytes(r, f->size);
+            } else {
+                get_elem(r, base + f->off + (size_t)k * f->size, f->size);
+            }
+        }
+    }
+}
 
 static int wr_done(const hda_wr_t *w) { return w->err != 0 ? w->err : HDA_OK; }
 
-static int rd_done(const hda_rd_t *r)
+static int rd_done(const hda_rd_t *r) { return (r->err != 0 || r->off != r->n) ? HDA_ERR_MSG : HDA_OK; }
+
+int hda_msg_encode_desc(hda_wr_t *w, const void *s, const hda_msg_desc_t *d)
 {
-    if (r->err != 0 || r->off != r->n) {
-        return HDA_ERR_MSG;
-    }
-    return HDA_OK;
-}
-
-void hda_msg_put_pose(hda_wr_t *w, const hda_pose_t *p)
-{
-    hda_wr_f64(w, p->t.x);
-    hda_wr_f64(w, p->t.y);
-    hda_wr_f64(w, p->t.z);
-    hda_wr_f64(w, p->q.w);
-    hda_wr_f64(w, p->q.x);
-    hda_wr_f64(w, p->q.y);
-    hda_wr_f64(w, p->q.z);
-}
-
-void hda_msg_get_pose(hda_rd_t *r, hda_pose_t *p)
-{
-    p->t.x = hda_rd_f64(r);
-    p->t.y = hda_rd_f64(r);
-    p->t.z = hda_rd_f64(r);
-    p->q.w = hda_rd_f64(r);
-    p->q.x = hda_rd_f64(r);
-    p->q.y = hda_rd_f64(r);
-    p->q.z = hda_rd_f64(r);
-}
-
-/* ------------------------------------------------------------ messages described as data */
-/* CONFIGURE and RUN_HAA are walked from their field lists (msg_desc.h): encode, decode and the
- * length all come from the one description. */
-typedef enum { FT_U32 = 0, FT_F64 = 1 } field_type_t;
-#define FIELD_SIZE_U32 4u
-#define FIELD_SIZE_F64 8u
-
-typedef struct msg_field {
-    uint8_t type;  /**< field_type_t */
-    size_t off;    /**< offsetof the member in its structure */
-} msg_field_t;
-
-#define CONFIG_FIELD(t, m) { FT_##t, offsetof(hda_config_t, m) },
-#define HAA_FIELD(t, m) { FT_##t, offsetof(hda_haa_params_t, m) },
-static const msg_field_t k_config_fields[] = { HDA_MSG_CONFIG_FIELDS(CONFIG_FIELD) };
-static const msg_field_t k_haa_fields[] = { HDA_MSG_HAA_FIELDS(HAA_FIELD) };
-#define N_FIELDS(a) (sizeof(a) / sizeof((a)[0]))
-
-/* Compile-time checks: each member has the size of its wire type, and the lengths of the ICD. */
-#define FIELD_LEN(t, m) +FIELD_SIZE_##t
-#define CONFIG_SIZE_OK(t, m) unsigned int : (sizeof(((hda_config_t *)0)->m) == FIELD_SIZE_##t ? 1 : -1);
-#define HAA_SIZE_OK(t, m) unsigned int : (sizeof(((hda_haa_params_t *)0)->m) == FIELD_SIZE_##t ? 1 : -1);
-struct msg_desc_checks {
-    unsigned int config_len_ok : ((0u HDA_MSG_CONFIG_FIELDS(FIELD_LEN)) == HDA_MSG_CONFIG_LEN ? 1 : -1);
-    unsigned int haa_len_ok : ((0u HDA_MSG_HAA_FIELDS(FIELD_LEN)) == HDA_MSG_HAA_LEN ? 1 : -1);
-    HDA_MSG_CONFIG_FIELDS(CONFIG_SIZE_OK)
-    HDA_MSG_HAA_FIELDS(HAA_SIZE_OK)
-};
-
-static void put_fields(hda_wr_t *w, const void *s, const msg_field_t *f, size_t n)
-{
-    const uint8_t *base = (const uint8_t *)s;
-    size_t i;
-    for (i = 0; i < n; i++) {
-        if (f[i].type == FT_U32) {
-            uint32_t v;
-            memcpy(&v, base + f[i].off, sizeof v);
-            hda_wr_u32(w, v);
-        } else {
-            double v;
-            memcpy(&v, base + f[i].off, sizeof v);
-            hda_wr_f64(w, v);
-        }
-    }
-}
-
-static void get_fields(hda_rd_t *r, void *s, const msg_field_t *f, size_t n)
-{
-    uint8_t *base = (uint8_t *)s;
-    size_t i;
-    for (i = 0; i < n; i++) {
-        if (f[i].type == FT_U32) {
-            uint32_t v = hda_rd_u32(r);
-            memcpy(base + f[i].off, &v, sizeof v);
-        } else {
-            double v = hda_rd_f64(r);
-            memcpy(base + f[i].off, &v, sizeof v);
-        }
-    }
-}
-
-/* ------------------------------------------------------------ configure */
-int hda_msg_encode_config(hda_wr_t *w, const hda_config_t *c)
-{
-    if (w == NULL || c == NULL) {
+    if (w == NULL || s == NULL || d == NULL) {
         return HDA_ERR_NULL;
     }
-    put_fields(w, c, k_config_fields, N_FIELDS(k_config_fields));
+    hda_msg_put(w, s, d);
     return wr_done(w);
 }
 
-int hda_msg_decode_config(const uint8_t *b, size_t n, hda_config_t *c)
+int hda_msg_decode_exact(const uint8_t *b, size_t n, void *s, const hda_msg_desc_t *d)
 {
     hda_rd_t r;
-    if (b == NULL || c == NULL) {
+    if (b == NULL || s == NULL || d == NULL) {
         return HDA_ERR_NULL;
     }
-    if (n != HDA_MSG_CONFIG_LEN) {
+    if (n != d->len) {
         return HDA_ERR_MSG;
     }
-    memset(c, 0, sizeof *c);
+    memset(s, 0, d->size);
     hda_rd_init(&r, b, n);
-    get_fields(&r, c, k_config_fields, N_FIELDS(k_config_fields));
+    hda_msg_get(&r, s, d);
     return rd_done(&r);
 }
 
-/* ------------------------------------------------------------ frame */
-uint32_t hda_msg_range_size(uint8_t format)
+/* The fixed header of a variable-length body: read it from the first d->len bytes. */
+static int decode_head(const uint8_t *b, size_t n, void *s, const hda_msg_desc_t *d)
 {
-    switch (format) {
-    case HDA_RANGE_U16: return 2u;
-    case HDA_RANGE_U32: return 4u;
-    case HDA_RANGE_F32: return 4u;
-    default: return 0u;
+    if (n < d->len) {
+        return HDA_ERR_MSG;
     }
+    return hda_msg_decode_exact(b, d->len, s, d);
 }
 
-int hda_msg_encode_frame_hdr(hda_wr_t *w, const hda_msg_frame_hdr_t *h)
+/* ------------------------------------------------------------ telecommands in */
+int hda_msg_decode_config(const uint8_t *b, size_t n, hda_config_t *c)
 {
-    if (w == NULL || h == NULL) {
-        return HDA_ERR_NULL;
+    return hda_msg_decode_exact(b, n, c, &hda_msg_desc_config);
+}
+
+int hda_msg_decode_reset(const uint8_t *b, size_t n, hda_msg_reset_t *r)
+{
+    return hda_msg_decode_exact(b, n, r, &hda_msg_desc_reset);
+}
+
+uint32_t hda_msg_range_size(uint8_t format)
+{
+#define RANGE_SIZE(id, t) case id: return HDA_WT_SIZE_##t;
+    switch (format) {
+    HDA_MSG_RANGE_FORMATS(RANGE_SIZE)
+    default: return 0u;
     }
-    hda_wr_u32(w, h->number);
-    hda_wr_f64(w, h->time_s);
-    hda_wr_u16(w, h->cols);
-    hda_wr_u16(w, h->rows);
-    hda_wr_u16(w, h->row0);
-    hda_wr_u16(w, h->nrows);
-    hda_wr_u8(w, h->format);
-    hda_wr_u8(w, h->has_flags);
-    hda_wr_u16(w, 0);
-    hda_wr_f64(w, h->range_scale);
-    hda_msg_put_pose(w, &h->prior);
-    return wr_done(w);
+#undef RANGE_SIZE
 }
 
 int hda_msg_decode_frame(const uint8_t *b, size_t n, hda_msg_frame_hdr_t *h, const uint8_t **payload)
 {
-    hda_rd_t r;
     uint32_t es;
     size_t cells;
     if (b == NULL || h == NULL || payload == NULL) {
         return HDA_ERR_NULL;
     }
     *payload = NULL;
-    if (n < HDA_MSG_FRAME_HDR_LEN) {
-        return HDA_ERR_MSG;
-    }
-    hda_rd_init(&r, b, HDA_MSG_FRAME_HDR_LEN);
-    h->number = hda_rd_u32(&r);
-    h->time_s = hda_rd_f64(&r);
-    h->cols = hda_rd_u16(&r);
-    h->rows = hda_rd_u16(&r);
-    h->row0 = hda_rd_u16(&r);
-    h->nrows = hda_rd_u16(&r);
-    h->format = hda_rd_u8(&r);
-    h->has_flags = hda_rd_u8(&r);
-    (void)hda_rd_u16(&r);
-    h->range_scale = hda_rd_f64(&r);
-    hda_msg_get_pose(&r, &h->prior);
-    if (rd_done(&r) != HDA_OK) {
+    if (decode_head(b, n, h, &hda_msg_desc_frame_hdr) != HDA_OK) {
         return HDA_ERR_MSG;
     }
     es = hda_msg_range_size(h->format);
@@ -187,12 +213,11 @@ int hda_msg_decode_frame(const uint8_t *b, size_t n, hda_msg_frame_hdr_t *h, con
         return HDA_ERR_MSG;
     }
     /* integer ranges need a usable scale: finite, positive, at most 1 m per count */
-    if (h->format != HDA_RANGE_F32 &&
-        (!(h->range_scale > 0.0) || !(h->range_scale <= 1.0))) {
+    if (h->format != HDA_RANGE_F32 && (!(h->range_scale > 0.0) || !(h->range_scale <= 1.0))) {
         return HDA_ERR_MSG;
     }
     cells = (size_t)h->cols * h->nrows;
-    if (n != HDA_MSG_FRAME_HDR_LEN + cells * (es + h->has_flags)) {
+    if (n != HDA_MSG_FRAME_HDR_LEN + cells * (es + (size_t)h->has_flags * HDA_WT_SIZE_U8)) {
         return HDA_ERR_MSG;
     }
     *payload = b + HDA_MSG_FRAME_HDR_LEN;
@@ -204,13 +229,13 @@ void hda_msg_ranges_to_float(const uint8_t *payload, uint8_t format, double scal
     size_t i;
     for (i = 0; i < count; i++) {
         if (format == HDA_RANGE_U16) {
-            uint32_t c = hda_get_be16(payload + 2u * i);
+            uint32_t c = hda_get_be16(payload + HDA_WT_SIZE_U16 * i);
             out[i] = (c == 0u) ? 0.0f : (float)((double)c * scale);
         } else if (format == HDA_RANGE_U32) {
-            uint32_t c = hda_get_be32(payload + 4u * i);
+            uint32_t c = hda_get_be32(payload + HDA_WT_SIZE_U32 * i);
             out[i] = (c == 0u) ? 0.0f : (float)((double)c * scale);
         } else {
-            uint32_t u = hda_get_be32(payload + 4u * i);
+            uint32_t u = hda_get_be32(payload + HDA_WT_SIZE_F32 * i);
             float v;
             memcpy(&v, &u, sizeof v);
             out[i] = v;
@@ -218,420 +243,154 @@ void hda_msg_ranges_to_float(const uint8_t *payload, uint8_t format, double scal
     }
 }
 
-/* ------------------------------------------------------------ HAA */
-int hda_msg_encode_haa(hda_wr_t *w, const hda_haa_params_t *p)
-{
-    if (w == NULL || p == NULL) {
-        return HDA_ERR_NULL;
-    }
-    put_fields(w, p, k_haa_fields, N_FIELDS(k_haa_fields));
-    return wr_done(w);
-}
-
 int hda_msg_decode_haa(const uint8_t *b, size_t n, hda_haa_params_t *p)
 {
-    hda_rd_t r;
-    if (b == NULL || p == NULL) {
-        return HDA_ERR_NULL;
-    }
-    if (n != HDA_MSG_HAA_LEN) {
-        return HDA_ERR_MSG;
-    }
-    memset(p, 0, sizeof *p);
-    hda_rd_init(&r, b, n);
-    get_fields(&r, p, k_haa_fields, N_FIELDS(k_haa_fields));
-    return rd_done(&r);
+    return hda_msg_decode_exact(b, n, p, &hda_msg_desc_haa);
 }
 
-/* ------------------------------------------------------------ pose telemetry */
-int hda_msg_encode_pose_tm(hda_wr_t *w, int32_t status, const hda_frame_result_t *r)
-{
-    int k;
-    if (w == NULL || r == NULL) {
-        return HDA_ERR_NULL;
-    }
-    hda_wr_i32(w, status);
-    hda_wr_u32(w, r->number);
-    hda_msg_put_pose(w, &r->pose);
-    for (k = 0; k < 36; k++) {
-        hda_wr_f64(w, r->cov[k]);
-    }
-    hda_wr_u32(w, r->reg_status);
-    hda_wr_u32(w, r->degenerate_dirs);
-    hda_wr_u32(w, r->iterations);
-    hda_wr_f64(w, r->residual_rms_m);
-    hda_wr_f64(w, r->inlier_frac);
-    hda_wr_f64(w, r->correction_m);
-    hda_wr_f64(w, r->correction_rad);
-    hda_wr_u32(w, r->px_used);
-    hda_wr_u32(w, r->px_flagged);
-    hda_wr_u32(w, r->px_no_return);
-    hda_wr_u32(w, r->px_off_dem);
-    hda_wr_u32(w, r->px_outlier);
-    hda_wr_u32(w, r->cells_hit);
-    return wr_done(w);
-}
-
-int hda_msg_decode_pose_tm(const uint8_t *b, size_t n, int32_t *status, hda_frame_result_t *r)
-{
-    hda_rd_t rd;
-    int k;
-    if (b == NULL || r == NULL || status == NULL) {
-        return HDA_ERR_NULL;
-    }
-    if (n != HDA_MSG_POSE_LEN) {
-        return HDA_ERR_MSG;
-    }
-    memset(r, 0, sizeof *r);
-    hda_rd_init(&rd, b, n);
-    *status = hda_rd_i32(&rd);
-    r->number = hda_rd_u32(&rd);
-    hda_msg_get_pose(&rd, &r->pose);
-    for (k = 0; k < 36; k++) {
-        r->cov[k] = hda_rd_f64(&rd);
-    }
-    r->reg_status = hda_rd_u32(&rd);
-    r->degenerate_dirs = hda_rd_u32(&rd);
-    r->iterations = hda_rd_u32(&rd);
-    r->residual_rms_m = hda_rd_f64(&rd);
-    r->inlier_frac = hda_rd_f64(&rd);
-    r->correction_m = hda_rd_f64(&rd);
-    r->correction_rad = hda_rd_f64(&rd);
-    r->px_used = hda_rd_u32(&rd);
-    r->px_flagged = hda_rd_u32(&rd);
-    r->px_no_return = hda_rd_u32(&rd);
-    r->px_off_dem = hda_rd_u32(&rd);
-    r->px_outlier = hda_rd_u32(&rd);
-    r->cells_hit = hda_rd_u32(&rd);
-    return rd_done(&rd);
-}
-
-/* ------------------------------------------------------------ sites */
-int hda_msg_encode_sites(hda_wr_t *w, int32_t status, const hda_haa_result_t *r)
-{
-    uint32_t k, n;
-    if (w == NULL || r == NULL) {
-        return HDA_ERR_NULL;
-    }
-    n = (r->n_sites <= HDA_MAX_SITES) ? r->n_sites : HDA_MAX_SITES;
-    hda_wr_i32(w, status);
-    hda_wr_u32(w, n);
-    hda_wr_f64(w, r->aim_x);
-    hda_wr_f64(w, r->aim_y);
-    hda_wr_u32(w, r->n_evaluated);
-    hda_wr_u32(w, r->n_safe);
-    hda_wr_u32(w, r->n_candidates);
-    hda_wr_u32(w, r->n_rock);
-    hda_wr_u32(w, r->n_hole);
-    hda_wr_u32(w, r->n_slope);
-    hda_wr_u32(w, r->n_lowconf);
-    hda_wr_u32(w, r->n_outside);
-    hda_wr_f64(w, r->h_tol_used_m);
-    for (k = 0; k < n; k++) {
-        const hda_haa_site_t *s = &r->sites[k];
-        hda_wr_f64(w, s->x);
-        hda_wr_f64(w, s->y);
-        hda_wr_f64(w, s->z);
-        hda_wr_u32(w, s->row);
-        hda_wr_u32(w, s->col);
-        hda_wr_f64(w, s->slope_rad);
-        hda_wr_f64(w, s->roughness_m);
-        hda_wr_u32(w, s->margin);
-        hda_wr_f64(w, s->confidence);
-        hda_wr_f64(w, s->divert_m);
-        hda_wr_f64(w, s->score);
-    }
-    return wr_done(w);
-}
-
-int hda_msg_decode_sites(const uint8_t *b, size_t n, int32_t *status, hda_haa_result_t *r)
-{
-    hda_rd_t rd;
-    uint32_t k;
-    if (b == NULL || r == NULL || status == NULL) {
-        return HDA_ERR_NULL;
-    }
-    if (n < HDA_MSG_SITES_HDR_LEN) {
-        return HDA_ERR_MSG;
-    }
-    memset(r, 0, sizeof *r);
-    hda_rd_init(&rd, b, n);
-    *status = hda_rd_i32(&rd);
-    r->n_sites = hda_rd_u32(&rd);
-    if (r->n_sites > HDA_MAX_SITES || n != HDA_MSG_SITES_HDR_LEN + (size_t)r->n_sites * HDA_MSG_SITE_LEN) {
-        return HDA_ERR_MSG;
-    }
-    r->aim_x = hda_rd_f64(&rd);
-    r->aim_y = hda_rd_f64(&rd);
-    r->n_evaluated = hda_rd_u32(&rd);
-    r->n_safe = hda_rd_u32(&rd);
-    r->n_candidates = hda_rd_u32(&rd);
-    r->n_rock = hda_rd_u32(&rd);
-    r->n_hole = hda_rd_u32(&rd);
-    r->n_slope = hda_rd_u32(&rd);
-    r->n_lowconf = hda_rd_u32(&rd);
-    r->n_outside = hda_rd_u32(&rd);
-    r->h_tol_used_m = hda_rd_f64(&rd);
-    for (k = 0; k < r->n_sites; k++) {
-        hda_haa_site_t *s = &r->sites[k];
-        s->x = hda_rd_f64(&rd);
-        s->y = hda_rd_f64(&rd);
-        s->z = hda_rd_f64(&rd);
-        s->row = hda_rd_u32(&rd);
-        s->col = hda_rd_u32(&rd);
-        s->slope_rad = hda_rd_f64(&rd);
-        s->roughness_m = hda_rd_f64(&rd);
-        s->margin = hda_rd_u32(&rd);
-        s->confidence = hda_rd_f64(&rd);
-        s->divert_m = hda_rd_f64(&rd);
-        s->score = hda_rd_f64(&rd);
-    }
-    return rd_done(&rd);
-}
-
-/* ------------------------------------------------------------ ack / reject */
-int hda_msg_encode_ack(hda_wr_t *w, const hda_msg_ack_t *a)
-{
-    if (w == NULL || a == NULL) {
-        return HDA_ERR_NULL;
-    }
-    hda_wr_u16(w, a->apid);
-    hda_wr_u16(w, a->seq);
-    hda_wr_i32(w, a->status);
-    hda_wr_u32(w, a->info);
-    return wr_done(w);
-}
-
-int hda_msg_decode_ack(const uint8_t *b, size_t n, hda_msg_ack_t *a)
-{
-    hda_rd_t r;
-    if (b == NULL || a == NULL) {
-        return HDA_ERR_NULL;
-    }
-    if (n != HDA_MSG_ACK_LEN) {
-        return HDA_ERR_MSG;
-    }
-    hda_rd_init(&r, b, n);
-    a->apid = hda_rd_u16(&r);
-    a->seq = hda_rd_u16(&r);
-    a->status = hda_rd_i32(&r);
-    a->info = hda_rd_u32(&r);
-    return rd_done(&r);
-}
-
-int hda_msg_encode_reject(hda_wr_t *w, const hda_msg_reject_t *a)
-{
-    if (w == NULL || a == NULL) {
-        return HDA_ERR_NULL;
-    }
-    hda_wr_i32(w, a->reason);
-    hda_wr_u16(w, a->apid);
-    hda_wr_u16(w, a->seq);
-    hda_wr_u32(w, a->total);
-    return wr_done(w);
-}
-
-int hda_msg_decode_reject(const uint8_t *b, size_t n, hda_msg_reject_t *a)
-{
-    hda_rd_t r;
-    if (b == NULL || a == NULL) {
-        return HDA_ERR_NULL;
-    }
-    if (n != HDA_MSG_REJECT_LEN) {
-        return HDA_ERR_MSG;
-    }
-    hda_rd_init(&r, b, n);
-    a->reason = hda_rd_i32(&r);
-    a->apid = hda_rd_u16(&r);
-    a->seq = hda_rd_u16(&r);
-    a->total = hda_rd_u32(&r);
-    return rd_done(&r);
-}
-
-/* ------------------------------------------------------------ maps */
-uint32_t hda_msg_map_elem(uint8_t map)
-{
-    switch (map) {
-    case HDA_MAP_DEM: return 4u;
-    case HDA_MAP_DEM_RAW: return 4u;
-    case HDA_MAP_CONF: return 2u;
-    case HDA_MAP_CLASS: return 1u;
-    case HDA_MAP_SAFE: return 1u;
-    default: return 0u;
-    }
-}
-
-int hda_msg_encode_map_req(hda_wr_t *w, const hda_msg_map_req_t *q)
-{
-    if (w == NULL || q == NULL) {
-        return HDA_ERR_NULL;
-    }
-    hda_wr_u8(w, q->map);
-    hda_wr_u8(w, 0);
-    hda_wr_u16(w, q->tile);
-    hda_wr_u32(w, q->tile_bytes);
-    return wr_done(w);
-}
-
-int hda_msg_decode_map_req(const uint8_t *b, size_t n, hda_msg_map_req_t *q)
-{
-    hda_rd_t r;
-    if (b == NULL || q == NULL) {
-        return HDA_ERR_NULL;
-    }
-    if (n != HDA_MSG_MAP_REQ_LEN) {
-        return HDA_ERR_MSG;
-    }
-    hda_rd_init(&r, b, n);
-    q->map = hda_rd_u8(&r);
-    (void)hda_rd_u8(&r);
-    q->tile = hda_rd_u16(&r);
-    q->tile_bytes = hda_rd_u32(&r);
-    if (hda_msg_map_elem(q->map) == 0u) {
-        return HDA_ERR_MSG;
-    }
-    return rd_done(&r);
-}
-
-int hda_msg_encode_map_tile_hdr(hda_wr_t *w, const hda_msg_map_tile_t *t)
-{
-    if (w == NULL || t == NULL) {
-        return HDA_ERR_NULL;
-    }
-    hda_wr_u8(w, t->map);
-    hda_wr_u8(w, t->elem);
-    hda_wr_u16(w, t->tile);
-    hda_wr_u16(w, t->n_tiles);
-    hda_wr_u16(w, t->rows);
-    hda_wr_u16(w, t->cols);
-    hda_wr_u16(w, t->row0);
-    hda_wr_u16(w, t->nrows);
-    hda_wr_u16(w, 0);
-    return wr_done(w);
-}
-
-int hda_msg_decode_map_tile(const uint8_t *b, size_t n, hda_msg_map_tile_t *t, const uint8_t **data)
-{
-    hda_rd_t r;
-    if (b == NULL || t == NULL || data == NULL) {
-        return HDA_ERR_NULL;
-    }
-    *data = NULL;
-    if (n < HDA_MSG_MAP_TILE_HDR_LEN) {
-        return HDA_ERR_MSG;
-    }
-    hda_rd_init(&r, b, HDA_MSG_MAP_TILE_HDR_LEN);
-    t->map = hda_rd_u8(&r);
-    t->elem = hda_rd_u8(&r);
-    t->tile = hda_rd_u16(&r);
-    t->n_tiles = hda_rd_u16(&r);
-    t->rows = hda_rd_u16(&r);
-    t->cols = hda_rd_u16(&r);
-    t->row0 = hda_rd_u16(&r);
-    t->nrows = hda_rd_u16(&r);
-    (void)hda_rd_u16(&r);
-    if (rd_done(&r) != HDA_OK || t->elem != hda_msg_map_elem(t->map) || (uint32_t)t->row0 + t->nrows > t->rows ||
-        n != HDA_MSG_MAP_TILE_HDR_LEN + (size_t)t->nrows * t->cols * t->elem) {
-        return HDA_ERR_MSG;
-    }
-    *data = b + HDA_MSG_MAP_TILE_HDR_LEN;
-    return HDA_OK;
-}
-
-/* ------------------------------------------------------------ load DEM */
-int hda_msg_encode_load_dem_hdr(hda_wr_t *w, const hda_msg_load_dem_t *h)
-{
-    if (w == NULL || h == NULL) {
-        return HDA_ERR_NULL;
-    }
-    hda_wr_u16(w, h->rows);
-    hda_wr_u16(w, h->cols);
-    hda_wr_u16(w, h->row0);
-    hda_wr_u16(w, h->nrows);
-    hda_wr_u8(w, h->has_hits);
-    hda_wr_u8(w, 0);
-    hda_wr_u16(w, 0);
-    return wr_done(w);
-}
+#define LD_CELL HDA_WT_SIZE_F32 /* HDA_MSG_LOAD_DEM_CELL */
+#define LD_HITS HDA_WT_SIZE_U16 /* HDA_MSG_LOAD_DEM_HITS */
+struct msg_load_dem_checks {
+    unsigned int cell_ok : (sizeof(float) == LD_CELL ? 1 : -1);
+    unsigned int hits_ok : (sizeof(uint16_t) == LD_HITS ? 1 : -1);
+};
 
 int hda_msg_decode_load_dem(const uint8_t *b, size_t n, hda_msg_load_dem_t *h, const uint8_t **data)
 {
-    hda_rd_t r;
     size_t cells;
     if (b == NULL || h == NULL || data == NULL) {
         return HDA_ERR_NULL;
     }
     *data = NULL;
-    if (n < HDA_MSG_LOAD_DEM_HDR_LEN) {
+    if (decode_head(b, n, h, &hda_msg_desc_load_dem) != HDA_OK) {
         return HDA_ERR_MSG;
     }
-    hda_rd_init(&r, b, HDA_MSG_LOAD_DEM_HDR_LEN);
-    h->rows = hda_rd_u16(&r);
-    h->cols = hda_rd_u16(&r);
-    h->row0 = hda_rd_u16(&r);
-    h->nrows = hda_rd_u16(&r);
-    h->has_hits = hda_rd_u8(&r);
-    (void)hda_rd_u8(&r);
-    (void)hda_rd_u16(&r);
     cells = (size_t)h->nrows * h->cols;
-    if (rd_done(&r) != HDA_OK || h->has_hits > 1u || h->nrows == 0u || (uint32_t)h->row0 + h->nrows > h->rows ||
-        n != HDA_MSG_LOAD_DEM_HDR_LEN + cells * (4u + 2u * (size_t)h->has_hits)) {
+    if (h->has_hits > 1u || h->nrows == 0u || (uint32_t)h->row0 + h->nrows > h->rows ||
+        n != HDA_MSG_LOAD_DEM_HDR_LEN + cells * (LD_CELL + LD_HITS * (size_t)h->has_hits)) {
         return HDA_ERR_MSG;
     }
     *data = b + HDA_MSG_LOAD_DEM_HDR_LEN;
     return HDA_OK;
 }
 
-/* ------------------------------------------------------------ status */
-int hda_msg_encode_status(hda_wr_t *w, const hda_msg_status_t *s)
+void hda_msg_load_dem_cells(const uint8_t *data, const hda_msg_load_dem_t *h, float *dem, uint16_t *hits)
 {
-    uint32_t k;
-    if (w == NULL || s == NULL) {
+    size_t cells = (size_t)h->nrows * h->cols;
+    size_t k;
+    for (k = 0; k < cells; k++) {
+        uint32_t u = hda_get_be32(data + LD_CELL * k);
+        memcpy(&dem[k], &u, sizeof dem[k]);
+    }
+    if (h->has_hits && hits != NULL) {
+        for (k = 0; k < cells; k++) {
+            hits[k] = hda_get_be16(data + LD_CELL * cells + LD_HITS * k);
+        }
+    }
+}
+
+uint32_t hda_msg_map_elem(uint8_t map)
+{
+#define MAP_ELEM(id, t) case id: return HDA_WT_SIZE_##t;
+    switch (map) {
+    HDA_MSG_MAP_ELEMS(MAP_ELEM)
+    default: return 0u;
+    }
+#undef MAP_ELEM
+}
+
+int hda_msg_decode_map_req(const uint8_t *b, size_t n, hda_msg_map_req_t *q)
+{
+    int rc = hda_msg_decode_exact(b, n, q, &hda_msg_desc_map_req);
+    if (rc == HDA_OK && hda_msg_map_elem(q->map) == 0u) {
+        return HDA_ERR_MSG;
+    }
+    return rc;
+}
+
+/* ------------------------------------------------------------ telemetry out */
+int hda_msg_encode_ack(hda_wr_t *w, const hda_msg_ack_t *a) { return hda_msg_encode_desc(w, a, &hda_msg_desc_ack); }
+
+int hda_msg_encode_reject(hda_wr_t *w, const hda_msg_reject_t *a)
+{
+    return hda_msg_encode_desc(w, a, &hda_msg_desc_reject);
+}
+
+int hda_msg_encode_pose_tm(hda_wr_t *w, int32_t status, const hda_frame_result_t *r)
+{
+    hda_msg_call_status_t cs;
+    if (w == NULL || r == NULL) {
         return HDA_ERR_NULL;
     }
-    hda_wr_u32(w, s->state);
-    hda_wr_u32(w, s->frames);
-    hda_wr_i32(w, s->last_error);
-    hda_wr_u16(w, s->last_error_apid);
-    hda_wr_u16(w, s->link);
-    hda_wr_u64(w, s->ctx_bytes);
-    hda_wr_u32(w, s->uptime_ms);
-    hda_wr_u32(w, s->version);
-    hda_wr_u32(w, (uint32_t)HDA_CNT_N);
-    hda_wr_u32(w, 0);
-    for (k = 0; k < (uint32_t)HDA_CNT_N; k++) {
-        hda_wr_u32(w, s->cnt[k]);
+    cs.status = status;
+    hda_msg_put(w, &cs, &hda_msg_desc_call_status);
+    hda_msg_put(w, r, &hda_msg_desc_pose);
+    return wr_done(w);
+}
+
+int hda_msg_encode_sites(hda_wr_t *w, int32_t status, const hda_haa_result_t *r)
+{
+    hda_msg_call_status_t cs;
+    uint32_t k;
+    if (w == NULL || r == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (r->n_sites > HDA_MAX_SITES) {
+        return HDA_ERR_RANGE;
+    }
+    cs.status = status;
+    hda_msg_put(w, &cs, &hda_msg_desc_call_status);
+    hda_msg_put(w, r, &hda_msg_desc_sites);
+    for (k = 0; k < r->n_sites; k++) {
+        hda_msg_put(w, &r->sites[k], &hda_msg_desc_site);
     }
     return wr_done(w);
 }
 
-int hda_msg_decode_status(const uint8_t *b, size_t n, hda_msg_status_t *s)
+int hda_msg_encode_map_tile_hdr(hda_wr_t *w, const hda_msg_map_tile_t *t)
 {
-    hda_rd_t r;
-    uint32_t k;
-    if (b == NULL || s == NULL) {
+    return hda_msg_encode_desc(w, t, &hda_msg_desc_map_tile);
+}
+
+int hda_msg_put_map_cells(hda_wr_t *w, uint8_t map, const void *cells, size_t n)
+{
+    const uint8_t *src = (const uint8_t *)cells;
+    uint32_t es = hda_msg_map_elem(map);
+    uint8_t *q;
+    size_t k;
+    if (w == NULL || cells == NULL) {
         return HDA_ERR_NULL;
     }
-    if (n != HDA_MSG_STATUS_LEN) {
-        return HDA_ERR_MSG;
+    if (es == 0u || n > (SIZE_MAX / es)) {
+        return HDA_ERR_RANGE;
     }
-    memset(s, 0, sizeof *s);
-    hda_rd_init(&r, b, n);
-    s->state = hda_rd_u32(&r);
-    s->frames = hda_rd_u32(&r);
-    s->last_error = hda_rd_i32(&r);
-    s->last_error_apid = hda_rd_u16(&r);
-    s->link = hda_rd_u16(&r);
-    s->ctx_bytes = hda_rd_u64(&r);
-    s->uptime_ms = hda_rd_u32(&r);
-    s->version = hda_rd_u32(&r);
-    s->n_counters = hda_rd_u32(&r);
-    s->reserved = hda_rd_u32(&r);
-    for (k = 0; k < (uint32_t)HDA_CNT_N; k++) {
-        s->cnt[k] = hda_rd_u32(&r);
+    q = hda_wr_reserve(w, n * es);
+    if (q == NULL) {
+        return wr_done(w);
     }
-    if (s->n_counters != (uint32_t)HDA_CNT_N) {
-        return HDA_ERR_MSG;
+    for (k = 0; k < n; k++) {
+        if (es == 4u) {
+            uint32_t v;
+            memcpy(&v, src + 4u * k, sizeof v);
+            hda_put_be32(q + 4u * k, v);
+        } else if (es == 2u) {
+            uint16_t v;
+            memcpy(&v, src + 2u * k, sizeof v);
+            hda_put_be16(q + 2u * k, v);
+        } else {
+            q[k] = src[k];
+        }
     }
-    return rd_done(&r);
+    return HDA_OK;
+}
+
+int hda_msg_encode_status(hda_wr_t *w, const hda_msg_status_t *s)
+{
+    hda_msg_status_t t;
+    if (w == NULL || s == NULL) {
+        return HDA_ERR_NULL;
+    }
+    t = *s;
+    t.n_counters = (uint32_t)HDA_CNT_N;
+    return hda_msg_encode_desc(w, &t, &hda_msg_desc_status);
 }

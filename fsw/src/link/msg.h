@@ -1,6 +1,10 @@
-/* hda message codecs (docs/icd.md section 4): bodies of the space packets,
- * big-endian, field by field. Every decoder checks the exact body length and
- * returns HDA_ERR_MSG on any mismatch; it never reads out of bounds. */
+/* hda message codecs (docs/icd.md section 4): bodies of the space packets, big-endian, field by
+ * field, each walked from its description (link/msg_desc.h). Every decoder checks the exact body
+ * length and returns HDA_ERR_MSG on any mismatch; it never reads out of bounds.
+ *
+ * This header declares the flight side (libhda.a): the telecommand decoders and the telemetry
+ * encoders. The ground side (telecommand encoders, telemetry decoders: the harness, the tests) is
+ * ground/msg_ground.h, in libhda_ground.a, which the flight application does not link. */
 #ifndef HDA_LINK_MSG_H
 #define HDA_LINK_MSG_H
 
@@ -8,6 +12,7 @@
 #include <stdint.h>
 
 #include "hda/hda.h"
+#include "link/msg_desc.h"
 #include "link/wire.h"
 
 /* Telecommands (ground -> FSW, packet type 1). */
@@ -41,19 +46,6 @@
 #define HDA_MAP_SAFE 5u      /**< uint8 HDA_SAFE_* */
 #define HDA_MAP_DEFAULT_TILE_BYTES 16384u
 
-#define HDA_MSG_CONFIG_LEN 252u
-#define HDA_MSG_FRAME_HDR_LEN 88u
-#define HDA_MSG_HAA_LEN 144u
-#define HDA_MSG_POSE_LEN 420u
-#define HDA_MSG_SITES_HDR_LEN 64u
-#define HDA_MSG_SITE_LEN 76u
-#define HDA_MSG_MAP_REQ_LEN 8u
-#define HDA_MSG_MAP_TILE_HDR_LEN 16u
-#define HDA_MSG_LOAD_DEM_HDR_LEN 12u
-#define HDA_MSG_ACK_LEN 12u
-#define HDA_MSG_REJECT_LEN 12u
-#define HDA_MSG_RESET_LEN 4u
-
 /* Status counters, in this order on the wire (u32 each). */
 enum hda_fsw_counter {
     HDA_CNT_RX_BYTES = 0,
@@ -76,7 +68,31 @@ enum hda_fsw_counter {
     HDA_CNT_SLCAN_CMDS,   /**< SLCAN command lines answered */
     HDA_CNT_N
 };
-#define HDA_MSG_STATUS_LEN (40u + 4u * (uint32_t)HDA_CNT_N)
+
+/* Body lengths, from the descriptions (msg.c checks them against the ICD's figures). */
+#define HDA_MSG_CONFIG_LEN HDA_MSG_LEN(HDA_MSG_CONFIG_FIELDS)
+#define HDA_MSG_RESET_LEN HDA_MSG_LEN(HDA_MSG_RESET_FIELDS)
+#define HDA_MSG_FRAME_HDR_LEN HDA_MSG_LEN(HDA_MSG_FRAME_HDR_FIELDS)
+#define HDA_MSG_EMPTY_LEN HDA_MSG_LEN(HDA_MSG_EMPTY_FIELDS)
+#define HDA_MSG_HAA_LEN HDA_MSG_LEN(HDA_MSG_HAA_FIELDS)
+#define HDA_MSG_LOAD_DEM_HDR_LEN HDA_MSG_LEN(HDA_MSG_LOAD_DEM_FIELDS)
+#define HDA_MSG_MAP_REQ_LEN HDA_MSG_LEN(HDA_MSG_MAP_REQ_FIELDS)
+#define HDA_MSG_ACK_LEN HDA_MSG_LEN(HDA_MSG_ACK_FIELDS)
+#define HDA_MSG_POSE_LEN (HDA_MSG_LEN(HDA_MSG_CALL_STATUS_FIELDS) + HDA_MSG_LEN(HDA_MSG_POSE_FIELDS))
+#define HDA_MSG_SITES_HDR_LEN (HDA_MSG_LEN(HDA_MSG_CALL_STATUS_FIELDS) + HDA_MSG_LEN(HDA_MSG_SITES_FIELDS))
+#define HDA_MSG_SITE_LEN HDA_MSG_LEN(HDA_MSG_SITE_FIELDS)
+#define HDA_MSG_MAP_TILE_HDR_LEN HDA_MSG_LEN(HDA_MSG_MAP_TILE_FIELDS)
+#define HDA_MSG_STATUS_LEN HDA_MSG_LEN(HDA_MSG_STATUS_FIELDS)
+#define HDA_MSG_REJECT_LEN HDA_MSG_LEN(HDA_MSG_REJECT_FIELDS)
+
+typedef struct hda_msg_reset {
+    uint32_t mode;         /**< 0 (the only mode) */
+} hda_msg_reset_t;
+
+/** The status of the library call that begins POSE and SITES. */
+typedef struct hda_msg_call_status {
+    int32_t status;
+} hda_msg_call_status_t;
 
 typedef struct hda_msg_frame_hdr {
     uint32_t number;
@@ -131,49 +147,66 @@ typedef struct hda_msg_status {
     uint32_t uptime_ms;
     uint32_t version;      /**< HDA_VERSION_MAJOR << 16 | MINOR */
     uint32_t n_counters;   /**< HDA_CNT_N */
-    uint32_t reserved;
     uint32_t cnt[HDA_CNT_N];
 } hda_msg_status_t;
 
-void hda_msg_put_pose(hda_wr_t *w, const hda_pose_t *p);
-void hda_msg_get_pose(hda_rd_t *r, hda_pose_t *p);
+/* ------------------------------------------------------------ the description walker */
+/** One entry of a description: size bytes (1, 2, 4, 8) at offset off of the structure, count
+ *  times (an array), or a reserved field (res 1: written 0, skipped on reading). */
+typedef struct hda_msg_field {
+    uint8_t size;
+    uint8_t res;
+    uint16_t count;
+    uint32_t off;
+} hda_msg_field_t;
 
-int hda_msg_encode_config(hda_wr_t *w, const hda_config_t *c);
+/** A message's field list (msg_desc.h) as a table, its structure's size and its length. */
+typedef struct hda_msg_desc {
+    const hda_msg_field_t *f;
+    uint32_t n;        /**< entries */
+    uint32_t len;      /**< bytes on the wire */
+    uint32_t size;     /**< sizeof the structure */
+} hda_msg_desc_t;
+
+extern const hda_msg_desc_t hda_msg_desc_config, hda_msg_desc_reset, hda_msg_desc_frame_hdr, hda_msg_desc_haa,
+    hda_msg_desc_load_dem, hda_msg_desc_map_req, hda_msg_desc_ack, hda_msg_desc_call_status, hda_msg_desc_pose,
+    hda_msg_desc_sites, hda_msg_desc_site, hda_msg_desc_map_tile, hda_msg_desc_status, hda_msg_desc_reject;
+
+/** Write the fields of s; errors in w->err. */
+void hda_msg_put(hda_wr_t *w, const void *s, const hda_msg_desc_t *d);
+/** Read the fields into s (members not in the description untouched); errors in r->err. */
+void hda_msg_get(hda_rd_t *r, void *s, const hda_msg_desc_t *d);
+/** Decode a body that is exactly the description: s cleared, then read; HDA_ERR_MSG on a length mismatch. */
+int hda_msg_decode_exact(const uint8_t *b, size_t n, void *s, const hda_msg_desc_t *d);
+/** Encode s by the description: HDA_OK or w->err. */
+int hda_msg_encode_desc(hda_wr_t *w, const void *s, const hda_msg_desc_t *d);
+
+/* ------------------------------------------------------------ flight side: telecommands in */
 int hda_msg_decode_config(const uint8_t *b, size_t n, hda_config_t *c);
-
-int hda_msg_encode_frame_hdr(hda_wr_t *w, const hda_msg_frame_hdr_t *h);
+int hda_msg_decode_reset(const uint8_t *b, size_t n, hda_msg_reset_t *r);
 /** Decode the header and check the payload length; *payload points at the ranges. */
 int hda_msg_decode_frame(const uint8_t *b, size_t n, hda_msg_frame_hdr_t *h, const uint8_t **payload);
 /** Bytes per range sample of a format (0 = unknown). */
 uint32_t hda_msg_range_size(uint8_t format);
 /** Convert count samples to metres: float((double)count * scale); 0 stays 0. */
 void hda_msg_ranges_to_float(const uint8_t *payload, uint8_t format, double scale, size_t count, float *out);
-
-int hda_msg_encode_haa(hda_wr_t *w, const hda_haa_params_t *p);
 int hda_msg_decode_haa(const uint8_t *b, size_t n, hda_haa_params_t *p);
-
-int hda_msg_encode_pose_tm(hda_wr_t *w, int32_t status, const hda_frame_result_t *r);
-int hda_msg_decode_pose_tm(const uint8_t *b, size_t n, int32_t *status, hda_frame_result_t *r);
-
-int hda_msg_encode_sites(hda_wr_t *w, int32_t status, const hda_haa_result_t *r);
-int hda_msg_decode_sites(const uint8_t *b, size_t n, int32_t *status, hda_haa_result_t *r);
-
-int hda_msg_encode_ack(hda_wr_t *w, const hda_msg_ack_t *a);
-int hda_msg_decode_ack(const uint8_t *b, size_t n, hda_msg_ack_t *a);
-int hda_msg_encode_reject(hda_wr_t *w, const hda_msg_reject_t *a);
-int hda_msg_decode_reject(const uint8_t *b, size_t n, hda_msg_reject_t *a);
-
-int hda_msg_encode_map_req(hda_wr_t *w, const hda_msg_map_req_t *q);
+int hda_msg_decode_load_dem(const uint8_t *b, size_t n, hda_msg_load_dem_t *h, const uint8_t **data);
+/** The cells of a decoded LOAD_DEM block into dem[0 .. nrows x cols - 1] and (has_hits) hits[]. */
+void hda_msg_load_dem_cells(const uint8_t *data, const hda_msg_load_dem_t *h, float *dem, uint16_t *hits);
 int hda_msg_decode_map_req(const uint8_t *b, size_t n, hda_msg_map_req_t *q);
-int hda_msg_encode_map_tile_hdr(hda_wr_t *w, const hda_msg_map_tile_t *t);
-int hda_msg_decode_map_tile(const uint8_t *b, size_t n, hda_msg_map_tile_t *t, const uint8_t **data);
 /** Bytes per cell of a map id (0 = unknown). */
 uint32_t hda_msg_map_elem(uint8_t map);
 
-int hda_msg_encode_load_dem_hdr(hda_wr_t *w, const hda_msg_load_dem_t *h);
-int hda_msg_decode_load_dem(const uint8_t *b, size_t n, hda_msg_load_dem_t *h, const uint8_t **data);
-
+/* ------------------------------------------------------------ flight side: telemetry out */
+int hda_msg_encode_ack(hda_wr_t *w, const hda_msg_ack_t *a);
+int hda_msg_encode_reject(hda_wr_t *w, const hda_msg_reject_t *a);
+int hda_msg_encode_pose_tm(hda_wr_t *w, int32_t status, const hda_frame_result_t *r);
+/** HDA_ERR_RANGE (nothing written) when r->n_sites > HDA_MAX_SITES. */
+int hda_msg_encode_sites(hda_wr_t *w, int32_t status, const hda_haa_result_t *r);
+int hda_msg_encode_map_tile_hdr(hda_wr_t *w, const hda_msg_map_tile_t *t);
+/** n cells of a map (float, uint16_t or uint8_t, by the map's element) after a tile header. */
+int hda_msg_put_map_cells(hda_wr_t *w, uint8_t map, const void *cells, size_t n);
 int hda_msg_encode_status(hda_wr_t *w, const hda_msg_status_t *s);
-int hda_msg_decode_status(const uint8_t *b, size_t n, hda_msg_status_t *s);
 
 #endif
