@@ -79,10 +79,8 @@ section "3. cppcheck on fsw/"
 need_apt cppcheck cppcheck
 # Suppressed, with reasons:
 #  - variableScope: declarations at the top of the block are the code's style;
-#  - badBitmaskCheck in fsw.c: HDA_VERSION_MAJOR << 16 | HDA_VERSION_MINOR with a major of 0;
-#  - knownConditionTrueFalse in msg.c: cppcheck misreads n = min(r->n_sites, HDA_MAX_SITES)
-#    in hda_msg_encode_sites as always 0 (false positive; the encoder is fuzzed round trip).
-CPPCHECK_SUPP="--suppress=missingIncludeSystem --suppress=variableScope --suppress=badBitmaskCheck:fsw/src/app/fsw.c --suppress=knownConditionTrueFalse:fsw/src/link/msg.c"
+#  - badBitmaskCheck in fsw.c: HDA_VERSION_MAJOR << 16 | HDA_VERSION_MINOR with a major of 0.
+CPPCHECK_SUPP="--suppress=missingIncludeSystem --suppress=variableScope --suppress=badBitmaskCheck:fsw/src/app/fsw.c"
 say "$(cppcheck --version): --enable=warning,style,performance,portability --std=c99 $CPPCHECK_SUPP"
 if cpp_out=$(cppcheck --quiet --std=c99 --enable=warning,style,performance,portability --inline-suppr \
         $CPPCHECK_SUPP --error-exitcode=1 -Ifsw/include -Ifsw/src fsw 2>&1) && [ -z "$cpp_out" ]; then

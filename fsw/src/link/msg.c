@@ -12,15 +12,13 @@
 #define FX(t, m) { (uint8_t)HDA_WT_SIZE_##t, 0u, 1u, (uint32_t)offsetof(MSG_S, m) },
 #define FV(t, m, n) { (uint8_t)HDA_WT_SIZE_##t, 0u, (uint16_t)(n), (uint32_t)offsetof(MSG_S, m) },
 #define FR(t) { (uint8_t)HDA_WT_SIZE_##t, 1u, 1u, 0u },
-/* compile-time checks: each member has the size of its wire type (arrays: n of them) */
-#define CX(t, m) unsigned int : (sizeof(((MSG_S *)0)->m) == HDA_WT_SIZE_##t ? 1 : -1);
-#define CV(t, m, n) unsigned int : (sizeof(((MSG_S *)0)->m) == (n) * HDA_WT_SIZE_##t ? 1 : -1);
+/* compile-time check: each member has the size of its wire type (arrays: n of them); the array
+ * size below is negative when any member does not */
+#define CX(t, m) +(sizeof(((MSG_S *)0)->m) != HDA_WT_SIZE_##t)
+#define CV(t, m, n) +(sizeof(((MSG_S *)0)->m) != (n) * HDA_WT_SIZE_##t)
 #define CR(t)
 #define MSG_DESC(name, LIST) \
-    struct msg_check_##name { \
-        unsigned int ok : 1; \
-        LIST(CX, CV, CR) \
-    }; \
+    typedef char msg_sizes_ok_##name[1 - 2 * (0 LIST(CX, CV, CR))]; \
     static const hda_msg_field_t k_##name[] = { LIST(FX, FV, FR) }; \
     const hda_msg_desc_t hda_msg_desc_##name = { k_##name, (uint32_t)(sizeof k_##name / sizeof k_##name[0]), \
                                                  (uint32_t)HDA_MSG_LEN(LIST), (uint32_t)sizeof(MSG_S) };
@@ -250,10 +248,8 @@ int hda_msg_decode_haa(const uint8_t *b, size_t n, hda_haa_params_t *p)
 
 #define LD_CELL HDA_WT_SIZE_F32 /* HDA_MSG_LOAD_DEM_CELL */
 #define LD_HITS HDA_WT_SIZE_U16 /* HDA_MSG_LOAD_DEM_HITS */
-struct msg_load_dem_checks {
-    unsigned int cell_ok : (sizeof(float) == LD_CELL ? 1 : -1);
-    unsigned int hits_ok : (sizeof(uint16_t) == LD_HITS ? 1 : -1);
-};
+typedef char msg_load_dem_cell_ok[(sizeof(float) == LD_CELL) ? 1 : -1];
+typedef char msg_load_dem_hits_ok[(sizeof(uint16_t) == LD_HITS) ? 1 : -1];
 
 int hda_msg_decode_load_dem(const uint8_t *b, size_t n, hda_msg_load_dem_t *h, const uint8_t **data)
 {
