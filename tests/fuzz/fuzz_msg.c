@@ -153,6 +153,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             FZ_CHECK(memcmp(&h, &h2, sizeof h) == 0);
         }
     }
+    { /* reset */
+        hda_msg_reset_t m, m2;
+        rc = hda_msg_decode_reset(b, size, &m);
+        RD_OK(rc);
+        if (rc == HDA_OK) {
+            hda_wr_init(&w, out, sizeof out);
+            FZ_CHECK(hda_msg_encode_reset(&w, &m) == HDA_OK && w.n == size && memcmp(out, b, size) == 0);
+            FZ_CHECK(hda_msg_decode_reset(out, w.n, &m2) == HDA_OK && m.mode == m2.mode);
+        }
+    }
     { /* status */
         hda_msg_status_t s, s2;
         memset(&s2, 0, sizeof s2);

@@ -179,11 +179,53 @@ static void test_status_ack_reject(void **state)
     assert_int_equal(d[4], 0x7F); /* NaN sent as its bit pattern */
 }
 
+/* RESET and the cells of MAP_TILE and LOAD_DEM, walked from their descriptions. */
+static void test_reset_and_cells(void **state)
+{
+    static const uint8_t reset7[4] = { 0, 0, 0, 7 };
+    static const float f[3] = { 1.5f, -2.0f, 0.0f };
+    static const uint16_t h[3] = { 0x0102, 0xFFFF, 0 };
+    static const uint8_t c[3] = { 9, 8, 7 };
+    hda_msg_reset_t r;
+    hda_msg_load_dem_t l;
+    const uint8_t *d;
+    float dem[4];
+    uint16_t hits[4];
+    hda_wr_t w;
+    (void)state;
+    assert_int_equal(hda_msg_decode_reset(reset7, sizeof reset7, &r), HDA_OK);
+    assert_int_equal(r.mode, 7);
+    assert_int_equal(hda_msg_decode_reset(reset7, 3, &r), HDA_ERR_MSG);
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_reset(&w, &r), HDA_OK);
+    assert_int_equal(w.n, HDA_MSG_RESET_LEN);
+    assert_memory_equal(out, reset7, 4);
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_put_map_cells(&w, HDA_MAP_DEM, f, 3), HDA_OK);
+    assert_int_equal(hda_msg_put_map_cells(&w, HDA_MAP_CONF, h, 3), HDA_OK);
+    assert_int_equal(hda_msg_put_map_cells(&w, HDA_MAP_SAFE, c, 3), HDA_OK);
+    assert_int_equal(hda_msg_put_map_cells(&w, 9, c, 3), HDA_ERR_RANGE);
+    assert_int_equal(w.n, 12 + 6 + 3);
+    assert_int_equal(out[0], 0x3F); /* 1.5f = 0x3FC00000, big-endian */
+    assert_int_equal(out[1], 0xC0);
+    assert_int_equal(out[12], 0x01);
+    assert_int_equal(out[13], 0x02);
+    assert_int_equal(out[20], 7);
+    hda_wr_init(&w, out, 8);
+    assert_int_equal(hda_msg_put_map_cells(&w, HDA_MAP_DEM, f, 3), HDA_ERR_OVERFLOW);
+    /* the two planes of a LOAD_DEM block (the vector: 2 x 2, f32 [[1, NaN], [2.5, -1]], hits [[1, 0], [2, 3]]) */
+    assert_int_equal(hda_msg_decode_load_dem(msg_load_dem, msg_load_dem_len, &l, &d), HDA_OK);
+    hda_msg_load_dem_cells(d, &l, dem, hits);
+    assert_true(dem[0] == 1.0f && isnan(dem[1]) && dem[2] == 2.5f && dem[3] == -1.0f);
+    assert_true(hits[0] == 1 && hits[1] == 0 && hits[2] == 2 && hits[3] == 3);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_config), cmocka_unit_test(test_haa),   cmocka_unit_test(test_frame),
         cmocka_unit_test(test_pose),   cmocka_unit_test(test_sites), cmocka_unit_test(test_status_ack_reject),
+        cmocka_unit_test(test_reset_and_cells),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
