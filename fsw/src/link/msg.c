@@ -13,9 +13,9 @@
 #define FV(t, m, n) { (uint8_t)HDA_WT_SIZE_##t, 0u, (uint16_t)(n), (uint32_t)offsetof(MSG_S, m) },
 #define FR(t) { (uint8_t)HDA_WT_SIZE_##t, 1u, 1u, 0u },
 /* compile-time check: each member has the size of its wire type (arrays: n of them); the array
- * size below is negative when any member does not */
-#define CX(t, m) +(sizeof(((MSG_S *)0)->m) != HDA_WT_SIZE_##t)
-#define CV(t, m, n) +(sizeof(((MSG_S *)0)->m) != (n) * HDA_WT_SIZE_##t)
+ * size below is negative when any member does not. The terms of a sum: no parentheses around them. */
+#define CX(t, m) +(sizeof(((MSG_S *)0)->m) != HDA_WT_SIZE_##t) /* NOLINT(bugprone-macro-parentheses) */
+#define CV(t, m, n) +(sizeof(((MSG_S *)0)->m) != (n) * HDA_WT_SIZE_##t) /* NOLINT(bugprone-macro-parentheses) */
 #define CR(t)
 #define MSG_DESC(name, LIST) \
     typedef char msg_sizes_ok_##name[1 - 2 * (0 LIST(CX, CV, CR))]; \
