@@ -468,3 +468,24 @@ def test_python_defaults_are_the_library_defaults():
             got = tuple(getattr(got, a) for a in ("xyz" if t == "3d" else "wxyz"))
             want = tuple(float(v) for v in want)
         assert got == want, k
+
+
+def test_inprocess_load_dem_checks_the_shape():
+    """sil.fswlib's binding passes the DEM's shape to hda_load_dem, which refuses a DEM of the grid's
+    number of cells but another shape (HDA_ERR_DEM_SHAPE) and loads the right one row-major."""
+    from sil import fswlib
+    from sil.link.errors import CODE
+    if not Path(fswlib.os.environ.get("HDA_LIB", fswlib.DEFAULT_LIB)).exists():
+        pytest.skip("libhda.so not built")
+    cfg = fswlib.default_config()
+    cfg.sensor.cols = cfg.sensor.rows = 32
+    cfg.sensor.cx = cfg.sensor.cy = 15.5
+    cfg.grid.rows = cfg.grid.cols = 128
+    f = fswlib.Fsw(cfg)
+    wrong = np.zeros((64, 256), np.float32)
+    wrong[0, :] = 5.0  # a ridge along the upload's row 0
+    with pytest.raises(fswlib.HdaError) as e:
+        f.load_dem(wrong)
+    assert e.value.code == CODE["HDA_ERR_DEM_SHAPE"] == -70 and e.value.name == "HDA_ERR_DEM_SHAPE"
+    f.load_dem(wrong.reshape(128, 128))
+    assert (f.dem()[:2] == 5.0).all() and (f.dem()[2:] == 0.0).all()
