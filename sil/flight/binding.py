@@ -133,12 +133,14 @@ class Fsw:
 
     def load_dem(self, dem: np.ndarray, hits: np.ndarray | None = None):
         dem = np.ascontiguousarray(dem, dtype=np.float32)
+        if dem.ndim != 2:
+            raise ValueError("load_dem: a 2-D DEM (rows x cols), got shape %s" % (dem.shape,))
         hp = None
         if hits is not None:
             hits = np.ascontiguousarray(hits, dtype=np.uint16)
             hp = hits.ctypes.data_as(C.POINTER(C.c_uint16))
         self._check("hda_load_dem", self.lib.hda_load_dem(
-            self._ctx, dem.ctypes.data_as(C.POINTER(C.c_float)), hp, dem.size))
+            self._ctx, dem.ctypes.data_as(C.POINTER(C.c_float)), hp, dem.shape[0], dem.shape[1]))
 
     def run_haa(self, params=None, **kw):
         """Run the HAA; params: a HaaParams struct (sil/flight/haa.py make_params), or its fields as kw."""

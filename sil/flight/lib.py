@@ -123,7 +123,7 @@ _PROTOTYPES = (
     ("hda_reset", [C.c_void_p], C.c_int),
     ("hda_push_frame", [C.c_void_p, C.POINTER(Frame), C.POINTER(FrameResult)], C.c_int),
     ("hda_finish_dem", [C.c_void_p], C.c_int),
-    ("hda_load_dem", [C.c_void_p, C.POINTER(C.c_float), C.POINTER(C.c_uint16), C.c_size_t], C.c_int),
+    ("hda_load_dem", [C.c_void_p, C.POINTER(C.c_float), C.POINTER(C.c_uint16), C.c_uint32, C.c_uint32], C.c_int),
     ("hda_run_haa", [C.c_void_p, C.c_void_p, C.c_void_p], C.c_int),
     ("hda_dem", [C.c_void_p], C.POINTER(C.c_float)),
     ("hda_dem_raw", [C.c_void_p], C.POINTER(C.c_float)),

@@ -2,6 +2,7 @@
  * A body that decodes re-encodes to one that decodes to the same fields. */
 #include "fuzz.h"
 #include "hda/hda_status.h"
+#include "ground/msg_ground.h"
 #include "link/msg.h"
 
 static uint8_t out[65536u];
@@ -152,6 +153,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             FZ_CHECK(memcmp(&h, &h2, sizeof h) == 0);
         }
     }
+    { /* reset */
+        hda_msg_reset_t m, m2;
+        rc = hda_msg_decode_reset(b, size, &m);
+        RD_OK(rc);
+        if (rc == HDA_OK) {
+            hda_wr_init(&w, out, sizeof out);
+            FZ_CHECK(hda_msg_encode_reset(&w, &m) == HDA_OK && w.n == size && memcmp(out, b, size) == 0);
+            FZ_CHECK(hda_msg_decode_reset(out, w.n, &m2) == HDA_OK && m.mode == m2.mode);
+        }
+    }
     { /* status */
         hda_msg_status_t s, s2;
         memset(&s2, 0, sizeof s2);
@@ -161,7 +172,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             hda_wr_init(&w, out2, sizeof out2);
             FZ_CHECK(hda_msg_encode_status(&w, &s) == HDA_OK && w.n == size);
             FZ_CHECK(hda_msg_decode_status(out2, w.n, &s2) == HDA_OK);
-            s.reserved = 0u; /* reserved: sent as 0 */
             FZ_CHECK(memcmp(&s, &s2, sizeof s) == 0);
         }
     }

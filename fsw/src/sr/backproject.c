@@ -916,10 +916,9 @@ static int kernel_build_in(hda_sr_t *sr, hda_sr_unit_t *pl, uint32_t slot, uint3
 {
     const double cell = g->cell;
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * cell;
-    const splat_acc_t box = {sr->kbox_w[part], sr->kbox_wz[part], sr->kbox_wzz[part], sr->kbox_hits[part],
-                             INT32_MIN, INT32_MAX};
-    const float *kbw = sr->kbox_w[part];
-    const uint16_t *kbh = sr->kbox_hits[part];
+    splat_acc_t box;
+    const float *kbw;
+    const uint16_t *kbh;
     hda_sr_kernel_t *kn;
     hda_sr_footprint_t f;
     hda_grid_t bg;
@@ -930,6 +929,14 @@ static int kernel_build_in(hda_sr_t *sr, hda_sr_unit_t *pl, uint32_t slot, uint3
         slot >= (uint32_t)HDA_SR_KERNELS || part >= (uint32_t)HDA_MAX_PARTS) {
         return -1;
     }
+    box.w = sr->kbox_w[part];
+    box.wz = sr->kbox_wz[part];
+    box.wzz = sr->kbox_wzz[part];
+    box.hits = sr->kbox_hits[part];
+    box.wlo = INT32_MIN;
+    box.whi = INT32_MAX;
+    kbw = box.w;
+    kbh = box.hits;
     /* the box: cells -Rx .. Rx, -Ry .. Ry around the centre cell, whose centre is (ox, oy) cells from
      * the point (the square lies within ext of the point; a cell more for hb's edge tolerance) */
     Rx = (int32_t)(fp->ext_x / cell) + 2;
