@@ -3,7 +3,12 @@
     python tests/compare_outputs.py [--only demo-lunar,demo-gantry,campaign] [--work DIR] [--keep]
     make compare-outputs
 
-The references (tests/reference/sil17/) were written by main's code at 8613952, before any change:
+The references (tests/reference/sil17/) were first written by main's code at 8613952, before the
+issue-17 restructure; the restructured harness gave them exactly with that commit's libhda.so and
+hda_fsw (HDA_LIB, HDA_FSW pointing at its build: "outputs equal to the reference", demos, campaign and
+fault runs). Issue 14's split of a frame over parts (session 6) changes the library's results (the outlier
+test reads the map as it stood before the frame; registration's sums are taken in 16 blocks), so they
+were written again with --record from that library. The command lines:
 
     python -m sil demo --kind lunar  --link serial --out DIR/demo-lunar     (make demo)
     python -m sil demo --kind gantry --link serial --out DIR/demo-gantry    (make demo-gantry)
@@ -92,7 +97,7 @@ def against(ref_path: Path, new, label: str) -> list:
     """The differences of new against the JSON reference at ref_path; with --record, new is written there."""
     if RECORD:
         ref_path.parent.mkdir(parents=True, exist_ok=True)
-        ref_path.write_text(json.dumps(new, indent=1, sort_keys=True) + "\n")
+        ref_path.write_text(json.dumps(new, indent=2, sort_keys=True) + "\n")
         return []
     return [f"{label} {e}" for e in diff(json.loads(ref_path.read_text()), new)]
 
@@ -120,7 +125,7 @@ def check_demo(kind: str, work: Path, env: dict) -> list:
     all_maps = json.loads(maps_path.read_text()) if maps_path.exists() else {}
     if RECORD:
         all_maps[f"demo-{kind}"] = maps_sha256(out / "maps.npz")
-        maps_path.write_text(json.dumps(all_maps, indent=1, sort_keys=True) + "\n")
+        maps_path.write_text(json.dumps(all_maps, indent=2, sort_keys=True) + "\n")
         return []
     errs += [f"demo-{kind} maps.npz {e}" for e in diff(all_maps[f"demo-{kind}"], maps_sha256(out / "maps.npz"))]
     return errs
