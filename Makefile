@@ -60,7 +60,10 @@ LIB_SRCS := $(sort $(shell find fsw/src -name '*.c' ! -path 'fsw/src/app/*' ! -p
 GROUND_SRCS := $(sort $(wildcard fsw/src/ground/*.c))
 # Numeric core: the part that must build freestanding (no OS, no I/O).
 CORE_SRCS := $(filter fsw/src/core/% fsw/src/sr/% fsw/src/haa/% fsw/src/hda.c,$(LIB_SRCS))
-APP_SRCS := $(sort $(wildcard fsw/src/app/*.c fsw/src/port/posix/*.c))
+# The POSIX threads driver of a frame split over parts (hda_push_work) is for the tests and benches that
+# run frames on several threads; hda_fsw runs one part and does not link it.
+PARTS_SRC := fsw/src/port/posix/parts.c
+APP_SRCS := $(filter-out $(PARTS_SRC),$(sort $(wildcard fsw/src/app/*.c fsw/src/port/posix/*.c)))
 TEST_SRCS := $(sort $(wildcard tests/unit/test_*.c))
 BENCH_SRCS := $(sort $(wildcard bench/bench_*.c))
 HEADERS := $(sort $(wildcard fsw/include/hda/*.h))
@@ -120,11 +123,8 @@ $(LIBSO): $(LIB_OBJS)
 	$(CC) -shared $(SANFLAGS) -o $@ $^ -lm
 
 $(APP): $(APP_OBJS) $(LIBA)
-	$(CC) $(SANFLAGS) -o $@ $(APP_OBJS) $(LIBA) -lm -pthread
+	$(CC) $(SANFLAGS) -o $@ $(APP_OBJS) $(LIBA) -lm
 
-# The POSIX threads driver of a frame split over parts (hda_push_work) for the tests and benches that
-# run frames on several threads.
-PARTS_SRC := fsw/src/port/posix/parts.c
 TEST_EXTRA_test_parts := $(PARTS_SRC)
 BENCH_EXTRA_bench_replay := $(PARTS_SRC)
 $(B)/tests/test_parts: $(PARTS_SRC)
