@@ -60,10 +60,10 @@ LIB_SRCS := $(sort $(shell find fsw/src -name '*.c' ! -path 'fsw/src/app/*' ! -p
 GROUND_SRCS := $(sort $(wildcard fsw/src/ground/*.c))
 # Numeric core: the part that must build freestanding (no OS, no I/O).
 CORE_SRCS := $(filter fsw/src/core/% fsw/src/sr/% fsw/src/haa/% fsw/src/hda.c,$(LIB_SRCS))
-# The POSIX threads driver of a frame split over parts (hda_push_work) is for the tests and benches that
-# run frames on several threads; hda_fsw runs one part and does not link it.
+# The POSIX threads driver of a frame split over parts (hda_push_work): hda_fsw --parts N, and the tests
+# and benches that run frames on several threads.
 PARTS_SRC := fsw/src/port/posix/parts.c
-APP_SRCS := $(filter-out $(PARTS_SRC),$(sort $(wildcard fsw/src/app/*.c fsw/src/port/posix/*.c)))
+APP_SRCS := $(sort $(wildcard fsw/src/app/*.c fsw/src/port/posix/*.c))
 TEST_SRCS := $(sort $(wildcard tests/unit/test_*.c))
 BENCH_SRCS := $(sort $(wildcard bench/bench_*.c))
 HEADERS := $(sort $(wildcard fsw/include/hda/*.h))
@@ -123,7 +123,7 @@ $(LIBSO): $(LIB_OBJS)
 	$(CC) -shared $(SANFLAGS) -o $@ $^ -lm
 
 $(APP): $(APP_OBJS) $(LIBA)
-	$(CC) $(SANFLAGS) -o $@ $(APP_OBJS) $(LIBA) -lm
+	$(CC) $(SANFLAGS) -o $@ $(APP_OBJS) $(LIBA) -lm -pthread
 
 TEST_EXTRA_test_parts := $(PARTS_SRC)
 BENCH_EXTRA_bench_replay := $(PARTS_SRC)
@@ -154,6 +154,17 @@ unit-test: $(TEST_BINS)
 
 pytest: lib app
 	@$(PYTEST_ENV) $(PY) -m pytest -q tests/python $(PYTEST_ARGS)
+
+# ThreadSanitizer on the frame split over threads: test_parts (2-4 POSIX threads against one part) with
+# the library built -fsanitize=thread; any data race between the parts fails it (TSAN_OPTIONS halt_on_error)
+TSAN_DIR := build/tsan
+TSAN_LIB_SRCS := $(filter-out fsw/src/ground/%,$(LIB_SRCS))
+tsan: $(TSAN_DIR)/test_parts
+	@TSAN_OPTIONS=halt_on_error=1 $(TSAN_DIR)/test_parts
+$(TSAN_DIR)/test_parts: tests/unit/test_parts.c $(PARTS_SRC) $(TSAN_LIB_SRCS) $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) -std=c99 -O1 -g -fsanitize=thread -ffp-contract=off $(INC) -Itests/unit $(CMOCKA_INC) \
+	    tests/unit/test_parts.c $(PARTS_SRC) $(TSAN_LIB_SRCS) -o $@ $(CMOCKA_LIB) -lm -pthread
 
 # ---------------------------------------------------------------- checks
 check: lib app check-sil

@@ -1,10 +1,12 @@
 """End to end: a small lunar scenario streamed through the flight software over
 the serial link (COBS), the CAN link (SLCAN + ISO-TP) and in-process (ctypes)
 gives the same DEM, confidence, classification map, safe-centre map, poses and
-landing sites bit for bit, and the run is scored against truth."""
+landing sites bit for bit, also with hda_fsw splitting each frame over 3 threads
+(--parts 3), and the run is scored against truth."""
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -17,17 +19,23 @@ MAPS = ("dem", "dem_raw", "confidence", "class", "safe")
 @pytest.fixture(scope="module")
 def runs(lunar_small, tmp_path_factory):
     out = {}
-    for link in ("inproc", "serial", "can"):
-        d = tmp_path_factory.mktemp(link)
-        # 11 frames of 1 m pixels make a rough map: a lenient elevation tolerance leaves
-        # landing sites to compare across the links
-        m = R.run_scenario(lunar_small, link=link, out_dir=d, progress=False, figures=(link == "serial"),
-                           haa_extra={"h_tol_m": 0.6, "slope_tol_rad": 0.35})
-        out[link] = (m, np.load(d / "maps.npz"), d)
+    for name in ("inproc", "serial", "can", "serial-parts3"):
+        link = name.split("-")[0]
+        d = tmp_path_factory.mktemp(name)
+        if name.endswith("parts3"):
+            os.environ["HDA_FSW_PARTS"] = "3"
+        try:
+            # 11 frames of 1 m pixels make a rough map: a lenient elevation tolerance leaves
+            # landing sites to compare across the links
+            m = R.run_scenario(lunar_small, link=link, out_dir=d, progress=False, figures=(name == "serial"),
+                               haa_extra={"h_tol_m": 0.6, "slope_tol_rad": 0.35})
+        finally:
+            os.environ.pop("HDA_FSW_PARTS", None)
+        out[name] = (m, np.load(d / "maps.npz"), d)
     return out
 
 
-@pytest.mark.parametrize("link", ["serial", "can"])
+@pytest.mark.parametrize("link", ["serial", "can", "serial-parts3"])
 def test_links_bit_identical_to_inproc(runs, link):
     _, ref, _ = runs["inproc"]
     _, got, _ = runs[link]

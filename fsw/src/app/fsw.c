@@ -484,7 +484,8 @@ static answer_t frame_complete(void)
     res.pose = fr.prior;
     rc = frame_order(&s_app.fhdr);
     if (rc == HDA_OK) {
-        rc = hda_push_frame(&s_ctx, &fr, &res);
+        rc = (s_app.cfg.push != NULL) ? s_app.cfg.push(s_app.cfg.push_user, &s_ctx, &fr, &res)
+                                      : hda_push_frame(&s_ctx, &fr, &res);
     }
     w = body_writer();
     (void)hda_msg_encode_pose_tm(&w, (int32_t)rc, &res);

@@ -60,6 +60,11 @@ typedef struct hda_fsw_cfg {
     uint32_t frame_timeout_ms;/**< time without a block that abandons a partial FRAME / LOAD_DEM, default 5000 */
     uint32_t frame_gap_max;   /**< plausibility window: frame number gap, default HDA_FSW_FRAME_GAP_MAX */
     uint32_t time_gap_max_ms; /**< plausibility window: time tag gap, default HDA_FSW_TIME_GAP_MAX_MS */
+    /** How a frame is pushed into the library: NULL (the default) is hda_push_frame on this core; a port
+     *  with several cores gives its own (the POSIX port's --parts N: fsw/src/port/posix/parts.c), which
+     *  must give hda_push_frame's status, result and map. */
+    int (*push)(void *user, hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res);
+    void *push_user;          /**< its first argument */
 } hda_fsw_cfg_t;
 
 void hda_fsw_cfg_default(hda_fsw_cfg_t *cfg);

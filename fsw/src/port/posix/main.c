@@ -1,6 +1,7 @@
 /* hda_fsw: the flight application on POSIX.
  *   hda_fsw --link serial:PATH   COBS-framed space packets on a tty / pty
  *   hda_fsw --link slcan:PATH    ISO-TP over CAN FD, frames as SLCAN lines on a tty / pty
+ *   --parts N                    each frame split over N threads (fsw/src/port/posix/parts.c)
  * One single-threaded loop: poll the line (10 ms), feed the bytes to the
  * application, drive its timeouts. Exits 0 after a SHUTDOWN telecommand, on
  * EOF / hang-up of the line, or on SIGTERM / SIGINT. */
@@ -15,6 +16,7 @@
 #include <unistd.h>
 
 #include "app/fsw.h"
+#include "port/posix/parts.h"
 #include "port/posix/serial.h"
 
 static volatile sig_atomic_t g_stop = 0;
@@ -48,13 +50,23 @@ static void usage(FILE *f)
             "  --can-classic        classic CAN 8-byte frames instead of CAN FD 64-byte\n"
             "  --tc-id HEX --tm-id HEX   CAN identifiers (default 6A0 / 6A8)\n"
             "  --isotp-timeout MS   ISO-TP N_Bs / N_Cr timeout, 1..60000 ms (default 1000)\n"
+            "  --parts N            split each frame over N threads, 1..8 (default 1; docs/algorithms.md, Parts)\n"
             "  --quiet              no start-up line on stderr\n"
             "  --help               this text\n");
+}
+
+/* hda_fsw_cfg_t.push over the threads pool of --parts */
+static int push_parts(void *user, hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res)
+{
+    (void)ctx; /* the pool's context: hda_fsw_ctx() */
+    return hda_parts_push((hda_parts_pool_t *)user, frame, res);
 }
 
 int main(int argc, char **argv)
 {
     static uint8_t buf[65536];
+    static hda_parts_pool_t pool;
+    unsigned long parts = 1u;
     hda_fsw_cfg_t cfg;
     const char *path = NULL;
     uint32_t baud = 0;
@@ -96,6 +108,12 @@ int main(int argc, char **argv)
                 return 2;
             }
             cfg.isotp_timeout_ms = (uint32_t)ms;
+        } else if (strcmp(argv[i], "--parts") == 0 && i + 1 < argc) {
+            parts = strtoul(argv[++i], NULL, 10);
+            if (parts < 1u || parts > (unsigned long)HDA_MAX_PARTS) {
+                fprintf(stderr, "hda_fsw: --parts must be 1..%d\n", HDA_MAX_PARTS);
+                return 2;
+            }
         } else if (strcmp(argv[i], "--quiet") == 0) {
             quiet = 1;
         } else {
@@ -121,8 +139,21 @@ int main(int argc, char **argv)
     sa.sa_handler = SIG_IGN;
     (void)sigaction(SIGPIPE, &sa, NULL);
 
+    if (parts > 1u) {
+        /* the pool works on the application's context, which hda_fsw_init and CONFIGURE keep in place */
+        if (hda_parts_start(&pool, hda_fsw_ctx(), (uint32_t)parts) != HDA_OK) {
+            fprintf(stderr, "hda_fsw: cannot start %lu threads\n", parts);
+            hda_serial_close(fd);
+            return 1;
+        }
+        cfg.push = push_parts;
+        cfg.push_user = &pool;
+    }
     if (hda_fsw_init(&cfg, out_fd, &fd, now_ms()) != 0) {
         fprintf(stderr, "hda_fsw: bad configuration\n");
+        if (parts > 1u) {
+            hda_parts_stop(&pool);
+        }
         return 2;
     }
     if (!quiet) {
@@ -153,6 +184,9 @@ int main(int argc, char **argv)
             break;
         }
         hda_fsw_poll(now_ms());
+    }
+    if (parts > 1u) {
+        hda_parts_stop(&pool);
     }
     hda_serial_close(fd);
     return 0;
