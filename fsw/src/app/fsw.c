@@ -922,6 +922,8 @@ void hda_fsw_cfg_default(hda_fsw_cfg_t *cfg)
     cfg->frame_timeout_ms = 5000;
     cfg->frame_gap_max = HDA_FSW_FRAME_GAP_MAX;
     cfg->time_gap_max_ms = HDA_FSW_TIME_GAP_MAX_MS;
+    cfg->push = NULL; /* hda_push_frame */
+    cfg->push_user = NULL;
 }
 
 int hda_fsw_init(const hda_fsw_cfg_t *cfg, hda_fsw_out_fn out, void *user, uint32_t now_ms)
