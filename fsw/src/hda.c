@@ -245,17 +245,24 @@ int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hd
     return HDA_OK;
 }
 
-int hda_push_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts)
+/* HDA_OK when ctx holds a frame between hda_push_begin and hda_push_end, else the error. */
+static int frame_open(const hda_ctx_t *ctx)
 {
-    hda_reg_env_t env;
     if (ctx == NULL) {
         return HDA_ERR_NULL;
     }
     if (!ctx_ok(ctx)) {
         return HDA_ERR_NOT_INIT;
     }
-    if (ctx->state != HDA_STATE_FRAME) {
-        return HDA_ERR_STATE;
+    return (ctx->state == HDA_STATE_FRAME) ? HDA_OK : HDA_ERR_STATE;
+}
+
+int hda_push_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts)
+{
+    hda_reg_env_t env;
+    const int st = frame_open(ctx);
+    if (st != HDA_OK) {
+        return st;
     }
     if (nparts != ctx->part_n || part >= nparts) {
         return HDA_ERR_PART;
@@ -285,14 +292,9 @@ int hda_push_step(hda_ctx_t *ctx)
 {
     hda_reg_env_t env;
     hda_pose_t pose;
-    if (ctx == NULL) {
-        return HDA_ERR_NULL;
-    }
-    if (!ctx_ok(ctx)) {
-        return HDA_ERR_NOT_INIT;
-    }
-    if (ctx->state != HDA_STATE_FRAME) {
-        return HDA_ERR_STATE;
+    const int st = frame_open(ctx);
+    if (st != HDA_OK) {
+        return st;
     }
     ctx->part_steps++;
     switch (ctx->part_stage) {
@@ -326,14 +328,11 @@ int hda_push_step(hda_ctx_t *ctx)
 int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res)
 {
     const hda_frame_t *frame;
-    int st = HDA_OK;
-    if (ctx == NULL || res == NULL) {
-        return HDA_ERR_NULL;
+    int st = (res == NULL) ? HDA_ERR_NULL : frame_open(ctx);
+    if (st != HDA_OK) {
+        return st;
     }
-    if (!ctx_ok(ctx)) {
-        return HDA_ERR_NOT_INIT;
-    }
-    if (ctx->state != HDA_STATE_FRAME || ctx->part_stage != STAGE_DONE) {
+    if (ctx->part_stage != STAGE_DONE) {
         return HDA_ERR_STATE;
     }
     frame = ctx->part_frame;
