@@ -235,7 +235,6 @@ int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hd
     }
     ctx->part_n = nparts;
     ctx->part_frame = frame;
-    ctx->part_steps = 0u;
     if (ctx->reg.gn.active != 0u) {
         ctx->part_stage = STAGE_GN;
     } else {
@@ -296,7 +295,6 @@ int hda_push_step(hda_ctx_t *ctx)
     if (st != HDA_OK) {
         return st;
     }
-    ctx->part_steps++;
     switch (ctx->part_stage) {
     case STAGE_GN:
         env = reg_env(ctx);

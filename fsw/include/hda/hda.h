@@ -196,7 +196,6 @@ typedef struct hda_ctx {
     uint32_t part_n;                          /**< parts it is split over */
     uint32_t part_bp;                         /**< 1: it is back-projected */
     uint32_t part_stage;                      /**< its round (hda.c) */
-    uint32_t part_steps;                      /**< rounds so far */
     hda_frame_result_t part_res;              /**< its result so far */
 } hda_ctx_t;
 

@@ -120,8 +120,8 @@ typedef struct hda_sr_px {
 /** Tallies of one work unit of the pixel pass, and its slice of the kernel pool. */
 typedef struct hda_sr_unit {
     uint32_t px_flagged, px_no_return, px_off_dem, px_outlier, px_coarse, px_used;
-    uint32_t krow0, krow_end, n_krow; /**< slice of krow[] and its next free row */
-    uint32_t kw0, kw_end, n_kw;       /**< slice of kw[] / km[] and its next free weight */
+    uint32_t n_krow, krow_end; /**< next free row of its slice of krow[], the slice's end */
+    uint32_t n_kw, kw_end;     /**< next free weight of its slice of kw[] / km[], the slice's end */
     double best_d2;                   /**< squared FPA distance of its used pixel nearest (cx, cy) */
     uint32_t best_k;                  /**< that pixel, UINT32_MAX when none */
 } hda_sr_unit_t;

@@ -1184,6 +1184,28 @@ static int footprint_rows(const hda_grid_t *g, const hda_sr_footprint_t *fp, int
     return *r_lo <= *r_hi;
 }
 
+/* The zone's centre pixel (the centre of its part of the FPA) of pixel (u, v). */
+static void zone_centre(const hda_sensor_cfg_t *s, uint32_t u, uint32_t v, uint32_t *zu, uint32_t *zv)
+{
+    const uint32_t zsp = (uint32_t)HDA_SR_ZONE_SIDE_PX;
+    const uint32_t u0 = (u / zsp) * zsp, u1 = (u0 + zsp < s->cols) ? u0 + zsp : s->cols;
+    const uint32_t v0 = (v / zsp) * zsp, v1 = (v0 + zsp < s->rows) ? v0 + zsp : s->rows;
+    *zu = (u0 + u1) / 2u;
+    *zv = (v0 + v1) / 2u;
+}
+
+/* The position of a pixel's point in cells of g, (fx, fy) (inv_cell = 1 / g->cell): 1 when it lies
+ * within HDA_SR_MAX_FOOTPRINT_CELLS / 2 + 2 cells of the grid, 0 beyond, where no footprint of the
+ * point can reach the grid. */
+static int point_near_grid(const hda_grid_t *g, double inv_cell, const hda_sr_footprint_t *fp, double *fx,
+                           double *fy)
+{
+    const double lim = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS + 2.0;
+    *fx = (fp->px - g->x0) * inv_cell;
+    *fy = (fp->py - g->y0) * inv_cell;
+    return *fx > -lim && *fx < (double)g->cols + lim && *fy > -lim && *fy < (double)g->rows + lim;
+}
+
 /* The frame weight w_f = (A0 / A)^p from the frame's first footprint in scan order: the first pixel
  * with a usable range whose point lies below the sensor and near the grid gives it, from the
  * footprint of its zone's centre pixel on its plane (the footprint its zone kernel is built from),
@@ -1192,29 +1214,25 @@ static int footprint_rows(const hda_grid_t *g, const hda_sr_footprint_t *fp, int
 static double frame_first_weight(const hda_sr_frame_t *fr, const hda_sensor_t *sensor, const hda_grid_t *g,
                                  const hda_sr_cfg_t *cfg, const hda_frame_t *frame)
 {
-    const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows, npx = cols * rows;
-    const uint32_t zsp = (uint32_t)HDA_SR_ZONE_SIDE_PX;
-    const double lim = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS + 2.0, inv_cell = 1.0 / g->cell;
+    const uint32_t cols = sensor->cfg.cols, npx = cols * sensor->cfg.rows;
+    const double inv_cell = 1.0 / g->cell;
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     uint32_t k;
     for (k = 0; k < npx; k++) {
         const uint32_t u = k % cols, v = k / cols;
-        const uint32_t u0 = (u / zsp) * zsp, u1 = (u0 + zsp < cols) ? u0 + zsp : cols;
-        const uint32_t v0 = (v / zsp) * zsp, v1 = (v0 + zsp < rows) ? v0 + zsp : rows;
         hda_sr_footprint_t fp;
         double e[4], det, h, fx, fy;
+        uint32_t zu, zv;
         if (!pixel_usable(sensor, frame, k)) {
             continue;
         }
         memset(&fp, 0, sizeof fp);
         h = pixel_point(fr, sensor, k, (double)frame->range[k], &fp);
-        fx = (fp.px - g->x0) * inv_cell;
-        fy = (fp.py - g->y0) * inv_cell;
-        if (!(h < 0.0) || !(fx > -lim && fx < (double)g->cols + lim && fy > -lim && fy < (double)g->rows + lim)) {
+        if (!(h < 0.0) || !point_near_grid(g, inv_cell, &fp, &fx, &fy)) {
             continue;
         }
-        if (pixel_edges_at(&sensor->cfg, &fr->R, (u0 + u1) / 2u, (v0 + v1) / 2u, h, cfg->footprint_scale, e, &det,
-                           &fp)) {
+        zone_centre(&sensor->cfg, u, v, &zu, &zv);
+        if (pixel_edges_at(&sensor->cfg, &fr->R, zu, zv, h, cfg->footprint_scale, e, &det, &fp)) {
             if (fp.ext_x > maxext || fp.ext_y > maxext) {
                 continue; /* a zone too coarse to use: its pixels are not back-projected */
             }
@@ -1242,12 +1260,10 @@ void hda_sr_bp_begin(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t 
     for (u = 0; u < nunits; u++) {
         hda_sr_unit_t *un = &sr->unit[u];
         memset(un, 0, sizeof *un);
-        un->krow0 = (uint32_t)(((uint64_t)u * (uint64_t)HDA_SR_KERNEL_ROWS) / nunits);
+        un->n_krow = (uint32_t)(((uint64_t)u * (uint64_t)HDA_SR_KERNEL_ROWS) / nunits);
         un->krow_end = (uint32_t)(((uint64_t)(u + 1u) * (uint64_t)HDA_SR_KERNEL_ROWS) / nunits);
-        un->kw0 = (uint32_t)(((uint64_t)u * (uint64_t)HDA_SR_KERNEL_WEIGHTS) / nunits);
+        un->n_kw = (uint32_t)(((uint64_t)u * (uint64_t)HDA_SR_KERNEL_WEIGHTS) / nunits);
         un->kw_end = (uint32_t)(((uint64_t)(u + 1u) * (uint64_t)HDA_SR_KERNEL_WEIGHTS) / nunits);
-        un->n_krow = un->krow0;
-        un->n_kw = un->kw0;
         un->best_d2 = 1.0e300;
         un->best_k = UINT32_MAX;
     }
@@ -1288,9 +1304,9 @@ static uint16_t zone_state(hda_sr_t *sr, hda_sr_unit_t *un, uint32_t part, const
 static void pixel_pass(hda_sr_t *sr, hda_sr_unit_t *un, uint32_t part, const hda_sensor_t *sensor,
                        const hda_grid_t *g, const hda_sr_cfg_t *cfg, const hda_frame_t *frame, uint32_t u, uint32_t v)
 {
-    const uint32_t cols = sensor->cfg.cols, rows = sensor->cfg.rows, k = v * cols + u;
+    const uint32_t cols = sensor->cfg.cols, k = v * cols + u;
     const uint32_t zsp = (uint32_t)HDA_SR_ZONE_SIDE_PX, zcols = (cols + zsp - 1u) / zsp;
-    const double inv_cell = 1.0 / g->cell, lim = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS + 2.0;
+    const double inv_cell = 1.0 / g->cell;
     const double maxext = 0.5 * (double)HDA_SR_MAX_FOOTPRINT_CELLS * g->cell;
     const double gx1 = g->x0 + (double)g->cols * g->cell, gy1 = g->y0 + (double)g->rows * g->cell;
     hda_sr_px_t *rec = &sr->px[k];
@@ -1314,10 +1330,9 @@ static void pixel_pass(hda_sr_t *sr, hda_sr_unit_t *un, uint32_t part, const hda
         return;
     }
     {
-        /* the cell under the point and the phase point nearest to it; no footprint of a point beyond
-         * lim cells can reach the grid */
-        const double fx = (fp.px - g->x0) * inv_cell, fy = (fp.py - g->y0) * inv_cell;
-        if (!(fx > -lim && fx < (double)g->cols + lim && fy > -lim && fy < (double)g->rows + lim)) {
+        /* the cell under the point and the phase point nearest to it */
+        double fx, fy;
+        if (!point_near_grid(g, inv_cell, &fp, &fx, &fy)) {
             un->px_off_dem++;
             return;
         }
@@ -1329,13 +1344,12 @@ static void pixel_pass(hda_sr_t *sr, hda_sr_unit_t *un, uint32_t part, const hda
         pi = (pi < HDA_SR_PHASES) ? pi : HDA_SR_PHASES - 1;
     }
     {
-        /* the zone's centre pixel (the centre of its part of the FPA) */
-        const uint32_t u0 = (u / zsp) * zsp, u1 = (u0 + zsp < cols) ? u0 + zsp : cols;
-        const uint32_t v0 = (v / zsp) * zsp, v1 = (v0 + zsp < rows) ? v0 + zsp : rows;
+        uint32_t zu, zv;
+        zone_centre(&sensor->cfg, u, v, &zu, &zv);
         zs = zone_state(sr, un, part, g, &sensor->cfg, cfg,
                         ((v / zsp) * zcols + u / zsp) * (uint32_t)(HDA_SR_PHASES * HDA_SR_PHASES) +
                             (uint32_t)(pi * HDA_SR_PHASES + pj),
-                        (u0 + u1) / 2u, (v0 + v1) / 2u, h, ((double)pj + 0.5) / (double)HDA_SR_PHASES - 0.5,
+                        zu, zv, h, ((double)pj + 0.5) / (double)HDA_SR_PHASES - 0.5,
                         ((double)pi + 0.5) / (double)HDA_SR_PHASES - 0.5);
     }
     if (zs == HDA_SR_ZONE_COARSE) {
@@ -1484,18 +1498,4 @@ int hda_sr_bp_end(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
         psf_accumulate(sr, g, &fc, sr->fr.w_frame * (double)cells);
     }
     return HDA_OK;
-}
-
-int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
-                       const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
-                       hda_frame_result_t *res)
-{
-    if (sr == NULL || sensor == NULL || g == NULL || cfg == NULL || frame == NULL || pose == NULL ||
-        res == NULL || frame->range == NULL) {
-        return HDA_ERR_NULL;
-    }
-    hda_sr_bp_begin(sr, sensor, g, cfg, frame, pose);
-    hda_sr_bp_pixels(sr, sensor, g, cfg, frame, 0u, 1u);
-    hda_sr_bp_splat(sr, sensor, g, cfg, frame, 0u, 1u);
-    return hda_sr_bp_end(sr, sensor, g, cfg, frame, 1u, res);
 }

@@ -24,20 +24,12 @@ void hda_sr_prepare(hda_sr_t *sr, const hda_sensor_cfg_t *sensor, const hda_sr_c
 void hda_sr_clear(hda_sr_t *sr, const hda_grid_t *g);
 
 /**
- * Back-project every valid pixel of frame at pose onto the mesh, with outlier
- * rejection against the map so far; fills the px_* and cells_hit counters of
- * res and accumulates the frame's footprint into the PSF estimate.
- */
-int hda_sr_backproject(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g,
-                       const hda_sr_cfg_t *cfg, const hda_frame_t *frame, const hda_pose_t *pose,
-                       hda_frame_result_t *res);
-
-/**
- * The same in passes, for a frame split over nparts parts (cores) (hda_push_frame_part): the
- * caller runs hda_sr_bp_begin on one part, then hda_sr_bp_pixels on every part, a barrier,
- * hda_sr_bp_splat on every part, a barrier, and hda_sr_bp_end on one part. The maps do not depend on
- * nparts: a pixel's outlier test reads the map before the frame, each cell takes its pixels in scan
- * order, and every sum is taken in a fixed order. docs/algorithms.md, Parts.
+ * Back-projection of a frame, in passes, so that a frame can be split over nparts parts (cores)
+ * (hda.c, hda_push_work): hda_sr_bp_begin on one part, then hda_sr_bp_pixels on every part, a barrier,
+ * hda_sr_bp_splat on every part, a barrier, and hda_sr_bp_end on one part, which fills the px_* and
+ * cells_hit counters of res and adds the frame's footprint to the PSF estimate. The maps do not depend
+ * on nparts: a pixel's outlier test reads the map as it stood before the frame, each cell takes its
+ * pixels in scan order, and every sum is taken in a fixed order. docs/algorithms.md, Parts.
  */
 void hda_sr_bp_begin(hda_sr_t *sr, const hda_sensor_t *sensor, const hda_grid_t *g, const hda_sr_cfg_t *cfg,
                      const hda_frame_t *frame, const hda_pose_t *pose);
