@@ -236,19 +236,26 @@ class FswClient(Flight):
         self.send_packet(self.packet(apid, body))
         return self.wait_ack(apid, seq, timeout, check)
 
-    def wait_ack(self, apid, seq, timeout=None, check=True):
-        deadline = time.monotonic() + (scaled(timeout) if timeout else self.timeout)
-        tms = []
+    def _next_tm(self, deadline, missing):
+        """The next telemetry packet (apid, body) before deadline (time.monotonic). LinkError(ERR_TIMEOUT,
+        missing) once it has passed, LinkError(ERR_IO) when hda_fsw exited."""
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
-                raise LinkError(ERR_TIMEOUT, "no ACK for APID 0x%03X seq %d" % (apid, seq))
+                raise LinkError(ERR_TIMEOUT, missing)
             try:
                 a, _, body = self.rx.get(timeout=min(left, 0.5))
             except queue.Empty:
                 if self.proc.poll() is not None:
                     raise LinkError(ERR_IO, "hda_fsw exited with %s" % self.proc.returncode) from None
                 continue
+            return a, body
+
+    def wait_ack(self, apid, seq, timeout=None, check=True):
+        deadline = time.monotonic() + (scaled(timeout) if timeout else self.timeout)
+        tms = []
+        while True:
+            a, body = self._next_tm(deadline, "no ACK for APID 0x%03X seq %d" % (apid, seq))
             if a == msg.ACK:
                 ack = msg.decode_ack(body)
                 if ack["apid"] == apid and ack["seq"] == seq:
@@ -292,15 +299,7 @@ class FswClient(Flight):
         deadline = time.monotonic() + (timeout or self.timeout)
         out = []
         while True:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise LinkError(ERR_TIMEOUT, "no STATUS ACK (seq %d): hda_fsw not answering" % seq)
-            try:
-                a, _, body = self.rx.get(timeout=min(left, 0.5))
-            except queue.Empty:
-                if self.proc.poll() is not None:
-                    raise LinkError(ERR_IO, "hda_fsw exited with %s" % self.proc.returncode) from None
-                continue
+            a, body = self._next_tm(deadline, "no STATUS ACK (seq %d): hda_fsw not answering" % seq)
             if a == msg.ACK:
                 ack = msg.decode_ack(body)
                 if ack["apid"] == msg.STATUS_REQUEST and ack["seq"] == seq:
