@@ -211,7 +211,7 @@ int hda_init(hda_ctx_t *ctx, const hda_config_t *cfg);
 int hda_reset(hda_ctx_t *ctx);
 
 /** Register, back-project and update confidence for one frame. res may not be NULL.
- *  The same as hda_push_frame_part with one part. */
+ *  The same as hda_push_begin / hda_push_work / hda_push_step / hda_push_end with one part. */
 int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res);
 
 /** hda_push_step: another round of hda_push_work follows. */

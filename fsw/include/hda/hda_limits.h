@@ -57,7 +57,7 @@
 #define HDA_SR_KERNEL_WEIGHTS 262144
 #endif
 /** Maximum Gauss-Newton iterations per pyramid level of the registration. */
-/** Most parts (cores) one frame's data-parallel stages may be split over (hda_push_frame_part);
+/** Most parts (cores) one frame's data-parallel stages may be split over (hda_push_begin, hda_push_work);
  *  a GR740 has 4 cores, an HPSC 8. */
 #ifndef HDA_MAX_PARTS
 #define HDA_MAX_PARTS 8
