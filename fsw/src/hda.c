@@ -93,6 +93,7 @@ static void clear_map(hda_ctx_t *ctx)
     memset(ctx->class_map, 0, n);
     memset(ctx->safe_map, HDA_SAFE_NA, n);
     memset(&ctx->haa_result, 0, sizeof ctx->haa_result);
+    ctx->mapm.valid = 0u;
     ctx->frames = 0u;
     ctx->last_number = 0u;
     ctx->last_time_s = 0.0;
@@ -387,6 +388,12 @@ int hda_finish_dem(hda_ctx_t *ctx)
     if (st != HDA_OK) {
         return st;
     }
+    /* the map's parameter-free quality, for hda_run_haa's operating point; a map without it (no PSF, no
+     * hit) is finished all the same, and the operating point then reports HDA_ERR_HAA_QUALITY */
+    st = hda_sr_quality_measure(&ctx->sr, &ctx->cfg.grid, &ctx->cfg.sr, &ctx->mapm);
+    if (st != HDA_OK && st != HDA_ERR_HAA_QUALITY) {
+        return st;
+    }
     ctx->state = HDA_STATE_FINISHED;
     return HDA_OK;
 }
@@ -430,8 +437,9 @@ int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, uint32_
     return HDA_OK;
 }
 
-/* Requirement-derived operating point (h_tol_psf 2): measure the finished map's quality, derive the
- * tolerances and margin (docs/algorithms.md), write them into p (the given margin is added). */
+/* Requirement-derived operating point (h_tol_psf 2): from the finished map's quality measured by
+ * hda_finish_dem, derive the tolerances and margin (docs/algorithms.md), write them into p (the given margin
+ * is added). */
 static int haa_oppoint(hda_ctx_t *ctx, hda_haa_params_t *p, hda_haa_oppoint_t *op)
 {
     static hda_haa_mapq_t q; /* 4 KiB: kept off the stack; single-threaded library */
@@ -444,7 +452,7 @@ static int haa_oppoint(hda_ctx_t *ctx, hda_haa_params_t *p, hda_haa_oppoint_t *o
     if (!isfinite(h_ref)) {
         return HDA_ERR_HAA_TOL;
     }
-    st = hda_sr_quality(&ctx->sr, &ctx->cfg.grid, &ctx->cfg.sr, h_ref / HDA_HAA_REF_HD_RATIO, p->c_req, &q);
+    st = hda_sr_quality_derive(&ctx->sr, &ctx->cfg.grid, &ctx->mapm, h_ref / HDA_HAA_REF_HD_RATIO, p->c_req, &q);
     if (st != HDA_OK) {
         return st;
     }

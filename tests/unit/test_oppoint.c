@@ -7,6 +7,7 @@
 #include "sr/quality.h"
 
 static hda_haa_mapq_t q;
+static hda_map_quality_t mq;
 static hda_sr_t sr;
 
 /* z of the standard normal at 0.999 (tables: 3.090232306167813) */
@@ -241,7 +242,7 @@ static void test_quality_of_box_psf_map(void **state)
     memset(&cfg, 0, sizeof cfg);
     cfg.filter_iters = 6u;
     cfg.filter_gain = 1.0;
-    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, D, 2u, &q), HDA_OK);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, D, 2u, &mq, &q), HDA_OK);
     /* not filtered (dem == dem_raw): noise gain 1, the response is the PSF itself */
     assert_near(q.noise_gain, 1.0, 0.0);
     assert_near(q.psf_peak, 1.0 / 9.0, 1e-6);
@@ -272,7 +273,7 @@ static void test_quality_of_box_psf_map(void **state)
     for (k = 0; k < 10u; k++) {
         sr.hits[k] = 1u;
     }
-    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, D, 2u, &q), HDA_OK);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, D, 2u, &mq, &q), HDA_OK);
     assert_int_equal(q.noise_hist[HDA_HAA_NOISE_BINS - 1], 10u);
 }
 
@@ -286,7 +287,7 @@ static void test_quality_filtered_map_noise_gain(void **state)
     memset(&cfg, 0, sizeof cfg);
     cfg.filter_iters = 1u;
     cfg.filter_gain = 1.0;
-    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, &q), HDA_OK);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, &mq, &q), HDA_OK);
     /* one Van Cittert step from z0 = delta: G = 2 delta - H; K = H G = 2H - H^2.
      * <G, H G> / H(0) = (4 <d,H> - 4 <H,H> + <H, H^2>) / H(0) in 1-D factors:
      * in 1-D factors <H, H*H> = (sum_i h_i (h*h)_i)^2 with h = box 1/3:
@@ -302,19 +303,124 @@ static void test_quality_rejects_map_without_psf(void **state)
     (void)state;
     box_map(&g);
     memset(&cfg, 0, sizeof cfg);
-    assert_int_equal(hda_sr_quality(NULL, &g, &cfg, 0.4, 2u, &q), HDA_ERR_NULL);
-    assert_int_equal(hda_sr_quality(&sr, NULL, &cfg, 0.4, 2u, &q), HDA_ERR_NULL);
-    assert_int_equal(hda_sr_quality(&sr, &g, NULL, 0.4, 2u, &q), HDA_ERR_NULL);
-    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, NULL), HDA_ERR_NULL);
-    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, NAN, 2u, &q), HDA_ERR_HAA_TOL);
-    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.0, 2u, &q), HDA_ERR_HAA_TOL);
+    assert_int_equal(hda_sr_quality(NULL, &g, &cfg, 0.4, 2u, &mq, &q), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality(&sr, NULL, &cfg, 0.4, 2u, &mq, &q), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality(&sr, &g, NULL, 0.4, 2u, &mq, &q), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, &mq, NULL), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, NAN, 2u, &mq, &q), HDA_ERR_HAA_TOL);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.0, 2u, &mq, &q), HDA_ERR_HAA_TOL);
     for (k = 0; k < 64u * 64u; k++) {
         sr.w[k] = 0.0f; /* no accumulated hit: e.g. a DEM loaded with hda_load_dem */
     }
-    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, &q), HDA_ERR_HAA_QUALITY);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, &mq, &q), HDA_ERR_HAA_QUALITY);
     box_map(&g);
     sr.psf_half = 0u;
-    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, &q), HDA_ERR_HAA_QUALITY);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, &mq, &q), HDA_ERR_HAA_QUALITY);
+}
+
+/* The noise histogram of the cells with at least max(c_req, 2) hits, written out cell by cell from the
+ * definition (docs/algorithms.md): the reference for the hit-class histograms measured once per map. */
+static void direct_histogram(const hda_grid_t *g, uint32_t c_req, uint32_t *hist, double *ms)
+{
+    const uint32_t min_hits = (c_req > 2u) ? c_req : 2u, last = HDA_HAA_NOISE_BINS - 1u;
+    double sum2 = 0.0, cnt = 0.0;
+    size_t k, n = (size_t)g->rows * g->cols;
+    memset(hist, 0, HDA_HAA_NOISE_BINS * sizeof hist[0]);
+    for (k = 0; k < n; k++) {
+        double w = sr.w[k], var, x;
+        if (sr.hits[k] == 0u || !(w > 0.0)) {
+            continue;
+        }
+        if (sr.hits[k] < min_hits) {
+            hist[last]++;
+            continue;
+        }
+        var = ((double)sr.wzz[k] * w - (double)sr.wz[k] * (double)sr.wz[k]) / (w * w * sr.hits[k]);
+        var = (var > 0.0) ? var : 0.0;
+        x = sqrt(var) / HDA_HAA_NOISE_BIN_M;
+        hist[(x < (double)last) ? (uint32_t)x : last]++;
+        sum2 += var;
+        cnt += 1.0;
+    }
+    *ms = (cnt > 0.0) ? sum2 / cnt : 0.0;
+}
+
+static void test_quality_hit_classes_match_direct_histogram(void **state)
+{
+    static uint32_t expect[HDA_HAA_NOISE_BINS];
+    /* both sides of the classes' end (min_hits HDA_HAA_NOISE_HCLASSES + 1 is the last served by them), the
+     * pass over the map beyond it, and c_req 0 and 1 (min_hits 2) */
+    const uint32_t creqs[] = {0u, 1u, 2u, 5u, HDA_HAA_NOISE_HCLASSES, HDA_HAA_NOISE_HCLASSES + 1u,
+                              HDA_HAA_NOISE_HCLASSES + 2u, 30u, 41u};
+    hda_grid_t g;
+    hda_sr_cfg_t cfg;
+    size_t k, c;
+    (void)state;
+    box_map(&g);
+    for (k = 0; k < 64u * 64u; k++) {
+        const double s2 = 1.0e-4 * (double)(1u + k % 7u); /* spread of the hits, m^2 */
+        sr.hits[k] = (uint16_t)(1u + k % 40u);              /* 1 .. 40 hits */
+        sr.wzz[k] = (float)(2.0 * (1.0 + s2));
+        if (k % 97u == 0u) {
+            sr.w[k] = 0.0f; /* no weight: no data */
+        }
+    }
+    memset(&cfg, 0, sizeof cfg);
+    assert_int_equal(hda_sr_quality_measure(&sr, &g, &cfg, &mq), HDA_OK);
+    assert_int_equal(mq.valid, 1u);
+    assert_int_equal(mq.stride, 1u); /* 4096 cells: all of them */
+    for (c = 0; c < sizeof creqs / sizeof creqs[0]; c++) {
+        double ms;
+        uint32_t b;
+        direct_histogram(&g, creqs[c], expect, &ms);
+        assert_int_equal(hda_sr_quality_derive(&sr, &g, &mq, 0.4, creqs[c], &q), HDA_OK);
+        for (b = 0; b < HDA_HAA_NOISE_BINS; b++) {
+            assert_int_equal(q.noise_hist[b], expect[b]);
+        }
+        assert_true(fabs(q.noise_ms_m2 - ms) <= 1e-12 * ms);
+    }
+}
+
+static void test_quality_derive_needs_a_measured_map(void **state)
+{
+    static hda_haa_mapq_t q2;
+    hda_grid_t g;
+    hda_sr_cfg_t cfg;
+    (void)state;
+    box_map(&g);
+    memset(&cfg, 0, sizeof cfg);
+    memset(&mq, 0, sizeof mq);
+    assert_int_equal(hda_sr_quality_derive(&sr, &g, &mq, 0.4, 2u, &q), HDA_ERR_HAA_QUALITY);
+    assert_int_equal(hda_sr_quality_derive(NULL, &g, &mq, 0.4, 2u, &q), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality_derive(&sr, &g, NULL, 0.4, 2u, &q), HDA_ERR_NULL);
+    assert_int_equal(hda_sr_quality_measure(&sr, &g, &cfg, NULL), HDA_ERR_NULL);
+    /* measured once, derived twice for two diameters: each equals the one-call form */
+    assert_int_equal(hda_sr_quality_measure(&sr, &g, &cfg, &mq), HDA_OK);
+    assert_int_equal(hda_sr_quality_derive(&sr, &g, &mq, 0.4, 2u, &q), HDA_OK);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.4, 2u, &mq, &q2), HDA_OK);
+    assert_memory_equal(&q, &q2, sizeof q);
+    assert_int_equal(hda_sr_quality_derive(&sr, &g, &mq, 0.2, 3u, &q), HDA_OK);
+    assert_int_equal(hda_sr_quality(&sr, &g, &cfg, 0.2, 3u, &mq, &q2), HDA_OK);
+    assert_memory_equal(&q, &q2, sizeof q);
+    assert_int_equal(hda_sr_quality_derive(&sr, &g, &mq, NAN, 2u, &q), HDA_ERR_HAA_TOL);
+    /* a measurement that failed leaves m unusable */
+    sr.psf_half = 0u;
+    assert_int_equal(hda_sr_quality_measure(&sr, &g, &cfg, &mq), HDA_ERR_HAA_QUALITY);
+    assert_int_equal(mq.valid, 0u);
+    assert_int_equal(hda_sr_quality_derive(&sr, &g, &mq, 0.4, 2u, &q), HDA_ERR_HAA_QUALITY);
+}
+
+static void test_quality_stride_keeps_enough_samples(void **state)
+{
+    (void)state;
+    /* every cell of maps up to 2^18 sampled cells at stride 2; every other row and column above */
+    assert_int_equal(hda_sr_quality_stride(512u, 512u), 1u);       /* the gantry: 262 144 cells */
+    assert_int_equal(hda_sr_quality_stride(1000u, 1000u), 1u);     /* 500^2 < 2^18 at stride 2 */
+    assert_int_equal(hda_sr_quality_stride(1023u, 1023u), 2u);     /* 512^2 = 2^18 */
+    assert_int_equal(hda_sr_quality_stride(1024u, 1024u), 2u);     /* the lunar map */
+    assert_int_equal(hda_sr_quality_stride(1024u, 1u), 1u);
+    assert_int_equal(hda_sr_quality_stride(1u, 1u), 1u);
+    assert_int_equal(hda_sr_quality_stride(0u, 0u), 1u);
 }
 
 int main(void)
@@ -328,6 +434,9 @@ int main(void)
         cmocka_unit_test(test_quality_of_box_psf_map),
         cmocka_unit_test(test_quality_filtered_map_noise_gain),
         cmocka_unit_test(test_quality_rejects_map_without_psf),
+        cmocka_unit_test(test_quality_hit_classes_match_direct_histogram),
+        cmocka_unit_test(test_quality_derive_needs_a_measured_map),
+        cmocka_unit_test(test_quality_stride_keeps_enough_samples),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -177,6 +177,25 @@ typedef enum hda_state {
 } hda_state_t;
 
 /** The whole state of the library. Declare it static; never copy it. */
+
+/** The part of a finished map's quality that no HAA parameter changes (docs/algorithms.md, "Operating point
+ *  from a detection requirement"), measured once by hda_finish_dem
+ *  (hda_sr_quality_measure) so that hda_run_haa only derives from it (hda_sr_quality_derive). */
+typedef struct hda_map_quality {
+    uint32_t valid;           /**< 1: measured on the map now in the context */
+    uint32_t filtered;        /**< 1: the inverse filter changed the map (resp = H G), 0: resp = H */
+    uint32_t side;            /**< side of resp, odd */
+    uint32_t stride;          /**< the histograms take every stride-th row and column */
+    double psf_peak;          /**< as in hda_haa_mapq_t */
+    double noise_gain;        /**< as in hda_haa_mapq_t */
+    double edge[HDA_HAA_EDGE_N]; /**< as in hda_haa_mapq_t */
+    float resp[HDA_SR_QUALITY_MAX_SIDE * HDA_SR_QUALITY_MAX_SIDE]; /**< the DEM's impulse response, centred */
+    uint32_t n_one;           /**< sampled cells with data and one hit */
+    uint32_t hist[HDA_HAA_NOISE_HCLASSES][HDA_HAA_NOISE_BINS]; /**< sampled cells with >= 2 hits, by class */
+    uint32_t cnt[HDA_HAA_NOISE_HCLASSES];  /**< cells of each class */
+    double sum2[HDA_HAA_NOISE_HCLASSES];   /**< sum of their standard errors squared, m^2 (in cell order) */
+} hda_map_quality_t;
+
 typedef struct hda_ctx {
     uint32_t magic;                           /**< HDA_CTX_MAGIC after hda_init */
     uint32_t state;                           /**< hda_state_t */
@@ -191,6 +210,7 @@ typedef struct hda_ctx {
     uint8_t class_map[HDA_DEM_MAX_CELLS];
     uint8_t safe_map[HDA_DEM_MAX_CELLS];
     hda_haa_result_t haa_result;
+    hda_map_quality_t mapm;                      /**< the finished map's measured quality (hda_finish_dem) */
     /* the frame between hda_push_begin and hda_push_end */
     const hda_frame_t *part_frame;            /**< the frame */
     uint32_t part_n;                          /**< parts it is split over */

@@ -134,6 +134,15 @@ typedef struct hda_haa_mapq {
     double edge[HDA_HAA_EDGE_N]; /**< DEM response at the k-th cell inside a unit step (worst direction) */
 } hda_haa_mapq_t;
 
+/** Hit-count classes of the measured noise histograms (hda_haa_mapm_t): cells with h hits, 2 <= h <
+ *  HDA_HAA_NOISE_HCLASSES + 1, each have their own; the last holds every count from there up. A c_req above
+ *  that is served by a pass over the map at hda_run_haa. */
+#ifndef HDA_HAA_NOISE_HCLASSES
+#define HDA_HAA_NOISE_HCLASSES 15
+#endif
+#if (HDA_HAA_NOISE_HCLASSES < 1) || (HDA_HAA_NOISE_HCLASSES > 256)
+#error "HDA_HAA_NOISE_HCLASSES in [1, 256]"
+#endif
 /** Operating point derived from a requirement and a map's quality. */
 typedef struct hda_haa_oppoint {
     double h_tol_m;           /**< elevation tolerance to apply */

@@ -21,6 +21,12 @@ extern "C" {
 #ifndef HDA_PSF_MAX_HALF
 #define HDA_PSF_MAX_HALF 24
 #endif
+/** Reach of the map-quality impulse-response patch in PSF half-widths (at most filter_iters + 1 are needed
+ *  exactly), and the patch's largest side, odd (fsw/src/sr/quality.c). */
+#ifndef HDA_SR_QUALITY_REACH
+#define HDA_SR_QUALITY_REACH 3
+#endif
+#define HDA_SR_QUALITY_MAX_SIDE (2 * HDA_PSF_MAX_HALF * HDA_SR_QUALITY_REACH + 41)
 #if (HDA_PSF_MAX_HALF < 1) || (HDA_PSF_MAX_HALF > 128)
 #error "HDA_PSF_MAX_HALF must be in [1, 128]"
 #endif

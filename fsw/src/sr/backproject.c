@@ -895,6 +895,35 @@ static uint32_t kernel_cells(float *restrict pw, float *restrict pwz, float *res
     return hit; /* the cells hit */
 }
 
+/* The same for a row whose n cells are all hit (every row of a kernel: a footprint meets a grid row in one
+ * interval), with no mask to read: hits += 1 below 65535. Two cells a step (the loop's overhead is a sixth
+ * of a cell's work on a core without SIMD). */
+static void kernel_cells_all(float *restrict pw, float *restrict pwz, float *restrict pwzz, uint16_t *restrict ph,
+                             uint32_t n, const float *restrict wt, float z, float zz)
+{
+    uint32_t j;
+    for (j = 0; j + 1u < n; j += 2u) {
+        const float w0 = wt[j], w1 = wt[j + 1u];
+        const uint32_t h0 = ph[j], h1 = ph[j + 1u];
+        pw[j] += w0;
+        pwz[j] += w0 * z;
+        pwzz[j] += w0 * zz;
+        ph[j] = (uint16_t)(h0 + (uint32_t)(h0 != UINT16_MAX));
+        pw[j + 1u] += w1;
+        pwz[j + 1u] += w1 * z;
+        pwzz[j + 1u] += w1 * zz;
+        ph[j + 1u] = (uint16_t)(h1 + (uint32_t)(h1 != UINT16_MAX));
+    }
+    if (j < n) {
+        const float w0 = wt[j];
+        const uint32_t h0 = ph[j];
+        pw[j] += w0;
+        pwz[j] += w0 * z;
+        pwzz[j] += w0 * zz;
+        ph[j] = (uint16_t)(h0 + (uint32_t)(h0 != UINT16_MAX));
+    }
+}
+
 void hda_sr_kernel_reset(hda_sr_t *sr)
 {
     const uint16_t st = (HDA_SR_ZONE_PX > 0) ? HDA_SR_ZONE_EMPTY : HDA_SR_ZONE_EXACT;
@@ -1085,6 +1114,28 @@ static uint32_t kernel_splat_win(hda_sr_t *sr, const hda_grid_t *g, uint32_t ker
         return added;
     }
 #endif
+    if (jc + kn->dj_lo >= 0 && jc + kn->dj_hi < cols) {
+        /* no row clipped at the sides (the form without vector extensions, and kernels that cross only the
+         * top or bottom edge): the rows within the grid and the window, each whole */
+        const size_t base = (size_t)((int64_t)ic * cols + jc);
+        for (r = 0; r < kn->nrows; r++) {
+            const int32_t i = ic + rw[r].di;
+            size_t off;
+            if (i < 0 || i >= rows || i < wlo || i > whi) {
+                continue;
+            }
+            off = (size_t)((ptrdiff_t)base + (ptrdiff_t)rw[r].roff);
+            if (rw[r].cells == rw[r].n) {
+                kernel_cells_all(&sr->w[off], &sr->wz[off], &sr->wzz[off], &sr->hits[off], rw[r].n,
+                                 &sr->kw[rw[r].woff], z, zz);
+                added += rw[r].cells;
+            } else {
+                added += kernel_cells(&sr->w[off], &sr->wz[off], &sr->wzz[off], &sr->hits[off], rw[r].n,
+                                      &sr->kw[rw[r].woff], &sr->km[rw[r].woff], z, zz);
+            }
+        }
+        return added;
+    }
     for (r = 0; r < kn->nrows; r++) {
         const int32_t i = ic + rw[r].di;
         int32_t j = jc + rw[r].dj0, n = (int32_t)rw[r].n, c0 = 0;
