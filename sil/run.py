@@ -24,19 +24,26 @@ import numpy as np
 from tqdm import tqdm
 
 from . import runplots
+from .opcurve import flight_curve
 from .flight.adapters import open_flight
 from .flight.binding import REG_STATUS_NAMES
 from .flight.config import FLIGHT_HAA, flight_config, haa_params, parse_assignments, parse_overrides
 from .flight.faults import FaultyFlight
 from .report import jsonable, print_table, report_md
+from .score.bound import cached_bound
 from .score.metrics import score
 from .sim import scenario as scn
 
 
 def run_scenario(sc, *, link="inproc", out_dir=None, realtime=False, poses="prior", config_overrides=None,
-                 haa_extra=None, progress=True, figures=True, exe=None, faults=None) -> dict:
+                 haa_extra=None, progress=True, figures=True, exe=None, faults=None, bound_cache=None) -> dict:
     """Stream a scenario through the flight software; returns the metrics dict. config_overrides:
-    {group: {field: value}}; faults: a fault specification (sil/flight/faults.py)."""
+    {group: {field: value}}; faults: a fault specification (sil/flight/faults.py).
+
+    With figures the run also gets its operating curve (sil/opcurve.py) and the scenario's resolution
+    bound (sil/score/bound.py cached_bound: computed and cached in bound_cache, default
+    $HDA_SIL_CACHE/bound or out/cache/bound, when not cached yet); without figures the bound is
+    reported only when it is already cached (the run stays fast)."""
     fl = open_flight(link, exe)
     try:
         if faults:  # a spec refused here still closes the adapter
@@ -49,6 +56,10 @@ def run_scenario(sc, *, link="inproc", out_dir=None, realtime=False, poses="prio
         fl.close()
     m = run_metrics(sc, link, frames, end, realtime, poses)
     truth_safe_map = m.pop("_truth_safe_map")
+    m["resolution_bound"] = resolution_bound(sc, compute=figures, cache_dir=bound_cache, progress=progress)
+    if figures:
+        m["operating_curve"] = flight_curve(end["maps"], sc.grid, end["params"], m["operating_point"],
+                                            truth_safe_map)
     if out_dir is not None:
         write_outputs(Path(out_dir), sc, m, frames.poses, end["maps"], truth_safe_map, figures)
     return m
@@ -63,6 +74,20 @@ class Frames:
     latency: np.ndarray
     period: float
     time_s: float
+
+
+def resolution_bound(sc, compute=True, cache_dir=None, progress=False) -> dict:
+    """The scenario's resolution bound at its closest footprint (best safe identified at FN <= 0.01 %),
+    from the cache or, with compute, computed (and cached); {"available": False, ...} otherwise."""
+    if compute and progress:
+        print("resolution bound: from the cache, or computing it (2-4 min on a 1024 x 1024 grid, once per "
+              "scenario)", flush=True)
+    b = cached_bound(sc, cache_dir=cache_dir, compute=compute)
+    if b is None:
+        where = getattr(sc, "path", None) or f"--kind {sc.kind} --seed {int(sc.seed)}"
+        return {"available": False, "note": "not cached; computed by a run with figures "
+                f"(or python -m sil bound --scenario {where} --pixel-m <closest footprint>)"}
+    return dict(b, available=True)
 
 
 def frame_period(sc) -> float:
@@ -151,6 +176,12 @@ def write_outputs(out: Path, sc, m: dict, poses: np.ndarray, maps: dict, truth_s
     (out / "metrics.json").write_text(json.dumps(jsonable(m), indent=2, sort_keys=True) + "\n")
     if figures:
         m["figures"] = runplots.plot_run(sc, maps, m["sites"], out, truth_safe=truth_safe_map)
+        if "operating_curve" in m:
+            rb = m.get("resolution_bound")
+            m["figures"].append(runplots.plot_opcurve(
+                m["operating_curve"], rb if rb and rb.get("available") else None, out,
+                title=f"{sc.kind} seed {int(sc.seed)} over {m['link']}: operating curve and resolution bound"))
+        (out / "metrics.json").write_text(json.dumps(jsonable(m), indent=2, sort_keys=True) + "\n")
     (out / "report.md").write_text(report_md(m))
 
 

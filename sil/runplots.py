@@ -83,3 +83,53 @@ def plot_run(sc, maps: dict, sites: list, out_dir, truth_safe=None) -> list:
     plt.close(fig)
     paths.append(str(p))
     return paths
+
+
+def plot_opcurve(curve: dict, bound: dict | None, out_dir, title: str = "") -> str:
+    """The flight's operating curve (safe identified against FN over elevation tolerances, the flight's
+    HAA replayed on the run's finished map, sil/opcurve.py) beside the resolution bound's curve (the
+    band-limited truth, sil/score/bound.py), the flight's operating point and the bound's best point
+    marked, the FN requirement as a vertical line. FN on a symmetric-log axis (0 is a value)."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(8.5, 6))
+    fn_max = float(curve.get("fn_max_pct", 0.01))
+    pts = curve["points"]
+    ax.plot([p["false_negative_pct"] for p in pts], [p["safe_identified_pct"] for p in pts], "o-", ms=3,
+            color="tab:blue", label="flight map, elevation tolerance swept")
+    for p in pts:
+        if abs(round(p["h_tol_m"] / 0.05) * 0.05 - p["h_tol_m"]) < 1e-9:
+            ax.annotate(f"{p['h_tol_m']:.2f}", (p["false_negative_pct"], p["safe_identified_pct"]), fontsize=7,
+                        color="tab:blue", xytext=(3, -9), textcoords="offset points")
+    f = curve["flight"]
+    ax.plot([f["false_negative_pct"]], [f["safe_identified_pct"]], "*", ms=16, color="tab:red", mec="k",
+            label=f"flight operating point (h_tol {f['h_tol_m']:.3f} m): {f['safe_identified_pct']:.1f} % safe, "
+                  f"FN {f['false_negative_pct']:.4f} %")
+    b = curve.get("best_at_fn_max")
+    if b:
+        ax.plot([b["false_negative_pct"]], [b["safe_identified_pct"]], "D", ms=7, mfc="none", mec="tab:blue",
+                label=f"flight map's best at FN <= {fn_max:g} % (h_tol {b['h_tol_m']:.2f} m): "
+                      f"{b['safe_identified_pct']:.1f} %")
+    if bound and bound.get("curve"):
+        bp = bound["curve"]
+        ax.plot([p["false_negative_pct"] for p in bp], [p["safe_identified_pct"] for p in bp], "s--", ms=3,
+                color="tab:green", label=f"resolution bound (truth band-limited at 1/{bound['pixel_m']:.3f} m, "
+                                         f"margin {bound['best']['margin_m']:.1f} m)")
+        bb = bound["best"]
+        ax.plot([bb["false_negative_pct"]], [bb["safe_identified_pct"]], "P", ms=11, color="tab:green", mec="k",
+                label=f"bound's best at FN <= {fn_max:g} % (h_tol {bb['h_tol_m']:.2f} m): "
+                      f"{bb['safe_identified_pct']:.1f} %")
+    ax.axvline(fn_max, color="0.3", ls=":", lw=1)
+    ax.text(fn_max, 2, f" FN {fn_max:g} %", fontsize=8, color="0.3")
+    ax.set_xscale("symlog", linthresh=1e-3, linscale=0.5)
+    ax.set_xlim(left=0)
+    ax.set_ylim(0, 100)
+    ax.set_xlabel("false negatives (% of scored nodes)")
+    ax.set_ylabel("safe identified (% of truth-safe nodes)")
+    ax.set_title(title or "operating curve of the flight map beside the resolution bound")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="lower right", fontsize=7.5)
+    fig.tight_layout()
+    p = Path(out_dir) / "operating_curve.png"
+    fig.savefig(p, dpi=100)
+    plt.close(fig)
+    return str(p)

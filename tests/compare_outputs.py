@@ -54,9 +54,15 @@ REF = REPO / "tests" / "reference" / "sil17"
 CAMPAIGN_ARGS = ["--kind", "lunar", "--runs", "3", "--seed", "7", "--small", "--workers", "1", "--quiet"]
 CAMPAIGN_REF = REF / "campaign-lunar-small-s7"
 
-# keys that are not figures of the run: times, rates, file paths
-IGNORED_KEYS = {"frames_per_s", "uptime_ms", "path", "mean_time_per_run_s"}
+# keys that are not figures of the run: times, rates, file paths, whether the resolution bound came from
+# its cache (the same figures either way: tests/python/test_run_report.py)
+IGNORED_KEYS = {"frames_per_s", "uptime_ms", "path", "mean_time_per_run_s", "cache_hit"}
 IGNORED_PREFIXES = ("time_", "wall_time_")
+# top-level keys of metrics.json added after the references were recorded (issue 15 item 5: the resolution
+# bound, the per-class detection, the operating curve, the list of figures): a reference without them is
+# not a difference; when a reference has them they are compared like every other key. Nothing else is
+# tolerated, so no existing figure can change unseen.
+ADDED_KEYS = {"resolution_bound", "class_detection", "operating_curve", "figures"}
 
 
 def ignored(key: str) -> bool:
@@ -74,7 +80,8 @@ def diff(ref, new, where="") -> list:
             if k not in new:
                 out.append(f"{w}: missing in the new output")
             elif k not in ref:
-                out.append(f"{w}: not in the reference")
+                if not (where == "" and k in ADDED_KEYS):
+                    out.append(f"{w}: not in the reference")
             else:
                 out += diff(ref[k], new[k], w)
         return out

@@ -36,8 +36,11 @@ bound is the most safe ground any of them keeps.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -188,6 +191,123 @@ def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5
             "closest_footprint_m": p0, "closest_slant_range_m": r0, "fn_max_pct": fn_max,
             "truth_hazardous_fraction": m["truth_hazardous"] / m["scored"] if m["scored"] else float("nan"),
             "paper": pair, "rows": rows}
+
+
+# ------------------------------------------------------------------ the bound of a run (cached)
+# A run's report sets the flight beside the bound at its own closest footprint (issue 15 item 5). That
+# takes about 2-3 minutes on a 1024 x 1024 grid (9 bisections of classify, then the curve), so it is
+# cached per scenario content: the key hashes the scenario's meta (its generator digest included) and
+# every array the bound reads, the sources of the code that computes it and the parameters, so a
+# changed scenario or changed code never reuses an entry (a stale entry cannot match its key).
+
+# elevation tolerances of the bound's operating curve (with its best tolerance added)
+CURVE_H = tuple(float(v) for v in np.round(np.arange(0.04, 0.305, 0.02), 3))
+# the modules whose code the bound's figures depend on
+_CODE = (Path(__file__).resolve(), Path(demeval.__file__).resolve(), Path(hazards.__file__).resolve(),
+         Path(__file__).resolve().parent / "metrics.py")
+CACHE_VERSION = 1
+
+
+def code_digest() -> str:
+    """Hash of the sources the bound's figures come from (this module, metrics, demeval, sil.sim.hazards)."""
+    h = hashlib.sha256()
+    for f in _CODE:
+        h.update(f.name.encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def scenario_digest(sc) -> str:
+    """Hash of what the bound reads of a scenario: its meta (kind, seed, sensor, grid, criteria, generator
+    digest) and the truth DEM, truth safe-centre map, true positions and rocks (dtype, shape and bytes)."""
+    h = hashlib.sha256(json.dumps(sc.meta, sort_keys=True, default=str).encode())
+    for name in ("truth_dem", "truth_safe", "truth_pos", "rocks"):
+        a = np.ascontiguousarray(getattr(sc, name))
+        h.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:16]
+
+
+def curve(dem, truth_safe, cell, haa, margin, h_values) -> list:
+    """Operating curve of a DEM: for each elevation tolerance, the classification's scores against
+    truth_safe with the criteria's radius and slope and this margin, sorted by tolerance."""
+    pts = []
+    for h in sorted(set(float(v) for v in h_values)):
+        _, safe, _ = hazards.classify(dem, None, cell, radius=float(haa["radius"]), h_tol=h,
+                                      slope_deg=float(haa["slope_deg"]), margin=margin)
+        met = metrics(safe, truth_safe)
+        pts.append({"h_tol_m": h, "safe_identified_pct": met["safe_identified_pct"],
+                    "false_negative_pct": met["false_negative_pct"],
+                    "hazards_detected_pct": met["hazards_detected_pct"]})
+    return pts
+
+
+def run_bound(sc, fn_max=0.01, margins=(0.0, 0.1, 0.2), rolloffs=(0.2, 0.5, 1.0), curve_h=CURVE_H,
+              log=None) -> dict:
+    """The bound at the scenario's closest footprint (bound), summarised for a run's report, with the
+    bound's operating curve (the band-limited truth with the best window and margin, over curve_h and the
+    best tolerance). Scored against the scenario's truth in the landing-site frame."""
+    p0 = closest_footprint_m(sc)
+    res = bound(sc, [p0], margins=tuple(margins), fn_max=fn_max, rolloffs=tuple(rolloffs),
+                log=log or (lambda *a, **k: None))
+    row = res["rows"][0]
+    best = row["best"]
+    out = {"pixel_m": p0, "slant_range_m": res["closest_slant_range_m"], "fn_max_pct": fn_max,
+           "margins_m": list(margins), "rolloffs": list(rolloffs), "score_frame": "landing",
+           "best_safe_identified_pct": row["best_safe_identified_pct"], "best": None, "curve": []}
+    if best:
+        out["best"] = {k: best[k] for k in ("h_tol_m", "margin_m", "rolloff", "safe_identified_pct",
+                                            "hazards_detected_pct", "false_negative_pct", "false_positive_pct")}
+        d = band_limit(sc.truth_dem.astype(np.float64), sc.grid.cell, 1.0 / p0, best["rolloff"])
+        out["curve"] = curve(d, sc.truth_safe, sc.grid.cell, sc.haa, best["margin_m"],
+                             list(curve_h) + [best["h_tol_m"]])
+    return out
+
+
+def default_cache_dir() -> Path:
+    """$HDA_SIL_CACHE/bound, or out/cache/bound under the working directory."""
+    return Path(os.environ.get("HDA_SIL_CACHE", "out/cache")) / "bound"
+
+
+def cache_key(sc, fn_max=0.01, margins=(0.0, 0.1, 0.2), rolloffs=(0.2, 0.5, 1.0), curve_h=CURVE_H) -> dict:
+    """The components of a cache entry's key and the key itself (their hash)."""
+    comp = {"version": CACHE_VERSION, "scenario": scenario_digest(sc), "code": code_digest(),
+            "fn_max": float(fn_max), "margins": [float(v) for v in margins],
+            "rolloffs": [float(v) for v in rolloffs], "curve_h": [float(v) for v in curve_h]}
+    comp["key"] = hashlib.sha256(json.dumps(comp, sort_keys=True).encode()).hexdigest()[:24]
+    return comp
+
+
+def read_cached(path: Path, comp: dict):
+    """The cached summary at path when its recorded components equal comp, else None (missing, unreadable,
+    or written for another scenario, code or parameters)."""
+    try:
+        entry = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(entry, dict) or entry.get("components") != comp or not isinstance(entry.get("bound"), dict):
+        return None
+    return entry["bound"]
+
+
+def cached_bound(sc, cache_dir=None, compute=True, log=None, **params):
+    """run_bound(sc, **params) through the cache in cache_dir (default_cache_dir): an entry whose key
+    components all match is returned as it is; otherwise, with compute, the bound is computed and written
+    (atomically); without compute, None. The result carries cache_hit and the entry's path."""
+    comp = cache_key(sc, **params)
+    d = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    path = d / f"{sc.kind}-seed{int(sc.seed)}-{comp['key']}.json"
+    res = read_cached(path, comp)
+    if res is not None:
+        return dict(res, cache_hit=True, path=str(path))
+    if not compute:
+        return None
+    res = run_bound(sc, log=log, **params)
+    d.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".json")
+    with os.fdopen(fd, "w") as f:
+        json.dump({"components": comp, "bound": res}, f, indent=1, default=float)
+    os.replace(tmp, path)
+    return dict(read_cached(path, comp), cache_hit=False, path=str(path))
 
 
 def table(res: dict) -> str:

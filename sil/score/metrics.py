@@ -69,6 +69,32 @@ def class_agreement(est_class, truth_class):
     return out
 
 
+def class_detection(est_class, truth_class):
+    """The paper's pixel-by-pixel hazard classification: for each of the ROCK, HOLE and SLOPE bits, over the
+    cells where truth is not OUTSIDE, the truth cells of that class, how many of them the flight labelled
+    with it (detected, % of the truth cells) and the false alarms (cells the flight labelled with it that
+    truth does not have, also as % of the scored cells truth does not label with it). A cell counts for
+    each bit it carries (a rock on a slope is a rock cell and a slope cell)."""
+    e = np.asarray(est_class)
+    t = np.asarray(truth_class)
+    if e.shape != t.shape:
+        raise ValueError(f"class maps of different shapes {e.shape} and {t.shape}")
+    scored = (t & CLASS_OUTSIDE) == 0
+    n = int(scored.sum())
+    out = {"scored_cells": n}
+    for name, bit in (("rock", CLASS_ROCK), ("hole", CLASS_HOLE), ("slope", CLASS_SLOPE)):
+        tb = ((t & bit) != 0) & scored
+        eb = ((e & bit) != 0) & scored
+        nt = int(tb.sum())
+        det = int((tb & eb).sum())
+        fa = int((eb & ~tb).sum())
+        out[name] = {"truth_cells": nt, "detected_cells": det,
+                     "detected_pct": 100.0 * det / nt if nt else float("nan"),
+                     "false_alarm_cells": fa,
+                     "false_alarm_pct": 100.0 * fa / (n - nt) if n - nt else float("nan")}
+    return out
+
+
 def site_truly_safe(site_xy, truth_safe, grid: Grid):
     """True per site when the truth safe-centre map is 1 at the node whose
     cell contains the site (x, y); sites off the grid are not safe."""
@@ -190,6 +216,7 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list, min_hits: int, frame: 
     if frame == "map":
         m["landing_frame_metrics"] = metrics(maps["safe"], sc.truth_safe)
     m["class_agreement"] = class_agreement(maps["class"], t_cls)
+    m["class_detection"] = class_detection(maps["class"], t_cls)
     m.update(site_scores(sc, sites, t_safe))
     m.update(pose_scores(sc, poses))
     m.update(dem_scores(maps, t_dem, min_hits))

@@ -29,3 +29,17 @@ def test_diff_ignores_times_and_paths_only():
 
 def test_campaign_equals_reference(tmp_path):
     assert co.main(["--only", "campaign", "--work", str(tmp_path)]) == 0
+
+
+def test_added_keys_only_at_the_top_and_only_when_the_reference_lacks_them():
+    ref = {"a": 1.5, "class_detection": {"rock": {"truth_cells": 3}}}
+    new = {"a": 1.5, "resolution_bound": {"available": False}, "operating_curve": {"points": []},
+           "figures": ["x.png"], "class_detection": {"rock": {"truth_cells": 3}}}
+    assert co.diff({"a": 1.5}, new) == []                    # issue 15 item 5's keys, absent from old references
+    new["class_detection"]["rock"]["truth_cells"] = 4        # present in the reference: compared
+    assert len(co.diff(ref, new)) == 1
+    assert co.diff({"s": {}}, {"s": {"figures": 1}}) != []   # only top-level keys are tolerated
+    assert co.diff({"a": 1.5}, {"a": 1.5, "other": 0}) != []
+    rb = {"resolution_bound": {"best": {"h_tol_m": 0.19}, "cache_hit": True}}
+    assert co.diff(rb, {"resolution_bound": {"best": {"h_tol_m": 0.19}, "cache_hit": False}}) == []
+    assert co.diff(rb, {"resolution_bound": {"best": {"h_tol_m": 0.2}, "cache_hit": True}}) != []
