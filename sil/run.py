@@ -84,9 +84,10 @@ def resolution_bound(sc, compute=True, cache_dir=None, progress=False) -> dict:
               "scenario)", flush=True)
     b = cached_bound(sc, cache_dir=cache_dir, compute=compute)
     if b is None:
-        where = getattr(sc, "path", None) or f"--kind {sc.kind} --seed {int(sc.seed)}"
+        p = getattr(sc, "path", None)
+        where = f"--scenario {p}" if p else f"--kind {sc.kind} --seed {int(sc.seed)}"
         return {"available": False, "note": "not cached; computed by a run with figures "
-                f"(or python -m sil bound --scenario {where} --pixel-m <closest footprint>)"}
+                f"(or python -m sil bound {where} --for-runs)"}
     return dict(b, available=True)
 
 

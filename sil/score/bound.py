@@ -2,6 +2,7 @@
 
 python -m sil bound (--scenario FILE | --kind lunar|gantry --seed N) [--pixel-m P ...] [--fn-max PCT]
                     [--margins M ...] [--out DIR]
+python -m sil bound --scenario FILE --for-runs [--cache-dir DIR]   (the run reports' bound, cached)
 
 A pixel that integrates the terrain over its ground footprint of width p passes
 no spatial frequency above about 1/p: the transfer function of the footprint
@@ -340,7 +341,7 @@ def table(res: dict) -> str:
 
 def add_arguments(p):
     p.add_argument("--scenario", help="scenario .npz (default: generate --kind/--seed)")
-    p.add_argument("--kind", choices=["lunar", "gantry"], default="lunar")
+    p.add_argument("--kind", choices=["lunar", "lunar2", "gantry"], default="lunar")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--pixel-m", type=float, nargs="+", default=None,
                    help="footprints to bound (default: the closest frame's, then 2/3, 1/2 and 1/3 of it)")
@@ -349,6 +350,11 @@ def add_arguments(p):
     p.add_argument("--rolloffs", type=float, nargs="+", default=[0.2, 0.5, 1.0],
                    help="window roll-offs to try, fractions of the band (module doc)")
     p.add_argument("--out", default=None, help="directory for bound.json and bound.md")
+    p.add_argument("--for-runs", action="store_true",
+                   help="only the run reports' bound (the closest footprint, default margins, windows and FN "
+                        "limit): read or fill the cache that runs read (--cache-dir), print its summary")
+    p.add_argument("--cache-dir", default=None, help="with --for-runs: the cache (default $HDA_SIL_CACHE/bound, "
+                                                     "else out/cache/bound)")
 
 
 def main(args) -> int:
@@ -356,6 +362,14 @@ def main(args) -> int:
         sc = scn.load(args.scenario)
     else:
         sc = scn.generate(args.kind, args.seed, progress=True)
+    if args.for_runs:
+        b = cached_bound(sc, cache_dir=args.cache_dir, log=print)
+        bb = b["best"] or {}
+        print(f"run-report bound ({'cached' if b['cache_hit'] else 'computed'}, {b['path']}): footprint "
+              f"{b['pixel_m']:.3f} m, best safe identified {b['best_safe_identified_pct']:.2f} % at FN <= "
+              f"{b['fn_max_pct']:g} %" + (f" (h_tol {bb['h_tol_m']:.2f} m, margin {bb['margin_m']:.2f} m, roll-off "
+                                          f"{bb['rolloff']})" if bb else ""))
+        return 0
     p0 = closest_footprint_m(sc)
     pixels = args.pixel_m or [p0, p0 * 2 / 3, p0 / 2, p0 / 3]
     res = bound(sc, pixels, margins=tuple(args.margins), fn_max=args.fn_max, rolloffs=tuple(args.rolloffs))
