@@ -29,6 +29,7 @@ from .flight.adapters import open_flight
 from .flight.binding import REG_STATUS_NAMES
 from .flight.config import FLIGHT_HAA, flight_config, haa_params, parse_assignments, parse_overrides
 from .flight.faults import FaultyFlight
+from .flight.lib import HdaError
 from .report import jsonable, print_table, report_md
 from .score.bound import cached_bound
 from .score.metrics import score
@@ -58,8 +59,11 @@ def run_scenario(sc, *, link="inproc", out_dir=None, realtime=False, poses="prio
     truth_safe_map = m.pop("_truth_safe_map")
     m["resolution_bound"] = resolution_bound(sc, compute=figures, cache_dir=bound_cache, progress=progress)
     if figures:
-        m["operating_curve"] = flight_curve(end["maps"], sc.grid, end["params"], m["operating_point"],
-                                            truth_safe_map)
+        try:
+            m["operating_curve"] = flight_curve(end["maps"], sc.grid, end["params"], m["operating_point"],
+                                                truth_safe_map)
+        except HdaError as e:  # a map the HAA refuses (a faulty run): no curve, the reason in metrics.json
+            m["operating_curve_error"] = str(e)
     if out_dir is not None:
         write_outputs(Path(out_dir), sc, m, frames.poses, end["maps"], truth_safe_map, figures)
     return m

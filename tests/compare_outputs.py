@@ -29,7 +29,10 @@ This script runs the same command lines with the code of this tree and compares 
 metrics.json, of each campaign run's runs/NNN.json and of the campaign's summary.json with the
 reference, exactly (the runs are deterministic: the same inputs give bit-identical outputs). What is
 not a figure of the run is left out: wall-clock times and rates (time_*, frames_per_s,
-wall_time_*, mean_time_per_run_s, uptime_ms) and the paths of the files. The maps of the two demos (maps.npz: dem,
+wall_time_*, mean_time_per_run_s, uptime_ms), the paths of the files and whether the resolution bound came
+from its cache (cache_hit). The top-level keys added by issue 15 item 5 (ADDED_KEYS: resolution_bound,
+class_detection, operating_curve, operating_curve_error, figures) are not differences when a reference
+predates them; everything else, in them too once recorded, is compared. The maps of the two demos (maps.npz: dem,
 dem_raw, confidence, class, safe and the poses) are compared by their SHA-256.
 
 Exit status 0 when everything is equal; otherwise every difference is printed.
@@ -62,7 +65,7 @@ IGNORED_PREFIXES = ("time_", "wall_time_")
 # bound, the per-class detection, the operating curve, the list of figures): a reference without them is
 # not a difference; when a reference has them they are compared like every other key. Nothing else is
 # tolerated, so no existing figure can change unseen.
-ADDED_KEYS = {"resolution_bound", "class_detection", "operating_curve", "figures"}
+ADDED_KEYS = {"resolution_bound", "class_detection", "operating_curve", "operating_curve_error", "figures"}
 
 
 def ignored(key: str) -> bool:

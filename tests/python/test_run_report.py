@@ -194,3 +194,16 @@ def test_no_figures_run_uses_only_the_cache(lunar_small, small_bound, tmp_path):
     buf = io.StringIO()
     print_table(m, file=buf)
     assert "bound: not cached" in buf.getvalue()
+
+
+def test_curve_refused_by_the_haa_leaves_the_report(lunar_small, small_bound, tmp_path, monkeypatch):
+    d, _ = small_bound
+
+    def refuse(*a, **k):
+        raise R.HdaError("hda_haa_run", -60, "HDA_ERR_HAA_RADIUS")
+    monkeypatch.setattr(R, "flight_curve", refuse)
+    m = R.run_scenario(lunar_small, link="inproc", out_dir=tmp_path, progress=False, figures=True, bound_cache=d,
+                       haa_extra=HAA_EXTRA)
+    assert "operating_curve" not in m and "HDA_ERR_HAA_RADIUS" in m["operating_curve_error"]
+    assert not (tmp_path / "operating_curve.png").exists() and (tmp_path / "report.md").exists()
+    assert json.loads((tmp_path / "metrics.json").read_text())["operating_curve_error"] == m["operating_curve_error"]
