@@ -50,7 +50,7 @@ SENSOR_OVERRIDES = {
 # Trajectory defaults per kind (lunar family B: 820 m to 450 m altitude at 25 Hz, steeper line of sight)
 TRAJECTORY_OVERRIDES = {
     "lunar2": {"glide_deg": 65.0, "r_start": 820.0 / math.sin(math.radians(65.0)), "alt_end": 450.0,
-               "v_start": 35.0, "v_end": 18.0, "rate_hz": 25.0, "stride": 4, "azimuth_deg": 35.0},
+               "v_start": 35.0, "v_end": 18.0, "rate_hz": 25.0, "stride": 1, "azimuth_deg": 35.0},
 }
 KINDS = ("lunar", "lunar2", "gantry")
 

@@ -23,7 +23,7 @@ class LunarTrajectoryParams:
     v_start: float = 40.0
     v_end: float = 20.0
     rate_hz: float = 30.0
-    stride: int = 5                 # keep every stride-th frame of the 30 Hz stream
+    stride: int = 1                 # keep every stride-th frame of the 30 Hz stream (1: every frame)
     max_frames: int = 0             # 0: all kept frames; else the first max_frames of them
     osc_amp_deg: float = 0.3        # amplitude of the slow attitude oscillation, per axis
     osc_period_s: tuple = (9.0, 13.0, 17.0)

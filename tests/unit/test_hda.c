@@ -375,8 +375,13 @@ static void test_rock_gain_and_psf_compensated_threshold(void **state)
      * noise can be measured (all in the open bin): the requirement is reported unreachable and the floor
      * tolerance applied, never a tolerance that pretends to meet it */
     hp.h_tol_psf = HDA_HAA_OP_REQUIREMENT;
-    /* a 0.5 m footprint cannot hold a reference rock (0.6 m wide) whose feature height is 0.30 m */
+    /* a footprint narrower than r_min cannot hold a reference rock whose feature height is h_tol: the
+     * feature height H - H R^2 / (2 r^2), R = H / (2 k), peaks at (2/3) / sqrt(3 a), a = 1 / (8 k^2 r^2),
+     * so it reaches h_tol only from r_min = h_tol sqrt(27 / 32) / k on */
+    hp.radius_m = 0.9 * hp.h_tol_m * sqrt(27.0 / 32.0) / HDA_HAA_REF_HD_RATIO;
     assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_ERR_HAA_TOL);
+    hp.radius_m = 1.1 * hp.h_tol_m * sqrt(27.0 / 32.0) / HDA_HAA_REF_HD_RATIO;
+    assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_OK);
     hp.radius_m = 1.5;
     assert_int_equal(hda_run_haa(&ctx, &hp, &hr), HDA_OK);
     assert_int_equal(hr.op_met, 0u);

@@ -100,7 +100,7 @@ typedef struct hda_haa_result {
  * tolerance h_tol_m of the criteria, a paraboloid cap with height / diameter
  * HDA_HAA_REF_HD_RATIO; it must be flagged with probability HDA_HAA_DETECT_PROB. */
 #ifndef HDA_HAA_REF_HD_RATIO
-#define HDA_HAA_REF_HD_RATIO 0.5
+#define HDA_HAA_REF_HD_RATIO 0.65
 #endif
 #ifndef HDA_HAA_DETECT_PROB
 #define HDA_HAA_DETECT_PROB 0.999
