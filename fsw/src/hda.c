@@ -371,9 +371,8 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
     return hda_push_end(ctx, res);
 }
 
-int hda_finish_dem(hda_ctx_t *ctx)
+int hda_finish_begin(hda_ctx_t *ctx, uint32_t nparts)
 {
-    int st;
     if (ctx == NULL) {
         return HDA_ERR_NULL;
     }
@@ -383,12 +382,85 @@ int hda_finish_dem(hda_ctx_t *ctx)
     if (ctx->state != HDA_STATE_ACCUM) {
         return HDA_ERR_STATE;
     }
-    st = hda_sr_finish(&ctx->sr, &ctx->cfg.grid, &ctx->cfg.sr);
+    if (nparts < 1u || nparts > (uint32_t)HDA_MAX_PARTS || !hda_sr_fin_fits(&ctx->cfg.grid, nparts)) {
+        return HDA_ERR_PART;
+    }
+    hda_sr_fin_begin(&ctx->sr, nparts);
+    ctx->part_n = nparts;
+    ctx->state = HDA_STATE_FINISHING;
+    return HDA_OK;
+}
+
+/* HDA_OK when ctx is between hda_finish_begin and hda_finish_end, else the error. */
+static int finish_open(const hda_ctx_t *ctx)
+{
+    if (ctx == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    return (ctx->state == HDA_STATE_FINISHING) ? HDA_OK : HDA_ERR_STATE;
+}
+
+int hda_finish_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts)
+{
+    const int st = finish_open(ctx);
     if (st != HDA_OK) {
         return st;
     }
-    ctx->state = HDA_STATE_FINISHED;
+    if (nparts != ctx->part_n || part >= nparts) {
+        return HDA_ERR_PART;
+    }
+    hda_sr_fin_work(&ctx->sr, &ctx->cfg.sr, &ctx->cfg.grid, part, nparts);
     return HDA_OK;
+}
+
+int hda_finish_step(hda_ctx_t *ctx)
+{
+    const int st = finish_open(ctx);
+    if (st != HDA_OK) {
+        return st;
+    }
+    return (hda_sr_fin_step(&ctx->sr, &ctx->cfg.grid, &ctx->cfg.sr) != 0) ? HDA_PUSH_MORE : HDA_OK;
+}
+
+int hda_finish_end(hda_ctx_t *ctx)
+{
+    int st = finish_open(ctx);
+    if (st != HDA_OK) {
+        return st;
+    }
+    if (hda_sr_fin_step_more(&ctx->sr)) {
+        return HDA_ERR_STATE; /* rounds are still to run */
+    }
+    st = (int)ctx->sr.fin.status;
+    /* a map without data stays open to frames, as before the finish */
+    ctx->state = (st == HDA_OK) ? HDA_STATE_FINISHED : HDA_STATE_ACCUM;
+    return st;
+}
+
+int hda_finish_dem(hda_ctx_t *ctx)
+{
+    uint32_t guard;
+    int st = hda_finish_begin(ctx, 1u);
+    if (st != HDA_OK) {
+        return st;
+    }
+    /* at most HDA_FINISH_MAX_STEPS rounds (4 per Van Cittert iteration) */
+    for (guard = 0u; guard < (uint32_t)HDA_FINISH_MAX_STEPS; guard++) {
+        st = hda_finish_work(ctx, 0u, 1u);
+        if (st == HDA_OK) {
+            st = hda_finish_step(ctx);
+        }
+        if (st != HDA_PUSH_MORE) {
+            break;
+        }
+    }
+    if (st != HDA_OK) {
+        return (st == HDA_PUSH_MORE) ? HDA_ERR_PART : st; /* not reached: the finish ends within its rounds */
+    }
+    return hda_finish_end(ctx);
 }
 
 int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, uint32_t rows, uint32_t cols)

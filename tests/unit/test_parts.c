@@ -2,7 +2,9 @@
  * hda_push_end, and the POSIX threads driver fsw/src/port/posix/parts.c): on a tilted, turned sensor
  * over rough terrain, with registration on, the maps, PSF, poses and results of 2, 3 and 4 parts on
  * real threads equal those of hda_push_frame bit for bit; every part does a share of the cell
- * updates; the rounds refuse what does not fit. */
+ * updates; the rounds refuse what does not fit. The DEM finish split over parts (hda_finish_begin /
+ * work / step / end, hda_parts_finish): the filtered DEM, the PSF and its separable form, the rock
+ * gain of 2, 3 and 4 threads and of 5 parts in reverse order equal hda_finish_dem's bit for bit. */
 #define _POSIX_C_SOURCE 200809L
 #include "hda_test.h"
 #include "hda/hda.h"
@@ -279,12 +281,195 @@ static void test_staged_calls_refuse_misuse(void **state)
     }
 }
 
+/* Everything hda_finish_dem produces: the DEMs, confidence, PSF, its separable form, rock gain. */
+static void assert_same_finish(const hda_ctx_t *a, const hda_ctx_t *b, size_t n)
+{
+    assert_int_equal(a->state, b->state);
+    assert_memory_equal(a->sr.dem_raw, b->sr.dem_raw, n * sizeof a->sr.dem_raw[0]);
+    assert_memory_equal(a->sr.dem, b->sr.dem, n * sizeof a->sr.dem[0]);
+    assert_memory_equal(a->sr.hits, b->sr.hits, n * sizeof a->sr.hits[0]);
+    assert_memory_equal(a->sr.psf, b->sr.psf, sizeof a->sr.psf);
+    assert_int_equal(a->sr.psf_half, b->sr.psf_half);
+    assert_int_equal(a->sr.psf_rank, b->sr.psf_rank);
+    assert_int_equal(a->sr.psf_coarse, b->sr.psf_coarse);
+    assert_memory_equal(a->sr.psf_u, b->sr.psf_u, sizeof a->sr.psf_u);
+    assert_memory_equal(a->sr.psf_v, b->sr.psf_v, sizeof a->sr.psf_v);
+    assert_memory_equal(a->sr.psf_s, b->sr.psf_s, sizeof a->sr.psf_s);
+    assert_memory_equal(&a->sr.psf_tail, &b->sr.psf_tail, sizeof a->sr.psf_tail);
+    assert_memory_equal(&a->sr.rock_gain, &b->sr.rock_gain, sizeof a->sr.rock_gain);
+}
+
+/* The stream pushed on one core into c (fresh), ready to finish. */
+static void accumulate(hda_ctx_t *c, const hda_config_t *cfg)
+{
+    uint32_t n;
+    assert_int_equal(hda_init(c, cfg), HDA_OK);
+    for (n = 0; n < NFRAMES; n++) {
+        const hda_frame_t f = frame_of(n);
+        hda_frame_result_t r;
+        assert_int_equal(hda_push_frame(c, &f, &r), HDA_OK);
+    }
+    assert_int_equal(c->state, HDA_STATE_ACCUM);
+}
+
+/* Cells where the filtered DEM differs from the back-projected one (the filter ran). */
+static size_t filtered_cells(const hda_ctx_t *c, size_t n)
+{
+    size_t k, m = 0u;
+    for (k = 0; k < n; k++) {
+        m += (isfinite(c->sr.dem[k]) && c->sr.dem[k] != c->sr.dem_raw[k]) ? 1u : 0u;
+    }
+    return m;
+}
+
+/* The finish on 2, 3 and 4 threads and 5 parts by hand (reverse order) equals hda_finish_dem. */
+static void finish_equal_one_core(const hda_config_t *c)
+{
+    const size_t ncell = (size_t)c->grid.rows * c->grid.cols;
+    uint32_t np;
+    accumulate(&ref, c);
+    assert_int_equal(hda_finish_dem(&ref), HDA_OK);
+    assert_int_equal(ref.state, HDA_STATE_FINISHED);
+    assert_true(ref.sr.psf_half >= 2u);
+    assert_true(filtered_cells(&ref, ncell) > ncell / 3u); /* the inverse filter ran */
+    for (np = 2; np <= 4; np++) {
+        hda_parts_pool_t pool;
+        accumulate(&par, c);
+        assert_int_equal(hda_parts_start(&pool, &par, np), HDA_OK);
+        assert_int_equal(hda_parts_finish(&pool), HDA_OK);
+        hda_parts_stop(&pool);
+        assert_same_finish(&ref, &par, ncell);
+    }
+    {
+        /* 5 parts in one thread, the parts of each round in reverse order */
+        const uint32_t n5 = 5u;
+        uint32_t round, p;
+        int st = HDA_PUSH_MORE;
+        accumulate(&par, c);
+        assert_int_equal(hda_finish_begin(&par, n5), HDA_OK);
+        assert_int_equal(par.state, HDA_STATE_FINISHING);
+        for (round = 0; round < (uint32_t)HDA_FINISH_MAX_STEPS && st == HDA_PUSH_MORE; round++) {
+            if (round == 0u) {
+                assert_int_equal(hda_finish_end(&par), HDA_ERR_STATE); /* rounds are still to run */
+            }
+            for (p = n5; p-- > 0u;) {
+                assert_int_equal(hda_finish_work(&par, p, n5), HDA_OK);
+            }
+            st = hda_finish_step(&par);
+        }
+        assert_int_equal(st, HDA_OK);
+        assert_true(round > 8u); /* the mean, the mask, the convolutions' passes, the iterations */
+        assert_int_equal(hda_finish_end(&par), HDA_OK);
+        assert_same_finish(&ref, &par, ncell);
+    }
+}
+
+/* The coarse convolution path: 5 cm cells, a PSF of half-width 9 whose transfer tail is below
+ * HDA_PSF_COARSE_TAIL. */
+static void test_finish_threads_equal_one_core(void **state)
+{
+    hda_config_t c = cfg_parts();
+    (void)state;
+    c.grid.cell = 0.05;
+    c.grid.x0 = -10.0;
+    c.grid.y0 = -10.0;
+    make_stream(&c);
+    finish_equal_one_core(&c);
+    assert_int_equal(ref.sr.psf_coarse, 1u);
+    assert_true(ref.sr.psf_half >= 8u);
+}
+
+/* The exact convolution path: 10 cm cells, a PSF of half-width 4 with 4 separable terms whose
+ * transfer tail is above HDA_PSF_COARSE_TAIL. */
+static void test_finish_exact_path_equal_one_core(void **state)
+{
+    const hda_config_t c = cfg_parts();
+    (void)state;
+    make_stream(&c);
+    finish_equal_one_core(&c);
+    assert_int_equal(ref.sr.psf_coarse, 0u);
+    assert_true(ref.sr.psf_rank >= 2u);
+}
+
+static void test_finish_calls_refuse_misuse(void **state)
+{
+    const hda_config_t c = cfg_parts();
+    hda_frame_result_t r;
+    hda_frame_t f;
+    (void)state;
+    make_stream(&c);
+    assert_int_equal(hda_init(&par, &c), HDA_OK);
+    /* no frame yet: nothing to finish */
+    assert_int_equal(hda_finish_begin(&par, 2u), HDA_ERR_STATE);
+    assert_int_equal(hda_finish_begin(NULL, 2u), HDA_ERR_NULL);
+    assert_int_equal(hda_finish_work(&par, 0u, 1u), HDA_ERR_STATE);
+    assert_int_equal(hda_finish_step(&par), HDA_ERR_STATE);
+    assert_int_equal(hda_finish_end(&par), HDA_ERR_STATE);
+    assert_int_equal(hda_finish_work(NULL, 0u, 1u), HDA_ERR_NULL);
+    assert_int_equal(hda_finish_step(NULL), HDA_ERR_NULL);
+    assert_int_equal(hda_finish_end(NULL), HDA_ERR_NULL);
+    f = frame_of(0);
+    assert_int_equal(hda_push_frame(&par, &f, &r), HDA_OK);
+    /* part counts */
+    assert_int_equal(hda_finish_begin(&par, 0u), HDA_ERR_PART);
+    assert_int_equal(hda_finish_begin(&par, (uint32_t)HDA_MAX_PARTS + 1u), HDA_ERR_PART);
+    assert_int_equal(par.state, HDA_STATE_ACCUM);
+    assert_int_equal(hda_finish_begin(&par, 3u), HDA_OK);
+    assert_int_equal(hda_finish_work(&par, 3u, 3u), HDA_ERR_PART); /* part beyond the count */
+    assert_int_equal(hda_finish_work(&par, 0u, 2u), HDA_ERR_PART); /* another count than begin's */
+    assert_int_equal(hda_finish_begin(&par, 3u), HDA_ERR_STATE);   /* the rounds are open */
+    assert_int_equal(hda_finish_dem(&par), HDA_ERR_STATE);
+    f = frame_of(1);
+    assert_int_equal(hda_push_frame(&par, &f, &r), HDA_ERR_STATE); /* no frame during the finish */
+    {
+        uint32_t round;
+        int st = HDA_PUSH_MORE;
+        for (round = 0u; round < (uint32_t)HDA_FINISH_MAX_STEPS && st == HDA_PUSH_MORE; round++) {
+            assert_int_equal(hda_finish_end(&par), HDA_ERR_STATE);
+            assert_int_equal(hda_finish_work(&par, 0u, 3u), HDA_OK);
+            assert_int_equal(hda_finish_work(&par, 1u, 3u), HDA_OK);
+            assert_int_equal(hda_finish_work(&par, 2u, 3u), HDA_OK);
+            st = hda_finish_step(&par);
+        }
+        assert_int_equal(st, HDA_OK);
+        assert_int_equal(hda_finish_step(&par), HDA_OK); /* nothing more */
+    }
+    assert_int_equal(hda_finish_end(&par), HDA_OK);
+    assert_int_equal(par.state, HDA_STATE_FINISHED);
+    assert_int_equal(hda_finish_begin(&par, 1u), HDA_ERR_STATE); /* finished once */
+    /* a map without data: HDA_ERR_DEM_EMPTY from the rounds as from hda_finish_dem, and the context
+     * stays open to frames */
+    {
+        hda_parts_pool_t pool;
+        uint8_t dead[NR * NC];
+        memset(dead, HDA_PIX_DEAD, sizeof dead);
+        assert_int_equal(hda_init(&par, &c), HDA_OK);
+        f = frame_of(0);
+        f.flags = dead;
+        (void)hda_push_frame(&par, &f, &r);
+        assert_int_equal(par.state, HDA_STATE_ACCUM);
+        assert_int_equal(hda_parts_start(&pool, &par, 2u), HDA_OK);
+        assert_int_equal(hda_parts_finish(&pool), HDA_ERR_DEM_EMPTY);
+        assert_int_equal(par.state, HDA_STATE_ACCUM);
+        assert_int_equal(hda_finish_dem(&par), HDA_ERR_DEM_EMPTY);
+        f = frame_of(1);
+        assert_int_equal(hda_parts_push(&pool, &f, &r), HDA_OK); /* the same pool takes frames again */
+        assert_int_equal(hda_parts_finish(&pool), HDA_OK);
+        assert_int_equal(par.state, HDA_STATE_FINISHED);
+        assert_int_equal(hda_parts_finish(&pool), HDA_ERR_STATE);
+        hda_parts_stop(&pool);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_threads_equal_one_part),
         cmocka_unit_test(test_stages_any_order),
         cmocka_unit_test(test_staged_calls_refuse_misuse),
+        cmocka_unit_test(test_finish_threads_equal_one_core),
+        cmocka_unit_test(test_finish_exact_path_equal_one_core),
+        cmocka_unit_test(test_finish_calls_refuse_misuse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

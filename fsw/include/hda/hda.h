@@ -173,7 +173,8 @@ typedef enum hda_state {
     HDA_STATE_ACCUM = 2,     /**< frames being accumulated */
     HDA_STATE_FINISHED = 3,  /**< DEM finished (filtered); HAA may run */
     HDA_STATE_HAA_DONE = 4,  /**< classification map and sites available */
-    HDA_STATE_FRAME = 5      /**< between hda_push_begin and hda_push_end */
+    HDA_STATE_FRAME = 5,     /**< between hda_push_begin and hda_push_end */
+    HDA_STATE_FINISHING = 6  /**< between hda_finish_begin and hda_finish_end */
 } hda_state_t;
 
 /** The whole state of the library. Declare it static; never copy it. */
@@ -247,8 +248,39 @@ int hda_push_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts);
 int hda_push_step(hda_ctx_t *ctx);
 int hda_push_end(hda_ctx_t *ctx, hda_frame_result_t *res);
 
-/** Build the DEM from the accumulators, estimate the PSF, apply the inverse filter. */
+/** Build the DEM from the accumulators, estimate the PSF, apply the inverse filter.
+ *  The same as hda_finish_begin / hda_finish_work / hda_finish_step / hda_finish_end with one part. */
 int hda_finish_dem(hda_ctx_t *ctx);
+
+/**
+ * hda_finish_dem in rounds over n cores, as the push rounds above (no thread in the library):
+ *
+ *     if (hda_finish_begin(&ctx, n) == HDA_OK) {            // one core: checks
+ *         do {
+ *             on each core p < n: hda_finish_work(&ctx, p, n);
+ *             wait until all n have returned;               // the caller's barrier
+ *         } while (hda_finish_step(&ctx) == HDA_PUSH_MORE);  // one core: PSF, plans, rock gain
+ *         st = hda_finish_end(&ctx);                        // hda_finish_dem's status
+ *     }
+ *
+ * The rounds: the mean DEM WZ/W, the filter's mask (or the copy of an unfiltered map) and each Van
+ * Cittert step (cells, part p taking the p-th of n contiguous ranges), each convolution's passes
+ * (lattice rows, interpolated rows: the p-th of n contiguous ranges of rows). The PSF's estimate
+ * (normalisation, separable form, transfer tail) and the rock gain (a small patch) run in
+ * hda_finish_step. DEM, PSF and rock gain are bit for bit those of hda_finish_dem whatever n
+ * (1 .. HDA_MAX_PARTS; docs/algorithms.md, Parts). hda_finish_begin: HDA_ERR_STATE unless frames
+ * were accumulated (HDA_STATE_ACCUM), HDA_ERR_PART for a part count outside [1, HDA_MAX_PARTS] or
+ * whose per-part row buffers do not fit a scratch array (small -D capacities only); on HDA_OK
+ * the context is in HDA_STATE_FINISHING until hda_finish_end. hda_finish_step returns
+ * HDA_PUSH_MORE or HDA_OK (then call hda_finish_end); hda_finish_end returns HDA_OK (state
+ * HDA_STATE_FINISHED) or HDA_ERR_DEM_EMPTY (a map without data: HDA_STATE_ACCUM again, as
+ * hda_finish_dem leaves it), HDA_ERR_STATE before the last round. hda_finish_work: HDA_ERR_PART for
+ * a part or count other than begin's. Any of them HDA_ERR_STATE outside the rounds.
+ */
+int hda_finish_begin(hda_ctx_t *ctx, uint32_t nparts);
+int hda_finish_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts);
+int hda_finish_step(hda_ctx_t *ctx);
+int hda_finish_end(hda_ctx_t *ctx);
 
 /** Load an external DEM of rows x cols cells, row-major (and confidence, NULL = full), in place of the
  *  accumulated one. rows and cols must each equal the configured grid's (HDA_ERR_DEM_SHAPE otherwise:

@@ -43,6 +43,9 @@ extern "C" {
 #error "HDA_PSF_MAX_RANK must be in [1, 8]"
 #endif
 
+/** Most rounds of the DEM finish (hda_finish_step): 4 per Van Cittert iteration (at most 64) and 12. */
+#define HDA_FINISH_MAX_STEPS (4 * 64 + 12)
+
 /** PSF transfer tail (psf_tail) up to which the convolution runs on the 2 x 2 coarse lattice (0: always exact). */
 #ifndef HDA_PSF_COARSE_TAIL
 #define HDA_PSF_COARSE_TAIL 0.01
@@ -136,6 +139,41 @@ typedef struct hda_sr_frame {
     uint32_t cells[HDA_MAX_PARTS]; /**< cells updated by each part in the splat pass */
 } hda_sr_frame_t;
 
+/** A 1-D PSF factor prepared for the convolution (invfilter.c): its taps, support and parity. */
+typedef struct hda_sr_factor {
+    float sym[HDA_PSF_MAX_SIDE]; /**< taps, indexed -h..h (the even or odd part when par != 0) */
+    int32_t lo, hi, par;         /**< support [lo, hi]; +1 even, -1 odd, 0 general */
+} hda_sr_factor_t;
+
+/** A convolution being run in rounds (invfilter.c): its plan, set up by one core. */
+typedef struct hda_sr_conv {
+    const float *in;  /**< input (NULL: the grid's indicator) */
+    float *out;       /**< output */
+    float *work;      /**< work space (a scratch array) */
+    int32_t rows, cols, h;
+    uint32_t coarse;  /**< 1: on the 2 x 2 lattice, interpolated */
+    uint32_t split;   /**< 1: the column-interpolated rows in work (rounds over parts), 0: in out, in place */
+    int32_t qn, pn, pad, len; /**< the lattice's dimensions (invfilter.c, coarse_dims) */
+    hda_sr_factor_t fu[HDA_PSF_MAX_RANK], fv[HDA_PSF_MAX_RANK];
+    float we[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1], wo[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1];
+    int32_t elo[HDA_PSF_MAX_RANK], ne[HDA_PSF_MAX_RANK], olo[HDA_PSF_MAX_RANK], no[HDA_PSF_MAX_RANK];
+    float wv[HDA_PSF_MAX_RANK][HDA_PSF_MAX_SIDE]; /**< exact path: s_k v_k */
+    int32_t ulo[HDA_PSF_MAX_RANK], uhi[HDA_PSF_MAX_RANK], vlo[HDA_PSF_MAX_RANK], vhi[HDA_PSF_MAX_RANK];
+} hda_sr_conv_t;
+
+/** The DEM finish being run in rounds over parts (invfilter.c, hda_sr_fin_*). */
+typedef struct hda_sr_fin {
+    uint32_t op;        /**< the round's operation (invfilter.c) */
+    uint32_t phase;     /**< within a convolution: its pass */
+    uint32_t next;      /**< the operation after the convolution */
+    uint32_t it;        /**< Van Cittert iteration */
+    uint32_t nparts;    /**< parts the rounds are split over */
+    int32_t status;     /**< the finish's result once op is done */
+    uint32_t filter_only; /**< 1: the inverse filter alone (hda_sr_inverse_filter), no rock gain after it */
+    hda_sr_conv_t conv; /**< the convolution of the round */
+    uint32_t count[HDA_MAX_PARTS]; /**< per part: cells with data (first round), in the mask (second) */
+} hda_sr_fin_t;
+
 /** Super-resolution accumulators and products (fixed memory, in the context). */
 typedef struct hda_sr {
     float acorr_lut[HDA_SR_LUT_N]; /**< 1-D cross-correlation of measurement and back-projection kernels */
@@ -160,6 +198,7 @@ typedef struct hda_sr {
     double psf_frames_weight;           /**< total weight accumulated into psf_acc */
     uint32_t psf_truncated;             /**< frames whose footprint exceeded the PSF kernel */
     double rock_gain;                   /**< peak of the finished DEM's response to the reference rock, (0, 1] */
+    hda_sr_fin_t fin;                   /**< the finish in rounds (hda_finish_begin .. end) */
     /** Zone kernels of the current frame (backproject.c): zone -> kernel index + 1, or one of the
      *  HDA_SR_ZONE_* states; the kernels, their rows and their weights (pools reset per frame). */
     uint16_t zone[HDA_SR_ZONES];

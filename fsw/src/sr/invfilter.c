@@ -388,50 +388,6 @@ static void factor_support(const float *f, int h, int *lo, int *hi)
     *hi = b;
 }
 
-/* Every cell exactly. row: HDA_DEM_MAX_COLS + 2 h floats, not in nor out. */
-static void convolve_exact(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *row)
-{
-    const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols;
-    float wv[HDA_PSF_MAX_RANK][HDA_PSF_MAX_SIDE];
-    int ulo[HDA_PSF_MAX_RANK], uhi[HDA_PSF_MAX_RANK], vlo[HDA_PSF_MAX_RANK], vhi[HDA_PSF_MAX_RANK];
-    uint32_t k;
-    int i, d;
-    for (k = 0; k < sr->psf_rank; k++) {
-        const float *v = &sr->psf_v[k][h];
-        for (d = -h; d <= h; d++) {
-            wv[k][d + h] = (float)((double)sr->psf_s[k] * (double)v[d]);
-        }
-        factor_support(&sr->psf_u[k][h], h, &ulo[k], &uhi[k]);
-        factor_support(&wv[k][h], h, &vlo[k], &vhi[k]);
-    }
-    for (d = 0; d < h; d++) {
-        row[d] = 0.0f;
-        row[h + cols + d] = 0.0f;
-    }
-    for (i = 0; i < rows; i++) {
-        float *orow = &out[(size_t)i * (size_t)cols];
-        if (sr->psf_rank == 0u) {
-            for (d = 0; d < cols; d++) {
-                orow[d] = 0.0f;
-            }
-        }
-        for (k = 0; k < sr->psf_rank; k++) {
-            const float *u = &sr->psf_u[k][h]; /* index -h..h */
-            const int d0 = (i + ulo[k] < 0) ? -i : ulo[k];
-            const int d1 = (i + uhi[k] > rows - 1) ? rows - 1 - i : uhi[k];
-            if (d1 < d0) {
-                for (d = 0; d < cols; d++) {
-                    row[h + d] = 0.0f;
-                }
-            } else {
-                taps_run(&row[h], NULL, &in[(size_t)(i + d0) * (size_t)cols], (size_t)cols, &u[d0], d1 - d0 + 1, cols);
-            }
-            taps_run(orow, (k > 0u) ? orow : NULL, &row[h + vlo[k]], 1u, &wv[k][h + vlo[k]], vhi[k] - vlo[k] + 1,
-                     cols);
-        }
-    }
-}
-
 /*
  * Coarse evaluation: the convolution exactly at the cells of even row and
  * column (and at the lattice points just outside the grid that the
@@ -505,15 +461,12 @@ static void interleave(float *restrict row, const float *restrict ev, const floa
  * (odd) when f(-d) = par f(d) to HDA_CONV_PARITY_TOL of its largest value, then f replaced by that
  * part (sym, indexed -h..h), else par = 0 and sym = f.
  */
-typedef struct conv_factor {
-    float sym[HDA_PSF_MAX_SIDE];
-    int lo, hi, par;
-} conv_factor_t;
+typedef hda_sr_factor_t conv_factor_t; /* hda_sr.h: the plan of a convolution in rounds holds them */
 
 static void factor_prepare(const float *f, int h, double scale, conv_factor_t *cf)
 {
     double mx = 0.0, de = 0.0, dodd = 0.0;
-    int d;
+    int d, lo, hi;
     for (d = -h; d <= h; d++) {
         double x = scale * (double)f[d + h], y = scale * (double)f[-d + h];
         mx = (fabs(x) > mx) ? fabs(x) : mx;
@@ -525,7 +478,9 @@ static void factor_prepare(const float *f, int h, double scale, conv_factor_t *c
         double x = scale * (double)f[d + h], y = scale * (double)f[-d + h];
         cf->sym[d + h] = (float)((cf->par == 0) ? x : 0.5 * (x + (double)cf->par * y));
     }
-    factor_support(&cf->sym[h], h, &cf->lo, &cf->hi);
+    factor_support(&cf->sym[h], h, &lo, &hi);
+    cf->lo = (int32_t)lo;
+    cf->hi = (int32_t)hi;
     if (cf->par != 0) {
         /* the support of an even or odd factor is symmetric */
         cf->hi = (cf->hi > -cf->lo) ? cf->hi : -cf->lo;
@@ -635,58 +590,166 @@ static void lattice_row(const conv_factor_t *v, const coarse_dims_t *cd, const f
 }
 
 /* work: HDA_DEM_MAX_CELLS floats (coarse_dims true), not in nor out; in NULL: the grid's indicator. */
-static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
+
+/*
+ * A convolution in passes over rows, each row's output independent of the others', so that the
+ * passes can be split over parts (hda_sr_fin_*): conv_plan (one core) prepares the factors; then
+ * the coarse path's lattice rows (conv_lattice), the odd grid rows at the lattice columns
+ * (conv_cols) and the rows (conv_rows), or the exact path's rows (conv_exact). Each output is
+ * computed by the same operations in the same order whatever rows a part takes.
+ *
+ * Work space (one scratch array): coarse, the lattice (qn x pn), then, when split, the odd rows at
+ * the lattice columns (rows / 2 x pn) and one block of row buffers per part (conv_part_floats);
+ * unsplit (one part, when the split does not fit) the row buffers follow the lattice and the odd
+ * rows lie in out, where the row pass reads them last row first (the former single loop). Exact:
+ * one row buffer of cols + 2 h per part.
+ */
+
+/* Row buffers of one part on the coarse path: row, row2, ev, od, tmp (pn + cols). */
+static size_t conv_part_floats(const coarse_dims_t *cd, int cols)
 {
-    const int h = (int)sr->psf_half, rows = (int)g->rows, cols = (int)g->cols, qlo = 1 - HDA_CONV_IA;
-    conv_factor_t fu[HDA_PSF_MAX_RANK], fv[HDA_PSF_MAX_RANK];
-    float we[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1], wo[HDA_PSF_MAX_RANK][HDA_PSF_MAX_HALF + 1];
-    int elo[HDA_PSF_MAX_RANK], ne[HDA_PSF_MAX_RANK], olo[HDA_PSF_MAX_RANK], no[HDA_PSF_MAX_RANK];
+    return 2u * (size_t)cd->len + 2u * (size_t)(cd->len / 2 + 1) + (size_t)cd->pn + (size_t)cols;
+}
+
+/* 1 when the split coarse layout of nparts fits one scratch array. */
+static int coarse_split_fits(const coarse_dims_t *cd, int rows, int cols, uint32_t nparts)
+{
+    const size_t need = (size_t)cd->qn * (size_t)cd->pn + (size_t)(rows / 2) * (size_t)cd->pn +
+                        (size_t)nparts * conv_part_floats(cd, cols);
+    return need <= (size_t)HDA_DEM_MAX_CELLS;
+}
+
+/* The coarse evaluation applies when the PSF is smooth enough (sr->psf_coarse) and fits. */
+static int use_coarse(const hda_sr_t *sr, const hda_grid_t *g)
+{
     coarse_dims_t cd;
-    float *cgrid, *row, *row2, *ev, *od, *tmp;
+    return sr->psf_coarse != 0u && coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd);
+}
+
+static void conv_plan(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work,
+                      uint32_t nparts, hda_sr_conv_t *cv)
+{
+    const int h = (int)sr->psf_half;
     uint32_t k;
-    int qi, i, j, d;
-    (void)coarse_dims(rows, cols, h, &cd);
-    cgrid = work;
-    row = cgrid + (size_t)cd.qn * (size_t)cd.pn;
-    row2 = row + cd.len;
-    ev = row2 + cd.len;
-    od = ev + (cd.len / 2 + 1);
-    tmp = od + (cd.len / 2 + 1);
-    for (k = 0; k < sr->psf_rank; k++) {
-        const conv_factor_t *v = &fv[k];
-        factor_prepare(sr->psf_u[k], h, 1.0, &fu[k]);
-        factor_prepare(sr->psf_v[k], h, (double)sr->psf_s[k], &fv[k]);
-        /* general horizontal factor: its even and odd offsets, each in increasing order */
-        elo[k] = (v->lo % 2 == 0) ? v->lo : v->lo + 1;
-        olo[k] = (v->lo % 2 == 0) ? v->lo + 1 : v->lo;
-        ne[k] = (v->hi >= elo[k]) ? (v->hi - elo[k]) / 2 + 1 : 0;
-        no[k] = (v->hi >= olo[k]) ? (v->hi - olo[k]) / 2 + 1 : 0;
-        for (d = 0; d < ne[k]; d++) {
-            we[k][d] = v->sym[h + elo[k] + 2 * d];
+    int d;
+    cv->in = in;
+    cv->out = out;
+    cv->work = work;
+    cv->rows = (int32_t)g->rows;
+    cv->cols = (int32_t)g->cols;
+    cv->h = (int32_t)h;
+    cv->coarse = use_coarse(sr, g) ? 1u : 0u;
+    cv->split = 0u;
+    if (cv->coarse == 0u) {
+        for (k = 0; k < sr->psf_rank; k++) {
+            const float *v = &sr->psf_v[k][h];
+            int lo, hi;
+            for (d = -h; d <= h; d++) {
+                cv->wv[k][d + h] = (float)((double)sr->psf_s[k] * (double)v[d]);
+            }
+            factor_support(&sr->psf_u[k][h], h, &lo, &hi);
+            cv->ulo[k] = (int32_t)lo;
+            cv->uhi[k] = (int32_t)hi;
+            factor_support(&cv->wv[k][h], h, &lo, &hi);
+            cv->vlo[k] = (int32_t)lo;
+            cv->vhi[k] = (int32_t)hi;
         }
-        for (d = 0; d < no[k]; d++) {
-            wo[k][d] = v->sym[h + olo[k] + 2 * d];
+        return;
+    }
+    {
+        coarse_dims_t cd;
+        (void)coarse_dims(cv->rows, cv->cols, h, &cd);
+        cv->qn = (int32_t)cd.qn;
+        cv->pn = (int32_t)cd.pn;
+        cv->pad = (int32_t)cd.pad;
+        cv->len = (int32_t)cd.len;
+        cv->split = coarse_split_fits(&cd, cv->rows, cv->cols, nparts) ? 1u : 0u;
+    }
+    for (k = 0; k < sr->psf_rank; k++) {
+        const conv_factor_t *v = &cv->fv[k];
+        factor_prepare(sr->psf_u[k], h, 1.0, &cv->fu[k]);
+        factor_prepare(sr->psf_v[k], h, (double)sr->psf_s[k], &cv->fv[k]);
+        /* general horizontal factor: its even and odd offsets, each in increasing order */
+        cv->elo[k] = (v->lo % 2 == 0) ? v->lo : v->lo + 1;
+        cv->olo[k] = (v->lo % 2 == 0) ? v->lo + 1 : v->lo;
+        cv->ne[k] = (v->hi >= cv->elo[k]) ? (v->hi - cv->elo[k]) / 2 + 1 : 0;
+        cv->no[k] = (v->hi >= cv->olo[k]) ? (v->hi - cv->olo[k]) / 2 + 1 : 0;
+        for (d = 0; d < cv->ne[k]; d++) {
+            cv->we[k][d] = v->sym[h + cv->elo[k] + 2 * d];
+        }
+        for (d = 0; d < cv->no[k]; d++) {
+            cv->wo[k][d] = v->sym[h + cv->olo[k] + 2 * d];
         }
         if (v->par != 0) {
             /* folded: the even offsets 2j and the odd 2j + 1, j >= 0 */
             for (d = 0; 2 * d <= v->hi; d++) {
-                we[k][d] = v->sym[h + 2 * d];
+                cv->we[k][d] = v->sym[h + 2 * d];
             }
             for (d = 0; 2 * d + 1 <= v->hi; d++) {
-                wo[k][d] = v->sym[h + 2 * d + 1];
+                cv->wo[k][d] = v->sym[h + 2 * d + 1];
             }
         }
     }
+}
+
+static coarse_dims_t conv_dims(const hda_sr_conv_t *cv)
+{
+    coarse_dims_t cd;
+    cd.qn = (int)cv->qn;
+    cd.pn = (int)cv->pn;
+    cd.pad = (int)cv->pad;
+    cd.len = (int)cv->len;
+    return cd;
+}
+
+/* Part `part`'s row buffers (coarse): row, row2, ev, od, tmp in turn. */
+static float *conv_part_row(const hda_sr_conv_t *cv, uint32_t part)
+{
+    const coarse_dims_t cd = conv_dims(cv);
+    float *base = cv->work + (size_t)cd.qn * (size_t)cd.pn;
+    if (cv->split != 0u) {
+        base += (size_t)(cv->rows / 2) * (size_t)cd.pn + (size_t)part * conv_part_floats(&cd, (int)cv->cols);
+    }
+    return base;
+}
+
+/* The odd grid row i (odd) at the lattice columns. */
+static float *conv_odd_row(const hda_sr_conv_t *cv, int i)
+{
+    if (cv->split != 0u) {
+        return cv->work + (size_t)cv->qn * (size_t)cv->pn + (size_t)((i - 1) / 2) * (size_t)cv->pn;
+    }
+    return cv->out + (size_t)i * (size_t)cv->pn;
+}
+
+/* The lattice values of the grid's indicator (one core: O(lattice), no convolution). */
+static void conv_ones(const hda_sr_t *sr, const hda_sr_conv_t *cv)
+{
+    const coarse_dims_t cd = conv_dims(cv);
+    float *tmp = conv_part_row(cv, 0u) + 2u * (size_t)cd.len + 2u * (size_t)(cd.len / 2 + 1);
+    lattice_ones(cv->fu, cv->fv, sr->psf_rank, (int)cv->h, (int)cv->rows, (int)cv->cols, &cd, cv->work, tmp);
+}
+
+/* 1. lattice rows q0 <= qi < q1: the vertical pass at row 2q, then the horizontal pass at the even
+ * columns from the row's even and odd halves (row index 2p + pad + d, pad even). */
+static void conv_lattice(const hda_sr_t *sr, const hda_sr_conv_t *cv, int q0, int q1, uint32_t part)
+{
+    const int h = (int)cv->h, rows = (int)cv->rows, cols = (int)cv->cols, qlo = 1 - HDA_CONV_IA;
+    const coarse_dims_t cd = conv_dims(cv);
+    const conv_factor_t *fu = cv->fu, *fv = cv->fv;
+    const float *in = cv->in;
+    float *cgrid = cv->work, *row, *row2, *ev, *od;
+    uint32_t k;
+    int qi, j, d;
+    row = conv_part_row(cv, part);
+    row2 = row + cd.len;
+    ev = row2 + cd.len;
+    od = ev + (cd.len / 2 + 1);
     for (d = 0; d < cd.len; d++) {
         row[d] = 0.0f;
         row2[d] = 0.0f;
     }
-    if (in == NULL) {
-        lattice_ones(fu, fv, sr->psf_rank, h, rows, cols, &cd, cgrid, tmp);
-    }
-    /* 1. lattice values: vertical pass at row 2q, then the horizontal pass at the even columns
-     * from the row's even and odd halves (row index 2p + pad + d, pad even) */
-    for (qi = 0; in != NULL && qi < cd.qn; qi++) {
+    for (qi = q0; qi < q1; qi++) {
         const int r = 2 * (qlo + qi);
         float *crow = &cgrid[(size_t)qi * (size_t)cd.pn];
         int first = 1;
@@ -717,11 +780,13 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
                              &u->sym[h + d0], d1 - d0 + 1, cols);
                 }
             }
-            lattice_row(&fv[k], &cd, row, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, first);
+            lattice_row(&fv[k], &cd, row, ev, od, cv->we[k], cv->wo[k], cv->elo[k], cv->ne[k], cv->olo[k],
+                        cv->no[k], crow, first);
             first = 0;
             if (pair) {
                 k++;
-                lattice_row(&fv[k], &cd, row2, ev, od, we[k], wo[k], elo[k], ne[k], olo[k], no[k], crow, 0);
+                lattice_row(&fv[k], &cd, row2, ev, od, cv->we[k], cv->wo[k], cv->elo[k], cv->ne[k], cv->olo[k],
+                            cv->no[k], crow, 0);
             }
         }
         if (first) {
@@ -730,20 +795,35 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
             }
         }
     }
-    /* 2. along columns: the odd grid rows at the lattice columns, into out as rows of pn
-     * (the even rows are lattice rows) */
-    for (i = 1; i < rows; i += 2) {
-        const float *c0 = &cgrid[(size_t)((i - 1) / 2 - qlo) * (size_t)cd.pn];
-        fold_run(&out[(size_t)i * (size_t)cd.pn], NULL, NULL, 0.0f, c0 + cd.pn, c0, (ptrdiff_t)cd.pn,
-                 conv_interp_fold, HDA_CONV_IA, 0, cd.pn);
+}
+
+/* 2. along columns: the odd grid rows i = 2 m + 1, m0 <= m < m1, at the lattice columns (the even
+ * rows are lattice rows). */
+static void conv_cols(const hda_sr_conv_t *cv, int m0, int m1)
+{
+    const int qlo = 1 - HDA_CONV_IA, pn = (int)cv->pn;
+    int m;
+    for (m = m0; m < m1; m++) {
+        const int i = 2 * m + 1;
+        const float *c0 = &cv->work[(size_t)((i - 1) / 2 - qlo) * (size_t)pn];
+        fold_run(conv_odd_row(cv, i), NULL, NULL, 0.0f, c0 + pn, c0, (ptrdiff_t)pn, conv_interp_fold, HDA_CONV_IA,
+                 0, pn);
     }
-    /* 3. along rows, last row first (row i of pn floats lies before output row i of cols) */
-    for (i = rows - 1; i >= 0; i--) {
-        float *orow = &out[(size_t)i * (size_t)cols];
-        const float *grow = (i % 2 == 0) ? &cgrid[(size_t)(i / 2 - qlo) * (size_t)cd.pn]
-                                         : &out[(size_t)i * (size_t)cd.pn];
-        float *odd = &tmp[cd.pn];
-        if (i % 2 != 0 && (size_t)i * (size_t)cols < (size_t)(i + 1) * (size_t)cd.pn) {
+}
+
+/* 3. along rows, rows i0 <= i < i1, last row first (unsplit, row i of pn floats lies before output
+ * row i of cols). */
+static void conv_rows(const hda_sr_conv_t *cv, int i0, int i1, uint32_t part)
+{
+    const int cols = (int)cv->cols, qlo = 1 - HDA_CONV_IA;
+    const coarse_dims_t cd = conv_dims(cv);
+    float *tmp = conv_part_row(cv, part) + 2u * (size_t)cd.len + 2u * (size_t)(cd.len / 2 + 1);
+    float *odd = &tmp[cd.pn];
+    int i, j;
+    for (i = i1 - 1; i >= i0; i--) {
+        float *orow = &cv->out[(size_t)i * (size_t)cols];
+        const float *grow = (i % 2 == 0) ? &cv->work[(size_t)(i / 2 - qlo) * (size_t)cd.pn] : conv_odd_row(cv, i);
+        if (i % 2 != 0 && cv->split == 0u && (size_t)i * (size_t)cols < (size_t)(i + 1) * (size_t)cd.pn) {
             for (j = 0; j < cd.pn; j++) {
                 tmp[j] = grow[j]; /* it overlaps its own output row */
             }
@@ -758,31 +838,110 @@ static void convolve_coarse(const hda_sr_t *sr, const hda_grid_t *g, const float
     }
 }
 
-/* The coarse evaluation applies when the PSF is smooth enough (sr->psf_coarse) and fits. */
-static int use_coarse(const hda_sr_t *sr, const hda_grid_t *g)
+/* Exact path, output rows i0 <= i < i1 (every cell exactly): part's row buffer of cols + 2 h. */
+static void conv_exact(const hda_sr_t *sr, const hda_sr_conv_t *cv, int i0, int i1, uint32_t part)
 {
-    coarse_dims_t cd;
-    return sr->psf_coarse != 0u && coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd);
+    const int h = (int)cv->h, rows = (int)cv->rows, cols = (int)cv->cols;
+    float *row = cv->work + (size_t)part * (size_t)(cols + 2 * h);
+    uint32_t k;
+    int i, d;
+    for (d = 0; d < h; d++) {
+        row[d] = 0.0f;
+        row[h + cols + d] = 0.0f;
+    }
+    for (i = i0; i < i1; i++) {
+        float *orow = &cv->out[(size_t)i * (size_t)cols];
+        if (sr->psf_rank == 0u) {
+            for (d = 0; d < cols; d++) {
+                orow[d] = 0.0f;
+            }
+        }
+        for (k = 0; k < sr->psf_rank; k++) {
+            const float *u = &sr->psf_u[k][h]; /* index -h..h */
+            const int d0 = (i + cv->ulo[k] < 0) ? -i : cv->ulo[k];
+            const int d1 = (i + cv->uhi[k] > rows - 1) ? rows - 1 - i : cv->uhi[k];
+            if (d1 < d0) {
+                for (d = 0; d < cols; d++) {
+                    row[h + d] = 0.0f;
+                }
+            } else {
+                taps_run(&row[h], NULL, &cv->in[(size_t)(i + d0) * (size_t)cols], (size_t)cols, &u[d0], d1 - d0 + 1,
+                         cols);
+            }
+            taps_run(orow, (k > 0u) ? orow : NULL, &row[h + cv->vlo[k]], 1u, &cv->wv[k][h + cv->vlo[k]],
+                     cv->vhi[k] - cv->vlo[k] + 1, cols);
+        }
+    }
+}
+
+/* The convolution's passes (CONV_*), in order; the coarse path with in NULL starts at CONV_COLS
+ * (conv_ones). */
+enum { CONV_LATTICE = 0, CONV_COLS = 1, CONV_ROWS = 2, CONV_EXACT = 3 };
+
+/* [lo, hi) of part p of n over count items: contiguous, fixed by (count, p, n) only. */
+static void part_range(size_t count, uint32_t part, uint32_t nparts, size_t *lo, size_t *hi)
+{
+    *lo = count * (size_t)part / (size_t)nparts;
+    *hi = count * ((size_t)part + 1u) / (size_t)nparts;
+}
+
+/* Part `part` of nparts of the convolution's pass `phase`. */
+static void conv_work(const hda_sr_t *sr, const hda_sr_conv_t *cv, uint32_t phase, uint32_t part, uint32_t nparts)
+{
+    size_t lo, hi;
+    switch (phase) {
+    case CONV_LATTICE:
+        part_range((size_t)cv->qn, part, nparts, &lo, &hi);
+        conv_lattice(sr, cv, (int)lo, (int)hi, part);
+        break;
+    case CONV_COLS:
+        part_range((size_t)(cv->rows / 2), part, nparts, &lo, &hi);
+        conv_cols(cv, (int)lo, (int)hi);
+        break;
+    case CONV_ROWS:
+        part_range((size_t)cv->rows, part, nparts, &lo, &hi);
+        conv_rows(cv, (int)lo, (int)hi, part);
+        break;
+    default:
+        part_range((size_t)cv->rows, part, nparts, &lo, &hi);
+        conv_exact(sr, cv, (int)lo, (int)hi, part);
+        break;
+    }
+}
+
+/* The whole convolution on one core. */
+static void conv_all(const hda_sr_t *sr, const hda_sr_conv_t *cv)
+{
+    if (cv->coarse == 0u) {
+        conv_work(sr, cv, CONV_EXACT, 0u, 1u);
+        return;
+    }
+    if (cv->in == NULL) {
+        conv_ones(sr, cv);
+    } else {
+        conv_work(sr, cv, CONV_LATTICE, 0u, 1u);
+    }
+    conv_work(sr, cv, CONV_COLS, 0u, 1u);
+    conv_work(sr, cv, CONV_ROWS, 0u, 1u);
 }
 
 int hda_sr_convolve_ones(const hda_sr_t *sr, const hda_grid_t *g, float *out, float *work)
 {
+    hda_sr_conv_t cv;
     if (!use_coarse(sr, g)) {
         return HDA_ERR_SR_PARAM;
     }
-    convolve_coarse(sr, g, NULL, out, work);
+    conv_plan(sr, g, NULL, out, work, 1u, &cv);
+    conv_all(sr, &cv);
     return HDA_OK;
 }
 
 void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work)
 {
-    if (use_coarse(sr, g)) {
-        convolve_coarse(sr, g, in, out, work);
-    } else {
-        convolve_exact(sr, g, in, out, work);
-    }
+    hda_sr_conv_t cv;
+    conv_plan(sr, g, in, out, work, 1u, &cv);
+    conv_all(sr, &cv);
 }
-
 /* e[k] += beta (r0[k] - he[k] inv[k]) (inv NULL: beta (r0[k] - he[k])), in blocks gcc -O2
  * vectorises (the same operations per cell). */
 static void vc_update(float *restrict e, const float *restrict r0, const float *restrict he,
@@ -844,53 +1003,6 @@ static int filter_cell(const hda_sr_t *sr, const hda_sr_cfg_t *cfg, size_t k)
 }
 
 /*
- * Increment form, for accuracy in float: with e_n = z_n - d,
- *     e_{n+1} = e_n + beta (r_0 - H e_n),  r_0 = d - H d,  e_0 = 0,
- * so the iterations work on centimetre-sized values, not on elevations.
- * e_1 = beta r_0 needs no convolution (H e_0 = 0). Outside the mask r_0 and
- * 1 / (H m) are 0, so e stays 0 there without a test. When every cell is in
- * the mask and the convolution is coarse, H m comes from the PSF factors' sums
- * over the grid (lattice_ones) instead of a convolution.
- * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = the
- * mask m, then r_0, scratch[3] = the convolution's work space.
- */
-int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
-{
-    const size_t n = (size_t)g->rows * g->cols;
-    float *e = sr->scratch[0];
-    float *inv_den = sr->scratch[1];
-    float *he = sr->scratch[2];
-    float *r0 = sr->dem; /* first the mask m */
-    float *work = sr->scratch[3];
-    const float beta = (float)cfg->filter_gain;
-    size_t k, n_mask = 0u;
-    uint32_t it;
-
-    for (k = 0; k < n; k++) {
-        int in = filter_cell(sr, cfg, k);
-        r0[k] = in ? 1.0f : 0.0f;
-        e[k] = in ? sr->dem_raw[k] : 0.0f;
-        n_mask += (size_t)in;
-    }
-    if (n_mask != n || hda_sr_convolve_ones(sr, g, inv_den, work) != HDA_OK) {
-        hda_sr_convolve(sr, g, r0, inv_den, work); /* H m */
-    }
-    hda_sr_convolve(sr, g, e, he, work); /* H (m d) */
-    for (k = 0; k < n; k++) {
-        int ok = r0[k] != 0.0f && inv_den[k] > 0.0f;
-        inv_den[k] = ok ? 1.0f / inv_den[k] : 0.0f;
-        r0[k] = ok ? sr->dem_raw[k] - he[k] * inv_den[k] : 0.0f;
-    }
-    vc_first(e, r0, (cfg->filter_iters > 0u) ? beta : 0.0f, n);
-    for (it = 1u; it < cfg->filter_iters; it++) {
-        hda_sr_convolve(sr, g, e, he, work);
-        vc_update(e, r0, he, inv_den, beta, n);
-    }
-    vc_final(sr->dem, sr->dem_raw, e, n); /* e = 0 outside the mask: there dem = dem_raw */
-    return HDA_OK;
-}
-
-/*
  * Rock gain: how much of a reference rock (a paraboloid cap of radius
  * HDA_SR_REF_ROCK_RADIUS_M, height 1) the finished DEM keeps at its peak:
  * the cap blurred by the PSF, then put through the same inverse filter, on a
@@ -946,25 +1058,139 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
     return (gain > 1.0) ? 1.0 : ((gain < 1.0e-3) ? 1.0e-3 : gain);
 }
 
-int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
+/*
+ * Increment form, for accuracy in float: with e_n = z_n - d,
+ *     e_{n+1} = e_n + beta (r_0 - H e_n),  r_0 = d - H d,  e_0 = 0,
+ * so the iterations work on centimetre-sized values, not on elevations.
+ * e_1 = beta r_0 needs no convolution (H e_0 = 0). Outside the mask r_0 and
+ * 1 / (H m) are 0, so e stays 0 there without a test. When every cell is in
+ * the mask and the convolution is coarse, H m comes from the PSF factors' sums
+ * over the grid (lattice_ones) instead of a convolution.
+ * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = the
+ * mask m, then r_0, scratch[3] = the convolution's work space.
+ */
+
+/*
+ * The DEM finish in rounds (hda_finish_begin .. end): every part p < n runs hda_sr_fin_work for its
+ * share of the round, then one core runs hda_sr_fin_step (the round's serial part, and the next
+ * round's plan). Rounds (FIN_*): the mean DEM (cells split), the copy or the mask (cells), each
+ * convolution's passes (rows), the Van Cittert steps (cells). The PSF (normalisation, separable
+ * form, transfer tail) and the rock gain's small patch run in the steps. Every cell's value is
+ * computed by the same operations whatever part takes it, and the per-part counts are integer sums:
+ * the finish does not depend on n.
+ */
+enum { FIN_RAW = 0, FIN_COPY = 1, FIN_MASK = 2, FIN_CONV = 3, FIN_R0 = 4, FIN_UPDATE = 5, FIN_FINAL = 6, FIN_DONE = 7 };
+#define FIN_NEXT_HE0 100u /* after H m: the convolution H (m d), then FIN_R0 */
+
+int hda_sr_fin_fits(const hda_grid_t *g, uint32_t nparts)
 {
-    int st;
-    size_t n, k, n_data = 0u;
-    if (sr == NULL || g == NULL || cfg == NULL) {
-        return HDA_ERR_NULL;
+    coarse_dims_t cd;
+    if (g == NULL || nparts < 1u || nparts > (uint32_t)HDA_MAX_PARTS) {
+        return 0;
     }
-    n = (size_t)g->rows * g->cols;
-    for (k = 0; k < n; k++) {
-        if (sr->w[k] > 0.0f && sr->hits[k] > 0u) {
-            sr->dem_raw[k] = (float)((double)sr->wz[k] / (double)sr->w[k]);
-            n_data++;
-        } else {
-            sr->dem_raw[k] = NAN;
+    if (nparts == 1u) {
+        return 1; /* the unsplit layouts always fit */
+    }
+    if ((size_t)nparts * ((size_t)g->cols + 2u * (size_t)HDA_PSF_MAX_HALF) > (size_t)HDA_DEM_MAX_CELLS) {
+        return 0; /* exact path: a row buffer per part */
+    }
+    /* coarse path at the widest PSF (the pad grows with h; the lattice does not) */
+    if (coarse_dims((int)g->rows, (int)g->cols, HDA_PSF_MAX_HALF, &cd) &&
+        !coarse_split_fits(&cd, (int)g->rows, (int)g->cols, nparts)) {
+        return 0;
+    }
+    return 1;
+}
+
+void hda_sr_fin_begin(hda_sr_t *sr, uint32_t nparts)
+{
+    memset(sr->fin.count, 0, sizeof sr->fin.count);
+    sr->fin.op = FIN_RAW;
+    sr->fin.phase = 0u;
+    sr->fin.next = FIN_DONE;
+    sr->fin.it = 0u;
+    sr->fin.nparts = nparts;
+    sr->fin.status = HDA_OK;
+    sr->fin.filter_only = 0u;
+}
+
+void hda_sr_fin_work(hda_sr_t *sr, const hda_sr_cfg_t *cfg, const hda_grid_t *g, uint32_t part, uint32_t nparts)
+{
+    const size_t n = (size_t)g->rows * g->cols;
+    float *e = sr->scratch[0], *inv_den = sr->scratch[1], *he = sr->scratch[2], *r0 = sr->dem;
+    const float beta = (float)cfg->filter_gain;
+    size_t lo, hi, k;
+    uint32_t cnt = 0u;
+    part_range(n, part, nparts, &lo, &hi);
+    switch (sr->fin.op) {
+    case FIN_RAW:
+        for (k = lo; k < hi; k++) {
+            if (sr->w[k] > 0.0f && sr->hits[k] > 0u) {
+                sr->dem_raw[k] = (float)((double)sr->wz[k] / (double)sr->w[k]);
+                cnt++;
+            } else {
+                sr->dem_raw[k] = NAN;
+            }
         }
+        sr->fin.count[part] = cnt;
+        break;
+    case FIN_COPY:
+        if (hi > lo) {
+            memcpy(&sr->dem[lo], &sr->dem_raw[lo], (hi - lo) * sizeof sr->dem[0]);
+        }
+        break;
+    case FIN_MASK:
+        /* dem holds the mask m, then r_0 */
+        for (k = lo; k < hi; k++) {
+            int in = filter_cell(sr, cfg, k);
+            r0[k] = in ? 1.0f : 0.0f;
+            e[k] = in ? sr->dem_raw[k] : 0.0f;
+            cnt += (uint32_t)in;
+        }
+        sr->fin.count[part] = cnt;
+        break;
+    case FIN_CONV:
+        conv_work(sr, &sr->fin.conv, sr->fin.phase, part, nparts);
+        break;
+    case FIN_R0:
+        for (k = lo; k < hi; k++) {
+            int ok = r0[k] != 0.0f && inv_den[k] > 0.0f;
+            inv_den[k] = ok ? 1.0f / inv_den[k] : 0.0f;
+            r0[k] = ok ? sr->dem_raw[k] - he[k] * inv_den[k] : 0.0f;
+        }
+        vc_first(&e[lo], &r0[lo], (cfg->filter_iters > 0u) ? beta : 0.0f, hi - lo);
+        break;
+    case FIN_UPDATE:
+        vc_update(&e[lo], &r0[lo], &he[lo], &inv_den[lo], beta, hi - lo);
+        break;
+    case FIN_FINAL:
+        vc_final(&sr->dem[lo], &sr->dem_raw[lo], &e[lo], hi - lo); /* e = 0 outside the mask: dem = dem_raw */
+        break;
+    default:
+        break; /* FIN_DONE: nothing left to split */
     }
-    if (n_data == 0u) {
-        return HDA_ERR_DEM_EMPTY;
+}
+
+/* The next round is a convolution of in into out, then `next`. */
+static void fin_conv(hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, uint32_t next)
+{
+    hda_sr_conv_t *cv = &sr->fin.conv;
+    conv_plan(sr, g, in, out, sr->scratch[3], sr->fin.nparts, cv);
+    sr->fin.op = FIN_CONV;
+    sr->fin.next = next;
+    if (cv->coarse == 0u) {
+        sr->fin.phase = CONV_EXACT;
+    } else if (in == NULL) {
+        conv_ones(sr, cv); /* the lattice from the factors' sums, here */
+        sr->fin.phase = CONV_COLS;
+    } else {
+        sr->fin.phase = CONV_LATTICE;
     }
+}
+
+/* After the first round: the PSF, the rock gain of the unfiltered map, the filter or the copy. */
+static void fin_psf(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
+{
     psf_finalise(sr);
     psf_separate(sr);
     sr->psf_tail = (sr->psf_half > 0u && sr->psf_rank > 0u) ? psf_tail(sr) : 1.0;
@@ -981,12 +1207,100 @@ int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
     sr->rock_gain = rock_gain(sr, g, cfg, 0u);
     if (cfg->filter_iters == 0u || sr->psf_half == 0u || sr->psf_rank == 0u ||
         sr->rock_gain >= HDA_SR_SHARP_GAIN) {
-        memcpy(sr->dem, sr->dem_raw, n * sizeof sr->dem[0]);
-        return HDA_OK;
+        sr->fin.op = FIN_COPY;
+    } else {
+        sr->fin.op = FIN_MASK;
     }
-    st = hda_sr_inverse_filter(sr, g, cfg);
-    if (st == HDA_OK) {
-        sr->rock_gain = rock_gain(sr, g, cfg, cfg->filter_iters);
+}
+
+int hda_sr_fin_step(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
+{
+    const size_t n = (size_t)g->rows * g->cols;
+    size_t total = 0u;
+    uint32_t p;
+    for (p = 0u; p < sr->fin.nparts; p++) {
+        total += (size_t)sr->fin.count[p];
     }
-    return st;
+    switch (sr->fin.op) {
+    case FIN_RAW:
+        if (total == 0u) {
+            sr->fin.status = HDA_ERR_DEM_EMPTY;
+            sr->fin.op = FIN_DONE;
+        } else {
+            fin_psf(sr, g, cfg);
+        }
+        break;
+    case FIN_COPY:
+        sr->fin.op = FIN_DONE;
+        break;
+    case FIN_MASK:
+        /* H m: from the factors' sums when every cell is in the mask (coarse), else a convolution */
+        fin_conv(sr, g, (total == n && use_coarse(sr, g)) ? NULL : sr->dem, sr->scratch[1], FIN_NEXT_HE0);
+        break;
+    case FIN_CONV:
+        if (sr->fin.phase == CONV_LATTICE || sr->fin.phase == CONV_COLS) {
+            sr->fin.phase++;
+        } else if (sr->fin.next == FIN_NEXT_HE0) {
+            fin_conv(sr, g, sr->scratch[0], sr->scratch[2], FIN_R0); /* H (m d) */
+        } else {
+            sr->fin.op = sr->fin.next;
+        }
+        break;
+    case FIN_R0:
+    case FIN_UPDATE:
+        sr->fin.it++;
+        if (sr->fin.it < cfg->filter_iters) {
+            fin_conv(sr, g, sr->scratch[0], sr->scratch[2], FIN_UPDATE); /* H e */
+        } else {
+            sr->fin.op = FIN_FINAL;
+        }
+        break;
+    case FIN_FINAL:
+        if (sr->fin.filter_only == 0u) {
+            sr->rock_gain = rock_gain(sr, g, cfg, cfg->filter_iters);
+        }
+        sr->fin.op = FIN_DONE;
+        break;
+    default:
+        break;
+    }
+    memset(sr->fin.count, 0, sizeof sr->fin.count);
+    return (sr->fin.op == FIN_DONE) ? 0 : 1;
+}
+
+int hda_sr_fin_step_more(const hda_sr_t *sr)
+{
+    return sr->fin.op != FIN_DONE;
+}
+
+/* The rounds on one core from the current operation. */
+static int fin_run(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
+{
+    uint32_t guard;
+    for (guard = 0u; guard < (uint32_t)HDA_FINISH_MAX_STEPS && sr->fin.op != FIN_DONE; guard++) {
+        hda_sr_fin_work(sr, cfg, g, 0u, 1u);
+        (void)hda_sr_fin_step(sr, g, cfg);
+    }
+    return (sr->fin.op == FIN_DONE) ? sr->fin.status : HDA_ERR_SR_PARAM; /* not reached: bounded rounds */
+}
+
+int hda_sr_finish(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
+{
+    if (sr == NULL || g == NULL || cfg == NULL) {
+        return HDA_ERR_NULL;
+    }
+    hda_sr_fin_begin(sr, 1u);
+    return fin_run(sr, g, cfg);
+}
+
+/* The inverse filter alone (tests): the finish's rounds from the mask to the final sum. */
+int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
+{
+    if (sr == NULL || g == NULL || cfg == NULL) {
+        return HDA_ERR_NULL;
+    }
+    hda_sr_fin_begin(sr, 1u);
+    sr->fin.op = FIN_MASK;
+    sr->fin.filter_only = 1u;
+    return fin_run(sr, g, cfg);
 }

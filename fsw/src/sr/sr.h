@@ -109,6 +109,21 @@ void hda_sr_convolve(const hda_sr_t *sr, const hda_grid_t *g, const float *in, f
  */
 int hda_sr_convolve_ones(const hda_sr_t *sr, const hda_grid_t *g, float *out, float *work);
 
+/**
+ * The finish in rounds over parts (hda_finish_begin .. end; hda_sr_finish is them on one core).
+ * hda_sr_fin_fits: 1 when the per-part work space of nparts fits one scratch array whatever the
+ * PSF (nparts 1 always fits). hda_sr_fin_begin opens the rounds; each round every part p < nparts
+ * runs hda_sr_fin_work, then one core hda_sr_fin_step: 1 when another round follows, 0 when done
+ * (the result in sr->fin.status: HDA_OK or HDA_ERR_DEM_EMPTY). Arguments are the caller's (hda.c)
+ * to check.
+ */
+int hda_sr_fin_fits(const hda_grid_t *g, uint32_t nparts);
+void hda_sr_fin_begin(hda_sr_t *sr, uint32_t nparts);
+void hda_sr_fin_work(hda_sr_t *sr, const hda_sr_cfg_t *cfg, const hda_grid_t *g, uint32_t part, uint32_t nparts);
+int hda_sr_fin_step(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
+/** 1 while rounds of the finish remain (hda_sr_fin_step has not returned 0). */
+int hda_sr_fin_step_more(const hda_sr_t *sr);
+
 /** Van Cittert inverse filter of dem_raw into dem with the estimated PSF. */
 int hda_sr_inverse_filter(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg);
 

@@ -2,7 +2,8 @@
  * hda_push_begin; every thread passes the start barrier; then each round: every thread runs its part
  * (hda_push_work) and passes a barrier, the caller runs hda_push_step and sets `more`, and every
  * thread passes a second barrier and reads it. The caller runs hda_push_end. A frame that
- * hda_push_begin refuses never reaches the workers. */
+ * hda_push_begin refuses never reaches the workers. The DEM finish runs the same way
+ * (hda_finish_begin / work / step / end), the caller setting `job` before the start barrier. */
 #define _POSIX_C_SOURCE 200809L
 #include "port/posix/parts.h"
 
@@ -11,6 +12,51 @@
 static void wait_all(hda_parts_pool_t *pool)
 {
     (void)pthread_barrier_wait(&pool->bar);
+}
+
+static uint32_t rounds_max(int job)
+{
+    return (job == HDA_PARTS_JOB_FINISH) ? (uint32_t)HDA_FINISH_MAX_STEPS : (uint32_t)HDA_PUSH_MAX_STEPS;
+}
+
+static int work(hda_ctx_t *ctx, int job, uint32_t part, uint32_t n)
+{
+    return (job == HDA_PARTS_JOB_FINISH) ? hda_finish_work(ctx, part, n) : hda_push_work(ctx, part, n);
+}
+
+static int step(hda_ctx_t *ctx, int job)
+{
+    return (job == HDA_PARTS_JOB_FINISH) ? hda_finish_step(ctx) : hda_push_step(ctx);
+}
+
+/* The rounds of an opened job, the caller taking part 0: HDA_OK once the steps are over. */
+static int run_rounds(hda_parts_pool_t *pool, int job)
+{
+    const uint32_t max = rounds_max(job);
+    uint32_t round;
+    int st = HDA_PUSH_MORE;
+    pool->job = job;
+    if (pool->n > 1u) {
+        wait_all(pool);
+    }
+    for (round = 0; round < max; round++) {
+        if (work(pool->ctx, job, 0u, pool->n) != HDA_OK) {
+            pool->failed = 1;
+        }
+        if (pool->n > 1u) {
+            wait_all(pool);
+        }
+        st = step(pool->ctx, job);
+        /* the last round stops the workers too: more is 0 once the steps are over (or failed) */
+        pool->more = (st == HDA_PUSH_MORE && round + 1u < max) ? 1 : 0;
+        if (pool->n > 1u) {
+            wait_all(pool);
+        }
+        if (!pool->more) {
+            break;
+        }
+    }
+    return (st == HDA_PUSH_MORE) ? HDA_ERR_PART : st; /* not reached: the rounds end within their bound */
 }
 
 static void *worker(void *arg)
@@ -33,9 +79,9 @@ static void *worker(void *arg)
         if (pool->quit) {
             return NULL;
         }
-        for (round = 0; round < (uint32_t)HDA_PUSH_MAX_STEPS; round++) {
-            if (hda_push_work(pool->ctx, w->part, pool->n) != HDA_OK) {
-                pool->failed = 1; /* not reached: the caller opened the frame for n parts */
+        for (round = 0; round < rounds_max(pool->job); round++) {
+            if (work(pool->ctx, pool->job, w->part, pool->n) != HDA_OK) {
+                pool->failed = 1; /* not reached: the caller opened the rounds for n parts */
             }
             wait_all(pool); /* every part's share done */
             wait_all(pool); /* the caller's step done: more is set */
@@ -99,7 +145,6 @@ int hda_parts_start(hda_parts_pool_t *pool, hda_ctx_t *ctx, uint32_t n)
 
 int hda_parts_push(hda_parts_pool_t *pool, const hda_frame_t *frame, hda_frame_result_t *res)
 {
-    uint32_t round;
     int st;
     if (pool == NULL || pool->ctx == NULL) {
         return HDA_ERR_NULL;
@@ -108,30 +153,29 @@ int hda_parts_push(hda_parts_pool_t *pool, const hda_frame_t *frame, hda_frame_r
     if (st != HDA_OK) {
         return st;
     }
-    if (pool->n > 1u) {
-        wait_all(pool);
-    }
-    for (round = 0; round < (uint32_t)HDA_PUSH_MAX_STEPS; round++) {
-        if (hda_push_work(pool->ctx, 0u, pool->n) != HDA_OK) {
-            pool->failed = 1;
-        }
-        if (pool->n > 1u) {
-            wait_all(pool);
-        }
-        st = hda_push_step(pool->ctx);
-        /* the last round stops the workers too: more is 0 once the steps are over (or failed) */
-        pool->more = (st == HDA_PUSH_MORE && round + 1u < (uint32_t)HDA_PUSH_MAX_STEPS) ? 1 : 0;
-        if (pool->n > 1u) {
-            wait_all(pool);
-        }
-        if (!pool->more) {
-            break;
-        }
-    }
+    st = run_rounds(pool, HDA_PARTS_JOB_PUSH);
     if (st != HDA_OK) {
-        return (st == HDA_PUSH_MORE) ? HDA_ERR_PART : st; /* not reached: a frame ends within its rounds */
+        return st;
     }
     st = hda_push_end(pool->ctx, res);
+    return (pool->failed && st == HDA_OK) ? HDA_ERR_PART : st;
+}
+
+int hda_parts_finish(hda_parts_pool_t *pool)
+{
+    int st;
+    if (pool == NULL || pool->ctx == NULL) {
+        return HDA_ERR_NULL;
+    }
+    st = hda_finish_begin(pool->ctx, pool->n);
+    if (st != HDA_OK) {
+        return st;
+    }
+    st = run_rounds(pool, HDA_PARTS_JOB_FINISH);
+    if (st != HDA_OK) {
+        return st;
+    }
+    st = hda_finish_end(pool->ctx);
     return (pool->failed && st == HDA_OK) ? HDA_ERR_PART : st;
 }
 
