@@ -27,7 +27,11 @@
  * ("push_begin <k>", "push_work <k> <round> <part>", "push_step <k> <round>", "push_end <k>";
  * cg_calls.py takes the critical path: begin + the slowest part of each round + the steps + end). Without it they run on N POSIX
  * threads (fsw/src/port/posix/parts.c) and the times are wall-clock (CLOCK_MONOTONIC), as the
- * process CPU time would add the threads up.
+ * process CPU time would add the threads up. The DEM finish is split the same way
+ * (hda_finish_begin / work / step / end; with --instr "finish_begin", "finish_work <round> <part>",
+ * "finish_step <round>", "finish_end"; without it hda_parts_finish on the threads). On stderr the
+ * fingerprints (FNV-1a) of the finished map (dem_raw, dem, PSF, rock gain) and of the HAA products
+ * (class and safe maps, result) compare builds and part counts.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
@@ -139,6 +143,65 @@ static int push_parts_instr(hda_ctx_t *c, const hda_frame_t *frame, uint32_t k, 
     snprintf(label, sizeof label, "push_end %u", (unsigned)k);
     CALLGRIND_DUMP_STATS_AT(label);
     return st;
+}
+
+/* The DEM finish split over nparts parts, one part after another, each call dumped on its own
+ * ("finish_begin", "finish_work <round> <part>", "finish_step <round>", "finish_end"). */
+static int finish_parts_instr(hda_ctx_t *c, uint32_t nparts)
+{
+    char label[64];
+    uint32_t round, p;
+    int st;
+    CALLGRIND_ZERO_STATS;
+    CALLGRIND_TOGGLE_COLLECT;
+    st = hda_finish_begin(c, nparts);
+    CALLGRIND_TOGGLE_COLLECT;
+    CALLGRIND_DUMP_STATS_AT("finish_begin");
+    if (st != HDA_OK) {
+        return st;
+    }
+    for (round = 0; round < (uint32_t)HDA_FINISH_MAX_STEPS; round++) {
+        for (p = 0; p < nparts; p++) {
+            CALLGRIND_ZERO_STATS;
+            CALLGRIND_TOGGLE_COLLECT;
+            st = hda_finish_work(c, p, nparts);
+            CALLGRIND_TOGGLE_COLLECT;
+            snprintf(label, sizeof label, "finish_work %u %u", (unsigned)round, (unsigned)p);
+            CALLGRIND_DUMP_STATS_AT(label);
+            if (st != HDA_OK) {
+                return st;
+            }
+        }
+        CALLGRIND_ZERO_STATS;
+        CALLGRIND_TOGGLE_COLLECT;
+        st = hda_finish_step(c);
+        CALLGRIND_TOGGLE_COLLECT;
+        snprintf(label, sizeof label, "finish_step %u", (unsigned)round);
+        CALLGRIND_DUMP_STATS_AT(label);
+        if (st != HDA_PUSH_MORE) {
+            break;
+        }
+    }
+    if (st != HDA_OK) {
+        return st;
+    }
+    CALLGRIND_ZERO_STATS;
+    CALLGRIND_TOGGLE_COLLECT;
+    st = hda_finish_end(c);
+    CALLGRIND_TOGGLE_COLLECT;
+    CALLGRIND_DUMP_STATS_AT("finish_end");
+    return st;
+}
+
+/* FNV-1a over n bytes, continuing h: a fingerprint of the products (stderr) to compare builds. */
+static uint64_t fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *b = (const unsigned char *)p;
+    size_t k;
+    for (k = 0; k < n; k++) {
+        h = (h ^ b[k]) * 1099511628211ull;
+    }
+    return h;
 }
 
 static void xread(FILE *f, void *buf, size_t n, const char *what)
@@ -349,7 +412,9 @@ int main(int argc, char **argv)
             fprintf(stderr, "bench_replay: pass %d ended on another pose than pass 1 (not deterministic)\n", pass + 1);
             return 1;
         }
-        if (instr) {
+        if (instr && nparts > 1u) {
+            st = finish_parts_instr(&ctx, nparts);
+        } else if (instr) {
             CALLGRIND_ZERO_STATS;
             CALLGRIND_TOGGLE_COLLECT;
             st = hda_finish_dem(&ctx);
@@ -357,7 +422,7 @@ int main(int argc, char **argv)
             CALLGRIND_DUMP_STATS_AT("finish_dem");
         } else {
             t0 = cpu_ms();
-            st = hda_finish_dem(&ctx);
+            st = (nparts > 1u) ? hda_parts_finish(&pool) : hda_finish_dem(&ctx);
             t0 = cpu_ms() - t0;
             if (pass == 0 || t0 < t_finish) {
                 t_finish = t0;
@@ -408,6 +473,20 @@ int main(int argc, char **argv)
             "best (%.3f, %.3f)\n", path, (unsigned)n, (unsigned)n_rec, (unsigned)n_nodata, res.pose.t.x,
             res.pose.t.y, res.pose.t.z, (unsigned)hres.n_sites, hres.n_sites ? hres.sites[0].x : 0.0,
             hres.n_sites ? hres.sites[0].y : 0.0);
+    {
+        /* fingerprints of the finished map and the HAA products (compare builds and part counts) */
+        const size_t nc = (size_t)ctx.cfg.grid.rows * ctx.cfg.grid.cols;
+        uint64_t hd = 14695981039346656037ull, hh = 14695981039346656037ull;
+        hd = fnv(hd, ctx.sr.dem_raw, nc * sizeof ctx.sr.dem_raw[0]);
+        hd = fnv(hd, ctx.sr.dem, nc * sizeof ctx.sr.dem[0]);
+        hd = fnv(hd, ctx.sr.psf, sizeof ctx.sr.psf);
+        hd = fnv(hd, &ctx.sr.rock_gain, sizeof ctx.sr.rock_gain);
+        hh = fnv(hh, ctx.class_map, nc);
+        hh = fnv(hh, ctx.safe_map, nc);
+        hh = fnv(hh, &ctx.haa_result, sizeof ctx.haa_result);
+        fprintf(stderr, "bench_replay: fingerprints: finish %016llx, haa %016llx\n", (unsigned long long)hd,
+                (unsigned long long)hh);
+    }
     if (!instr) {
         size_t p99;
         memcpy(sorted, ms, sizeof *ms * n);

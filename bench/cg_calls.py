@@ -13,7 +13,9 @@ Prints
 (p99: nearest rank, the ceil(0.99 n)-th smallest). Dumps of a frame split over parts
 (`bench_replay --parts N`: "push_begin <k>", "push_work <k> <round> <part>", "push_step <k> <round>",
 "push_end <k>") give the frame's critical path, begin + the slowest part of each round + the steps +
-end, as push_frame_instr_*, and
+end, as push_frame_instr_*; those of the DEM finish split over parts ("finish_begin", "finish_work
+<round> <part>", "finish_step <round>", "finish_end") its critical path as finish_dem_instr (all parts'
+instructions and the serial part on stderr), and
     bench push_frame_instr_total_mean<S> (all parts' instructions) and
     bench push_frame_instr_serial_mean<S> (begin, steps and end: prediction, the 6 x 6 solves, the
     tallies, the template refresh);
@@ -33,7 +35,8 @@ from collections import defaultdict
 
 API = {"push_frame": "hda_push_frame", "finish_dem": "hda_finish_dem", "run_haa": "hda_run_haa",
        "push_begin": "hda_push_begin", "push_work": "hda_push_work", "push_step": "hda_push_step",
-       "push_end": "hda_push_end"}
+       "push_end": "hda_push_end", "finish_begin": "hda_finish_begin", "finish_work": "hda_finish_work",
+       "finish_step": "hda_finish_step", "finish_end": "hda_finish_end"}
 # Stage functions reported per frame in the CSV when the profile has them: inclusive costs from the
 # call graph (functions not inlined) ...
 STAGES = ["hda_reg_register", "hda_sr_bp_pixels", "hda_sr_bp_splat", "hda_reg_refresh", "hda_sr_finish",
@@ -145,6 +148,7 @@ def main(argv=None) -> int:
     parts = {}         # frame index -> [(what, "stage part", rec)] of a frame split over parts
     serial = {}        # frame index -> begin + end of a frame split over parts
     total = {}         # frame index -> all its calls
+    fparts = []        # (what, "round part", rec) of the DEM finish split over parts
     smap = SourceMap(a.src)
     for p in a.dumps:
         label, totals, incl, self_c, ncalls, by_line = parse_dump(p)
@@ -166,6 +170,8 @@ def main(argv=None) -> int:
         rec = (incl[fn], incl, ncalls, srcf)
         if what == "push_frame":
             push[int(idx)] = rec
+        elif what.startswith("finish_") and what != "finish_dem":
+            fparts.append((what, idx, rec))
         elif what in ("push_begin", "push_work", "push_step", "push_end"):
             f_, _, rest = idx.partition(" ")
             parts.setdefault(int(f_), []).append((what, rest, rec))
@@ -189,6 +195,24 @@ def main(argv=None) -> int:
         push[k] = (ser + sum(worst.values()), incl_sum, nc_sum, src_sum)
         serial[k] = ser
         total[k] = tot
+    if fparts:
+        # the finish's critical path: begin + the slowest part of each round + the steps + end
+        worst = defaultdict(int)
+        ser = tot = 0
+        incl_sum, nc_sum, src_sum = defaultdict(int), defaultdict(int), defaultdict(int)
+        for what, rest, rec in fparts:
+            tot += rec[0]
+            if what == "finish_work":
+                rnd = rest.split()[0]
+                worst[rnd] = max(worst[rnd], rec[0])
+            else:
+                ser += rec[0]
+            for d, dst in ((rec[1], incl_sum), (rec[2], nc_sum), (rec[3], src_sum)):
+                for name, v in d.items():
+                    dst[name] += v
+        other["finish_dem"] = (ser + sum(worst.values()), incl_sum, nc_sum, src_sum)
+        print(f"cg_calls: finish over parts: {len(worst)} rounds, critical path {ser + sum(worst.values())}, "
+              f"all parts {tot}, serial {ser} instr", file=sys.stderr)
     if not push:
         print("cg_calls: no push_frame dumps", file=sys.stderr)
         return 1

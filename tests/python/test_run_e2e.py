@@ -1,7 +1,7 @@
 """End to end: a small lunar scenario streamed through the flight software over
 the serial link (COBS), the CAN link (SLCAN + ISO-TP) and in-process (ctypes)
 gives the same DEM, confidence, classification map, safe-centre map, poses and
-landing sites bit for bit, also with hda_fsw splitting each frame over 3 threads
+landing sites bit for bit, also with hda_fsw splitting each frame and the DEM finish over 3 threads
 (--parts 3), and the run is scored against truth."""
 from __future__ import annotations
 

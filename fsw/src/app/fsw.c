@@ -540,7 +540,8 @@ static answer_t cmd_frame(const tc_t *tc)
 static answer_t cmd_finish(const tc_t *tc)
 {
     (void)tc;
-    return ack(hda_finish_dem(&s_ctx), 0);
+    return ack((s_app.cfg.finish != NULL) ? s_app.cfg.finish(s_app.cfg.finish_user, &s_ctx) : hda_finish_dem(&s_ctx),
+               0);
 }
 
 static answer_t cmd_haa(const tc_t *tc)
@@ -924,6 +925,8 @@ void hda_fsw_cfg_default(hda_fsw_cfg_t *cfg)
     cfg->time_gap_max_ms = HDA_FSW_TIME_GAP_MAX_MS;
     cfg->push = NULL; /* hda_push_frame */
     cfg->push_user = NULL;
+    cfg->finish = NULL; /* hda_finish_dem */
+    cfg->finish_user = NULL;
 }
 
 int hda_fsw_init(const hda_fsw_cfg_t *cfg, hda_fsw_out_fn out, void *user, uint32_t now_ms)

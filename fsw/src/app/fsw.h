@@ -65,6 +65,11 @@ typedef struct hda_fsw_cfg {
      *  must give hda_push_frame's status, result and map. */
     int (*push)(void *user, hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t *res);
     void *push_user;          /**< its first argument */
+    /** How the DEM is finished (FINISH): NULL (the default) is hda_finish_dem on this core; a port with
+     *  several cores gives its own (the POSIX port's --parts N: hda_parts_finish), which must give
+     *  hda_finish_dem's status and map. */
+    int (*finish)(void *user, hda_ctx_t *ctx);
+    void *finish_user;        /**< its first argument */
 } hda_fsw_cfg_t;
 
 void hda_fsw_cfg_default(hda_fsw_cfg_t *cfg);

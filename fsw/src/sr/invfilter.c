@@ -399,6 +399,9 @@ static void factor_support(const float *f, int h, int *lo, int *hi)
  * lattice cannot carry (docs/algorithms.md).
  */
 #define HDA_CONV_IA 4 /* interpolator half-length: 2 HDA_CONV_IA taps */
+#if 2 * HDA_CONV_IA != 8
+#error "hda_sr_conv_t.ones_v holds HDA_DEM_MAX_COLS / 2 + 2 HDA_CONV_IA lattice columns"
+#endif
 
 /* Coarse lattice: rows 2q, q = 1 - HDA_CONV_IA .. qlo + qn - 1; columns 2p likewise. */
 typedef struct coarse_dims {
@@ -509,43 +512,6 @@ static void factor_run(float *out, const float *init, const float *p, ptrdiff_t 
  * half position (its response falls short of 1 by 1e-4 at 0.06 and 9e-4 at 0.08 cycle per cell). */
 static const float conv_interp_fold[HDA_CONV_IA] = {1225.0f / 2048.0f, -245.0f / 2048.0f, 49.0f / 2048.0f,
                                                     -5.0f / 2048.0f};
-
-/*
- * Lattice values of the PSF applied to the grid's indicator (1 on every cell): per term the
- * product of the column and row sums of the factors over the grid, so O(cells) instead of a
- * convolution; the same values as the lattice pass on a field of ones, to float rounding.
- */
-static void lattice_ones(const conv_factor_t *fu, const conv_factor_t *fv, uint32_t rank, int h, int rows, int cols,
-                         const coarse_dims_t *cd, float *cgrid, float *prof)
-{
-    const int qlo = 1 - HDA_CONV_IA;
-    float *pv = prof;
-    uint32_t k;
-    int qi, pi, d;
-    for (qi = 0; qi < cd->qn * cd->pn; qi++) {
-        cgrid[qi] = 0.0f;
-    }
-    for (k = 0; k < rank; k++) {
-        for (pi = 0; pi < cd->pn; pi++) {
-            const int c = 2 * (qlo + pi);
-            float a = 0.0f;
-            for (d = fv[k].lo; d <= fv[k].hi; d++) {
-                a += (c + d >= 0 && c + d < cols) ? fv[k].sym[h + d] : 0.0f;
-            }
-            pv[pi] = a;
-        }
-        for (qi = 0; qi < cd->qn; qi++) {
-            const int r = 2 * (qlo + qi);
-            float a = 0.0f, *crow = &cgrid[(size_t)qi * (size_t)cd->pn];
-            for (d = fu[k].lo; d <= fu[k].hi; d++) {
-                a += (r + d >= 0 && r + d < rows) ? fu[k].sym[h + d] : 0.0f;
-            }
-            for (pi = 0; pi < cd->pn; pi++) {
-                crow[pi] += a * pv[pi];
-            }
-        }
-    }
-}
 
 /*
  * Horizontal pass of one term at the lattice columns, from the term's vertical pass in row
@@ -689,6 +655,19 @@ static void conv_plan(const hda_sr_t *sr, const hda_grid_t *g, const float *in, 
                 cv->wo[k][d] = v->sym[h + 2 * d + 1];
             }
         }
+        if (in == NULL) {
+            /* the indicator's horizontal sums at the lattice columns (conv_ones) */
+            const int qlo = 1 - HDA_CONV_IA;
+            int pi;
+            for (pi = 0; pi < cv->pn; pi++) {
+                const int c = 2 * (qlo + pi);
+                float a = 0.0f;
+                for (d = v->lo; d <= v->hi; d++) {
+                    a += (c + d >= 0 && c + d < cv->cols) ? v->sym[h + d] : 0.0f;
+                }
+                cv->ones_v[k][pi] = a;
+            }
+        }
     }
 }
 
@@ -722,12 +701,35 @@ static float *conv_odd_row(const hda_sr_conv_t *cv, int i)
     return cv->out + (size_t)i * (size_t)cv->pn;
 }
 
-/* The lattice values of the grid's indicator (one core: O(lattice), no convolution). */
-static void conv_ones(const hda_sr_t *sr, const hda_sr_conv_t *cv)
+/*
+ * Lattice values of the PSF applied to the grid's indicator (1 on every cell), lattice rows
+ * q0 <= qi < q1: per term the product of the column and row sums of the factors over the grid
+ * (the column sums cv->ones_v, from conv_plan), so O(lattice) instead of a convolution; the same
+ * values as the lattice pass on a field of ones, to float rounding.
+ */
+static void conv_ones(const hda_sr_t *sr, const hda_sr_conv_t *cv, int q0, int q1)
 {
-    const coarse_dims_t cd = conv_dims(cv);
-    float *tmp = conv_part_row(cv, 0u) + 2u * (size_t)cd.len + 2u * (size_t)(cd.len / 2 + 1);
-    lattice_ones(cv->fu, cv->fv, sr->psf_rank, (int)cv->h, (int)cv->rows, (int)cv->cols, &cd, cv->work, tmp);
+    const int h = (int)cv->h, rows = (int)cv->rows, pn = (int)cv->pn, qlo = 1 - HDA_CONV_IA;
+    uint32_t k;
+    int qi, pi, d;
+    for (qi = q0; qi < q1; qi++) {
+        const int r = 2 * (qlo + qi);
+        float *crow = &cv->work[(size_t)qi * (size_t)pn];
+        for (pi = 0; pi < pn; pi++) {
+            crow[pi] = 0.0f;
+        }
+        for (k = 0; k < sr->psf_rank; k++) {
+            const conv_factor_t *u = &cv->fu[k];
+            const float *pv = cv->ones_v[k];
+            float a = 0.0f;
+            for (d = u->lo; d <= u->hi; d++) {
+                a += (r + d >= 0 && r + d < rows) ? u->sym[h + d] : 0.0f;
+            }
+            for (pi = 0; pi < pn; pi++) {
+                crow[pi] += a * pv[pi];
+            }
+        }
+    }
 }
 
 /* 1. lattice rows q0 <= qi < q1: the vertical pass at row 2q, then the horizontal pass at the even
@@ -874,8 +876,8 @@ static void conv_exact(const hda_sr_t *sr, const hda_sr_conv_t *cv, int i0, int 
     }
 }
 
-/* The convolution's passes (CONV_*), in order; the coarse path with in NULL starts at CONV_COLS
- * (conv_ones). */
+/* The convolution's passes (CONV_*), in order (the coarse path's lattice rows from the factors'
+ * sums when in is NULL: conv_ones). */
 enum { CONV_LATTICE = 0, CONV_COLS = 1, CONV_ROWS = 2, CONV_EXACT = 3 };
 
 /* [lo, hi) of part p of n over count items: contiguous, fixed by (count, p, n) only. */
@@ -892,7 +894,11 @@ static void conv_work(const hda_sr_t *sr, const hda_sr_conv_t *cv, uint32_t phas
     switch (phase) {
     case CONV_LATTICE:
         part_range((size_t)cv->qn, part, nparts, &lo, &hi);
-        conv_lattice(sr, cv, (int)lo, (int)hi, part);
+        if (cv->in == NULL) {
+            conv_ones(sr, cv, (int)lo, (int)hi);
+        } else {
+            conv_lattice(sr, cv, (int)lo, (int)hi, part);
+        }
         break;
     case CONV_COLS:
         part_range((size_t)(cv->rows / 2), part, nparts, &lo, &hi);
@@ -916,11 +922,7 @@ static void conv_all(const hda_sr_t *sr, const hda_sr_conv_t *cv)
         conv_work(sr, cv, CONV_EXACT, 0u, 1u);
         return;
     }
-    if (cv->in == NULL) {
-        conv_ones(sr, cv);
-    } else {
-        conv_work(sr, cv, CONV_LATTICE, 0u, 1u);
-    }
+    conv_work(sr, cv, CONV_LATTICE, 0u, 1u);
     conv_work(sr, cv, CONV_COLS, 0u, 1u);
     conv_work(sr, cv, CONV_ROWS, 0u, 1u);
 }
@@ -1065,7 +1067,7 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
  * e_1 = beta r_0 needs no convolution (H e_0 = 0). Outside the mask r_0 and
  * 1 / (H m) are 0, so e stays 0 there without a test. When every cell is in
  * the mask and the convolution is coarse, H m comes from the PSF factors' sums
- * over the grid (lattice_ones) instead of a convolution.
+ * over the grid (conv_ones) instead of a convolution.
  * Arrays: scratch[0] = e, scratch[1] = 1 / (H m), scratch[2] = H e, dem = the
  * mask m, then r_0, scratch[3] = the convolution's work space.
  */
@@ -1178,14 +1180,7 @@ static void fin_conv(hda_sr_t *sr, const hda_grid_t *g, const float *in, float *
     conv_plan(sr, g, in, out, sr->scratch[3], sr->fin.nparts, cv);
     sr->fin.op = FIN_CONV;
     sr->fin.next = next;
-    if (cv->coarse == 0u) {
-        sr->fin.phase = CONV_EXACT;
-    } else if (in == NULL) {
-        conv_ones(sr, cv); /* the lattice from the factors' sums, here */
-        sr->fin.phase = CONV_COLS;
-    } else {
-        sr->fin.phase = CONV_LATTICE;
-    }
+    sr->fin.phase = (cv->coarse == 0u) ? CONV_EXACT : CONV_LATTICE;
 }
 
 /* After the first round: the PSF, the rock gain of the unfiltered map, the filter or the copy. */

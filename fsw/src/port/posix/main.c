@@ -1,7 +1,7 @@
 /* hda_fsw: the flight application on POSIX.
  *   hda_fsw --link serial:PATH   COBS-framed space packets on a tty / pty
  *   hda_fsw --link slcan:PATH    ISO-TP over CAN FD, frames as SLCAN lines on a tty / pty
- *   --parts N                    each frame split over N threads (fsw/src/port/posix/parts.c)
+ *   --parts N                    each frame and the DEM finish split over N threads (fsw/src/port/posix/parts.c)
  * One single-threaded loop: poll the line (10 ms), feed the bytes to the
  * application, drive its timeouts. Exits 0 after a SHUTDOWN telecommand, on
  * EOF / hang-up of the line, or on SIGTERM / SIGINT. */
@@ -50,7 +50,8 @@ static void usage(FILE *f)
             "  --can-classic        classic CAN 8-byte frames instead of CAN FD 64-byte\n"
             "  --tc-id HEX --tm-id HEX   CAN identifiers (default 6A0 / 6A8)\n"
             "  --isotp-timeout MS   ISO-TP N_Bs / N_Cr timeout, 1..60000 ms (default 1000)\n"
-            "  --parts N            split each frame over N threads, 1..8 (default 1; docs/algorithms.md, Parts)\n"
+            "  --parts N            split each frame and the DEM finish over N threads, 1..8 (default 1;\n"
+            "                       docs/algorithms.md, Parts)\n"
             "  --quiet              no start-up line on stderr\n"
             "  --help               this text\n");
 }
@@ -60,6 +61,13 @@ static int push_parts(void *user, hda_ctx_t *ctx, const hda_frame_t *frame, hda_
 {
     (void)ctx; /* the pool's context: hda_fsw_ctx() */
     return hda_parts_push((hda_parts_pool_t *)user, frame, res);
+}
+
+/* hda_fsw_cfg_t.finish over the same pool */
+static int finish_parts(void *user, hda_ctx_t *ctx)
+{
+    (void)ctx; /* the pool's context: hda_fsw_ctx() */
+    return hda_parts_finish((hda_parts_pool_t *)user);
 }
 
 int main(int argc, char **argv)
@@ -148,6 +156,8 @@ int main(int argc, char **argv)
         }
         cfg.push = push_parts;
         cfg.push_user = &pool;
+        cfg.finish = finish_parts;
+        cfg.finish_user = &pool;
     }
     if (hda_fsw_init(&cfg, out_fd, &fd, now_ms()) != 0) {
         fprintf(stderr, "hda_fsw: bad configuration\n");
