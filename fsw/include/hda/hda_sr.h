@@ -159,8 +159,6 @@ typedef struct hda_sr_conv {
     int32_t elo[HDA_PSF_MAX_RANK], ne[HDA_PSF_MAX_RANK], olo[HDA_PSF_MAX_RANK], no[HDA_PSF_MAX_RANK];
     float wv[HDA_PSF_MAX_RANK][HDA_PSF_MAX_SIDE]; /**< exact path: s_k v_k */
     int32_t ulo[HDA_PSF_MAX_RANK], uhi[HDA_PSF_MAX_RANK], vlo[HDA_PSF_MAX_RANK], vhi[HDA_PSF_MAX_RANK];
-    /** coarse, in NULL (the grid's indicator): the horizontal factors' sums at the lattice columns */
-    float ones_v[HDA_PSF_MAX_RANK][(HDA_DEM_MAX_COLS) / 2 + 8];
 } hda_sr_conv_t;
 
 /** The DEM finish being run in rounds over parts (invfilter.c, hda_sr_fin_*). */

@@ -399,9 +399,6 @@ static void factor_support(const float *f, int h, int *lo, int *hi)
  * lattice cannot carry (docs/algorithms.md).
  */
 #define HDA_CONV_IA 4 /* interpolator half-length: 2 HDA_CONV_IA taps */
-#if 2 * HDA_CONV_IA != 8
-#error "hda_sr_conv_t.ones_v holds HDA_DEM_MAX_COLS / 2 + 2 HDA_CONV_IA lattice columns"
-#endif
 
 /* Coarse lattice: rows 2q, q = 1 - HDA_CONV_IA .. qlo + qn - 1; columns 2p likewise. */
 typedef struct coarse_dims {
@@ -592,6 +589,16 @@ static int use_coarse(const hda_sr_t *sr, const hda_grid_t *g)
     return sr->psf_coarse != 0u && coarse_dims((int)g->rows, (int)g->cols, (int)sr->psf_half, &cd);
 }
 
+/*
+ * The indicator's horizontal sums (in NULL), rank x pn floats, in part 0's row buffers, which the
+ * lattice round of conv_ones does not use (and which hold conv_part_floats >= 4 cols + 56 >=
+ * 8 pn floats: HDA_PSF_MAX_RANK <= 8); read by every part in that round, written by the plan.
+ */
+static float *conv_ones_v(const hda_sr_conv_t *cv)
+{
+    return cv->work + (size_t)cv->qn * (size_t)cv->pn + ((cv->split != 0u) ? (size_t)(cv->rows / 2) * (size_t)cv->pn : 0u);
+}
+
 static void conv_plan(const hda_sr_t *sr, const hda_grid_t *g, const float *in, float *out, float *work,
                       uint32_t nparts, hda_sr_conv_t *cv)
 {
@@ -658,6 +665,7 @@ static void conv_plan(const hda_sr_t *sr, const hda_grid_t *g, const float *in, 
         if (in == NULL) {
             /* the indicator's horizontal sums at the lattice columns (conv_ones) */
             const int qlo = 1 - HDA_CONV_IA;
+            float *pv = conv_ones_v(cv) + (size_t)k * (size_t)cv->pn;
             int pi;
             for (pi = 0; pi < cv->pn; pi++) {
                 const int c = 2 * (qlo + pi);
@@ -665,7 +673,7 @@ static void conv_plan(const hda_sr_t *sr, const hda_grid_t *g, const float *in, 
                 for (d = v->lo; d <= v->hi; d++) {
                     a += (c + d >= 0 && c + d < cv->cols) ? v->sym[h + d] : 0.0f;
                 }
-                cv->ones_v[k][pi] = a;
+                pv[pi] = a;
             }
         }
     }
@@ -704,7 +712,7 @@ static float *conv_odd_row(const hda_sr_conv_t *cv, int i)
 /*
  * Lattice values of the PSF applied to the grid's indicator (1 on every cell), lattice rows
  * q0 <= qi < q1: per term the product of the column and row sums of the factors over the grid
- * (the column sums cv->ones_v, from conv_plan), so O(lattice) instead of a convolution; the same
+ * (the column sums conv_ones_v, from conv_plan), so O(lattice) instead of a convolution; the same
  * values as the lattice pass on a field of ones, to float rounding.
  */
 static void conv_ones(const hda_sr_t *sr, const hda_sr_conv_t *cv, int q0, int q1)
@@ -720,7 +728,7 @@ static void conv_ones(const hda_sr_t *sr, const hda_sr_conv_t *cv, int q0, int q
         }
         for (k = 0; k < sr->psf_rank; k++) {
             const conv_factor_t *u = &cv->fu[k];
-            const float *pv = cv->ones_v[k];
+            const float *pv = conv_ones_v(cv) + (size_t)k * (size_t)pn;
             float a = 0.0f;
             for (d = u->lo; d <= u->hi; d++) {
                 a += (r + d >= 0 && r + d < rows) ? u->sym[h + d] : 0.0f;
