@@ -16,6 +16,8 @@
 #        the serial part)
 #      bench finish_dem_instr_parts4 <n> instr   (LUNAR: the DEM finish split over 4 parts, its
 #        critical path: the serial steps + the slowest part of each round)
+#      bench run_haa_instr_parts4 <n> instr   (LUNAR: hda_run_haa in the 4-part replay; it runs on one
+#        core, so this equals run_haa_instr until the HAA is split)
 #      bench ctx_bytes <n> B
 #    and writes DIR/<recording>.instr.csv (per frame: instructions of push_frame and of its stage
 #    functions) and DIR/<recording>.stages.txt (the costliest functions under each call).
@@ -73,7 +75,7 @@ if [ -n "$replay" ]; then
     replay_instr "$gantry" "_gantry" "push_frame_instr_max"
     # the same frames split over 4 parts (a GR740's cores): the critical path of each frame
     replay_instr "$lunar" "_parts4" \
-        "push_frame_instr_mean,push_frame_instr_p99,push_frame_instr_max,push_frame_instr_total_mean,push_frame_instr_serial_mean,finish_dem_instr" 4
+        "push_frame_instr_mean,push_frame_instr_p99,push_frame_instr_max,push_frame_instr_total_mean,push_frame_instr_serial_mean,finish_dem_instr,run_haa_instr" 4
     replay_instr "$gantry" "_gantry_parts4" "push_frame_instr_max" 4
     grep -h '^bench ctx_bytes ' "$tmp/$(basename "$lunar" .hdarec).ctx"
 fi
