@@ -447,7 +447,7 @@ int hda_finish_dem(hda_ctx_t *ctx)
     if (st != HDA_OK) {
         return st;
     }
-    /* at most HDA_FINISH_MAX_STEPS rounds (4 per Van Cittert iteration) */
+    /* at most HDA_FINISH_MAX_STEPS rounds (8 per Van Cittert iteration) */
     for (guard = 0u; guard < (uint32_t)HDA_FINISH_MAX_STEPS; guard++) {
         st = hda_finish_work(ctx, 0u, 1u);
         if (st == HDA_OK) {

@@ -43,8 +43,9 @@ extern "C" {
 #error "HDA_PSF_MAX_RANK must be in [1, 8]"
 #endif
 
-/** Most rounds of the DEM finish (hda_finish_step): 4 per Van Cittert iteration (at most 64) and 12. */
-#define HDA_FINISH_MAX_STEPS (4 * 64 + 12)
+/** Most rounds of the DEM finish (hda_finish_step): 4 per Van Cittert iteration (at most 64) of the map
+ *  and 4 of the rock gain's patch, and 24. */
+#define HDA_FINISH_MAX_STEPS (8 * 64 + 24)
 
 /** PSF transfer tail (psf_tail) up to which the convolution runs on the 2 x 2 coarse lattice (0: always exact). */
 #ifndef HDA_PSF_COARSE_TAIL
@@ -171,6 +172,9 @@ typedef struct hda_sr_fin {
     int32_t status;     /**< the finish's result once op is done */
     uint32_t filter_only; /**< 1: the inverse filter alone (hda_sr_inverse_filter), no rock gain after it */
     hda_sr_conv_t conv; /**< the convolution of the round */
+    hda_grid_t pg;      /**< the rock gain's patch */
+    uint32_t gain_iters, gain_it; /**< the rock gain's filter iterations, and the current one */
+    uint32_t gain_then; /**< after the rock gain: 1 choose filter or copy, 0 done */
     uint32_t count[HDA_MAX_PARTS]; /**< per part: cells with data (first round), in the mask (second) */
 } hda_sr_fin_t;
 

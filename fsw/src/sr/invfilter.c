@@ -1029,25 +1029,17 @@ static uint32_t gain_patch_side(uint32_t wanted)
     return s;
 }
 
-static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg, uint32_t iters)
+/* The reference rock on the patch (the rock gain's first input, into scratch[2]); the patch grid. */
+static void gain_fill(hda_sr_t *sr, const hda_grid_t *g, hda_grid_t *pg)
 {
     const uint32_t side = gain_patch_side(2u * sr->psf_half + 41u);
     const double rr = HDA_SR_REF_ROCK_RADIUS_M;
     const int c = (int)side / 2;
-    const size_t n = (size_t)side * side;
-    const float beta = (float)cfg->filter_gain;
-    float *d = sr->scratch[0], *z = sr->scratch[1], *hz = sr->scratch[2], *work = sr->scratch[3];
-    hda_grid_t pg;
-    uint32_t it;
-    size_t k;
+    float *hz = sr->scratch[2];
     int i, j;
-    double gain;
-    if (sr->psf_half == 0u || sr->psf_rank == 0u) {
-        return 1.0;
-    }
-    pg = *g;
-    pg.rows = side;
-    pg.cols = side;
+    *pg = *g;
+    pg->rows = side;
+    pg->cols = side;
     for (i = 0; i < (int)side; i++) {
         for (j = 0; j < (int)side; j++) {
             double x = (double)(j - c) * g->cell, y = (double)(i - c) * g->cell;
@@ -1056,15 +1048,14 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
         }
     }
     hz[(size_t)c * side + (size_t)c] = 1.0f; /* a cap narrower than a cell is that cell */
-    hda_sr_convolve(sr, &pg, hz, d, work); /* d = H t */
-    for (k = 0; k < n; k++) {
-        z[k] = d[k];
-    }
-    for (it = 0u; it < iters; it++) {
-        hda_sr_convolve(sr, &pg, z, hz, work);
-        vc_update(z, d, hz, NULL, beta, n);
-    }
-    gain = (double)z[(size_t)c * side + (size_t)c];
+}
+
+/* The filtered rock's peak (z, or d = H t when no iteration), clamped to [1e-3, 1]. */
+static double gain_read(const hda_sr_t *sr, const hda_grid_t *pg, uint32_t iters)
+{
+    const size_t c = (size_t)(pg->rows / 2u);
+    const float *z = (iters > 0u) ? sr->scratch[1] : sr->scratch[0];
+    const double gain = (double)z[c * pg->cols + c];
     return (gain > 1.0) ? 1.0 : ((gain < 1.0e-3) ? 1.0e-3 : gain);
 }
 
@@ -1089,8 +1080,13 @@ static double rock_gain(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *c
  * computed by the same operations whatever part takes it, and the per-part counts are integer sums:
  * the finish does not depend on n.
  */
-enum { FIN_RAW = 0, FIN_COPY = 1, FIN_MASK = 2, FIN_CONV = 3, FIN_R0 = 4, FIN_UPDATE = 5, FIN_FINAL = 6, FIN_DONE = 7 };
-#define FIN_NEXT_HE0 100u /* after H m: the convolution H (m d), then FIN_R0 */
+enum {
+    FIN_RAW = 0, FIN_COPY = 1, FIN_MASK = 2, FIN_CONV = 3, FIN_R0 = 4, FIN_UPDATE = 5, FIN_FINAL = 6, FIN_DONE = 7,
+    FIN_GCOPY = 8,  /* rock gain: z = d over the patch */
+    FIN_GUPDATE = 9 /* rock gain: z += beta (d - H z) over the patch */
+};
+#define FIN_NEXT_HE0 100u  /* after H m: the convolution H (m d), then FIN_R0 */
+#define FIN_NEXT_GAIN 101u /* after the rock gain's d = H t: FIN_GCOPY, or its end */
 
 int hda_sr_fin_fits(const hda_grid_t *g, uint32_t nparts)
 {
@@ -1126,7 +1122,9 @@ void hda_sr_fin_begin(hda_sr_t *sr, uint32_t nparts)
 
 void hda_sr_fin_work(hda_sr_t *sr, const hda_sr_cfg_t *cfg, const hda_grid_t *g, uint32_t part, uint32_t nparts)
 {
-    const size_t n = (size_t)g->rows * g->cols;
+    const int patch = (sr->fin.op == FIN_GCOPY || sr->fin.op == FIN_GUPDATE);
+    const hda_grid_t *cg = patch ? &sr->fin.pg : g;
+    const size_t n = (size_t)cg->rows * cg->cols;
     float *e = sr->scratch[0], *inv_den = sr->scratch[1], *he = sr->scratch[2], *r0 = sr->dem;
     const float beta = (float)cfg->filter_gain;
     size_t lo, hi, k;
@@ -1176,6 +1174,15 @@ void hda_sr_fin_work(hda_sr_t *sr, const hda_sr_cfg_t *cfg, const hda_grid_t *g,
     case FIN_FINAL:
         vc_final(&sr->dem[lo], &sr->dem_raw[lo], &e[lo], hi - lo); /* e = 0 outside the mask: dem = dem_raw */
         break;
+    case FIN_GCOPY:
+        /* the rock gain: d = scratch[0], z = scratch[1], H z = scratch[2] */
+        for (k = lo; k < hi; k++) {
+            sr->scratch[1][k] = sr->scratch[0][k];
+        }
+        break;
+    case FIN_GUPDATE:
+        vc_update(&sr->scratch[1][lo], &sr->scratch[0][lo], &sr->scratch[2][lo], NULL, beta, hi - lo);
+        break;
     default:
         break; /* FIN_DONE: nothing left to split */
     }
@@ -1191,8 +1198,55 @@ static void fin_conv(hda_sr_t *sr, const hda_grid_t *g, const float *in, float *
     sr->fin.phase = (cv->coarse == 0u) ? CONV_EXACT : CONV_LATTICE;
 }
 
+/* The filter or the copy, once the rock gain of the unfiltered map is known. */
+static void fin_choose(hda_sr_t *sr, const hda_sr_cfg_t *cfg)
+{
+    /* A DEM that already keeps most of a reference rock needs no inverse filter: the filter
+     * would only amplify noise and ring beside sharp edges. */
+    if (cfg->filter_iters == 0u || sr->psf_half == 0u || sr->psf_rank == 0u ||
+        sr->rock_gain >= HDA_SR_SHARP_GAIN) {
+        sr->fin.op = FIN_COPY;
+    } else {
+        sr->fin.op = FIN_MASK;
+    }
+}
+
+/* The rock gain's end: the gain, then the choice (then != 0) or the end of the finish. */
+static void fin_gain_end(hda_sr_t *sr, const hda_sr_cfg_t *cfg)
+{
+    sr->rock_gain = gain_read(sr, &sr->fin.pg, sr->fin.gain_iters);
+    if (sr->fin.gain_then != 0u) {
+        fin_choose(sr, cfg);
+    } else {
+        sr->fin.op = FIN_DONE;
+    }
+}
+
+/*
+ * Rock gain: how much of a reference rock (a paraboloid cap of radius HDA_SR_REF_ROCK_RADIUS_M,
+ * height 1) the DEM keeps at its peak: the cap blurred by the PSF, d = H t, then put through the
+ * same inverse filter with `iters` iterations (z_0 = d, z += beta (d - H z)), on a patch with full
+ * data, in rounds like the map's. A PSF of no extent gives 1.
+ */
+static void fin_gain(hda_sr_t *sr, const hda_grid_t *g, uint32_t iters, uint32_t then)
+{
+    sr->fin.gain_iters = iters;
+    sr->fin.gain_it = 0u;
+    sr->fin.gain_then = then;
+    if (sr->psf_half == 0u || sr->psf_rank == 0u) {
+        sr->rock_gain = 1.0;
+        sr->fin.op = FIN_DONE;
+        if (then != 0u) {
+            sr->fin.op = FIN_COPY; /* fin_choose's answer for such a PSF */
+        }
+        return;
+    }
+    gain_fill(sr, g, &sr->fin.pg);
+    fin_conv(sr, &sr->fin.pg, sr->scratch[2], sr->scratch[0], FIN_NEXT_GAIN); /* d = H t */
+}
+
 /* After the first round: the PSF, the rock gain of the unfiltered map, the filter or the copy. */
-static void fin_psf(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
+static void fin_psf(hda_sr_t *sr, const hda_grid_t *g)
 {
     psf_finalise(sr);
     psf_separate(sr);
@@ -1205,15 +1259,8 @@ static void fin_psf(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
                          coarse_dims(side, side, (int)sr->psf_half, &cd);
         sr->psf_coarse = (sr->psf_tail <= HDA_PSF_COARSE_TAIL && fits) ? 1u : 0u;
     }
-    /* A DEM that already keeps most of a reference rock needs no inverse filter: the filter
-     * would only amplify noise and ring beside sharp edges. */
-    sr->rock_gain = rock_gain(sr, g, cfg, 0u);
-    if (cfg->filter_iters == 0u || sr->psf_half == 0u || sr->psf_rank == 0u ||
-        sr->rock_gain >= HDA_SR_SHARP_GAIN) {
-        sr->fin.op = FIN_COPY;
-    } else {
-        sr->fin.op = FIN_MASK;
-    }
+    /* the rock gain of the unfiltered map, then the choice (fin_choose) */
+    fin_gain(sr, g, 0u, 1u);
 }
 
 int hda_sr_fin_step(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
@@ -1230,7 +1277,7 @@ int hda_sr_fin_step(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
             sr->fin.status = HDA_ERR_DEM_EMPTY;
             sr->fin.op = FIN_DONE;
         } else {
-            fin_psf(sr, g, cfg);
+            fin_psf(sr, g);
         }
         break;
     case FIN_COPY:
@@ -1245,6 +1292,12 @@ int hda_sr_fin_step(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
             sr->fin.phase++;
         } else if (sr->fin.next == FIN_NEXT_HE0) {
             fin_conv(sr, g, sr->scratch[0], sr->scratch[2], FIN_R0); /* H (m d) */
+        } else if (sr->fin.next == FIN_NEXT_GAIN) {
+            if (sr->fin.gain_iters > 0u) {
+                sr->fin.op = FIN_GCOPY;
+            } else {
+                fin_gain_end(sr, cfg);
+            }
         } else {
             sr->fin.op = sr->fin.next;
         }
@@ -1259,10 +1312,21 @@ int hda_sr_fin_step(hda_sr_t *sr, const hda_grid_t *g, const hda_sr_cfg_t *cfg)
         }
         break;
     case FIN_FINAL:
-        if (sr->fin.filter_only == 0u) {
-            sr->rock_gain = rock_gain(sr, g, cfg, cfg->filter_iters);
-        }
         sr->fin.op = FIN_DONE;
+        if (sr->fin.filter_only == 0u) {
+            fin_gain(sr, g, cfg->filter_iters, 0u); /* the rock gain of the filtered map */
+        }
+        break;
+    case FIN_GCOPY:
+    case FIN_GUPDATE:
+        if (sr->fin.op == FIN_GUPDATE) {
+            sr->fin.gain_it++;
+        }
+        if (sr->fin.gain_it < sr->fin.gain_iters) {
+            fin_conv(sr, &sr->fin.pg, sr->scratch[1], sr->scratch[2], FIN_GUPDATE); /* H z */
+        } else {
+            fin_gain_end(sr, cfg);
+        }
         break;
     default:
         break;
