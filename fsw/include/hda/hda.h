@@ -259,14 +259,14 @@ int hda_finish_dem(hda_ctx_t *ctx);
  *         do {
  *             on each core p < n: hda_finish_work(&ctx, p, n);
  *             wait until all n have returned;               // the caller's barrier
- *         } while (hda_finish_step(&ctx) == HDA_PUSH_MORE);  // one core: PSF, plans, rock gain
+ *         } while (hda_finish_step(&ctx) == HDA_PUSH_MORE);  // one core: PSF, plans
  *         st = hda_finish_end(&ctx);                        // hda_finish_dem's status
  *     }
  *
  * The rounds: the mean DEM WZ/W, the filter's mask (or the copy of an unfiltered map) and each Van
  * Cittert step (cells, part p taking the p-th of n contiguous ranges), each convolution's passes
- * (lattice rows, interpolated rows: the p-th of n contiguous ranges of rows). The PSF's estimate
- * (normalisation, separable form, transfer tail) and the rock gain (a small patch) run in
+ * (lattice rows, interpolated rows: the p-th of n contiguous ranges of rows), the same for the rock
+ * gain's patch. The PSF's estimate (normalisation, separable form, transfer tail) runs in
  * hda_finish_step. DEM, PSF and rock gain are bit for bit those of hda_finish_dem whatever n
  * (1 .. HDA_MAX_PARTS; docs/algorithms.md, Parts). hda_finish_begin: HDA_ERR_STATE unless frames
  * were accumulated (HDA_STATE_ACCUM), HDA_ERR_PART for a part count outside [1, HDA_MAX_PARTS] or
