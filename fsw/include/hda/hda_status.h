@@ -40,8 +40,9 @@ typedef enum hda_status {
     HDA_ERR_FRAME_ORDER = -42,    /**< frame time or number not increasing */
     HDA_ERR_NO_DATA = -43,        /**< frame has no usable pixel on the DEM */
     HDA_ERR_SINGULAR = -44,       /**< linear system singular or ill-conditioned */
-    HDA_ERR_PART = -45,           /**< split of a frame invalid: parts outside [1, HDA_MAX_PARTS], part or stage
-                                       out of range (hda_push_begin, hda_push_work) */
+    HDA_ERR_PART = -45,           /**< split of a frame or of the DEM finish invalid: parts outside
+                                       [1, HDA_MAX_PARTS], part or stage out of range, or per-part buffers
+                                       that do not fit (hda_push_begin / work, hda_finish_begin / work) */
 
     /* Map / HAA errors (-60 .. -79). */
     HDA_ERR_HAA_RADIUS = -60,     /**< footprint radius invalid or larger than the DEM */
