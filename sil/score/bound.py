@@ -2,6 +2,7 @@
 
 python -m sil bound (--scenario FILE | --kind lunar|gantry --seed N) [--pixel-m P ...] [--fn-max PCT]
                     [--margins M ...] [--out DIR]
+python -m sil bound --scenario FILE --for-runs [--cache-dir DIR]   (the run reports' bound, cached)
 
 A pixel that integrates the terrain over its ground footprint of width p passes
 no spatial frequency above about 1/p: the transfer function of the footprint
@@ -36,8 +37,11 @@ bound is the most safe ground any of them keeps.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -190,6 +194,123 @@ def bound(sc, pixels_m, margins=(0.0, 0.1, 0.2), fn_max=0.01, rolloffs=(0.2, 0.5
             "paper": pair, "rows": rows}
 
 
+# ------------------------------------------------------------------ the bound of a run (cached)
+# A run's report sets the flight beside the bound at its own closest footprint (issue 15 item 5). That
+# takes about 2-3 minutes on a 1024 x 1024 grid (9 bisections of classify, then the curve), so it is
+# cached per scenario content: the key hashes the scenario's meta (its generator digest included) and
+# every array the bound reads, the sources of the code that computes it and the parameters, so a
+# changed scenario or changed code never reuses an entry (a stale entry cannot match its key).
+
+# elevation tolerances of the bound's operating curve (with its best tolerance added)
+CURVE_H = tuple(float(v) for v in np.round(np.arange(0.04, 0.305, 0.02), 3))
+# the modules whose code the bound's figures depend on
+_CODE = (Path(__file__).resolve(), Path(demeval.__file__).resolve(), Path(hazards.__file__).resolve(),
+         Path(__file__).resolve().parent / "metrics.py")
+CACHE_VERSION = 1
+
+
+def code_digest() -> str:
+    """Hash of the sources the bound's figures come from (this module, metrics, demeval, sil.sim.hazards)."""
+    h = hashlib.sha256()
+    for f in _CODE:
+        h.update(f.name.encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def scenario_digest(sc) -> str:
+    """Hash of what the bound reads of a scenario: its meta (kind, seed, sensor, grid, criteria, generator
+    digest) and the truth DEM, truth safe-centre map, true positions and rocks (dtype, shape and bytes)."""
+    h = hashlib.sha256(json.dumps(sc.meta, sort_keys=True, default=str).encode())
+    for name in ("truth_dem", "truth_safe", "truth_pos", "rocks"):
+        a = np.ascontiguousarray(getattr(sc, name))
+        h.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:16]
+
+
+def curve(dem, truth_safe, cell, haa, margin, h_values) -> list:
+    """Operating curve of a DEM: for each elevation tolerance, the classification's scores against
+    truth_safe with the criteria's radius and slope and this margin, sorted by tolerance."""
+    pts = []
+    for h in sorted(set(float(v) for v in h_values)):
+        _, safe, _ = hazards.classify(dem, None, cell, radius=float(haa["radius"]), h_tol=h,
+                                      slope_deg=float(haa["slope_deg"]), margin=margin)
+        met = metrics(safe, truth_safe)
+        pts.append({"h_tol_m": h, "safe_identified_pct": met["safe_identified_pct"],
+                    "false_negative_pct": met["false_negative_pct"],
+                    "hazards_detected_pct": met["hazards_detected_pct"]})
+    return pts
+
+
+def run_bound(sc, fn_max=0.01, margins=(0.0, 0.1, 0.2), rolloffs=(0.2, 0.5, 1.0), curve_h=CURVE_H,
+              log=None) -> dict:
+    """The bound at the scenario's closest footprint (bound), summarised for a run's report, with the
+    bound's operating curve (the band-limited truth with the best window and margin, over curve_h and the
+    best tolerance). Scored against the scenario's truth in the landing-site frame."""
+    p0 = closest_footprint_m(sc)
+    res = bound(sc, [p0], margins=tuple(margins), fn_max=fn_max, rolloffs=tuple(rolloffs),
+                log=log or (lambda *a, **k: None))
+    row = res["rows"][0]
+    best = row["best"]
+    out = {"pixel_m": p0, "slant_range_m": res["closest_slant_range_m"], "fn_max_pct": fn_max,
+           "margins_m": list(margins), "rolloffs": list(rolloffs), "score_frame": "landing",
+           "best_safe_identified_pct": row["best_safe_identified_pct"], "best": None, "curve": []}
+    if best:
+        out["best"] = {k: best[k] for k in ("h_tol_m", "margin_m", "rolloff", "safe_identified_pct",
+                                            "hazards_detected_pct", "false_negative_pct", "false_positive_pct")}
+        d = band_limit(sc.truth_dem.astype(np.float64), sc.grid.cell, 1.0 / p0, best["rolloff"])
+        out["curve"] = curve(d, sc.truth_safe, sc.grid.cell, sc.haa, best["margin_m"],
+                             list(curve_h) + [best["h_tol_m"]])
+    return out
+
+
+def default_cache_dir() -> Path:
+    """$HDA_SIL_CACHE/bound, or out/cache/bound under the working directory."""
+    return Path(os.environ.get("HDA_SIL_CACHE", "out/cache")) / "bound"
+
+
+def cache_key(sc, fn_max=0.01, margins=(0.0, 0.1, 0.2), rolloffs=(0.2, 0.5, 1.0), curve_h=CURVE_H) -> dict:
+    """The components of a cache entry's key and the key itself (their hash)."""
+    comp = {"version": CACHE_VERSION, "scenario": scenario_digest(sc), "code": code_digest(),
+            "fn_max": float(fn_max), "margins": [float(v) for v in margins],
+            "rolloffs": [float(v) for v in rolloffs], "curve_h": [float(v) for v in curve_h]}
+    comp["key"] = hashlib.sha256(json.dumps(comp, sort_keys=True).encode()).hexdigest()[:24]
+    return comp
+
+
+def read_cached(path: Path, comp: dict):
+    """The cached summary at path when its recorded components equal comp, else None (missing, unreadable,
+    or written for another scenario, code or parameters)."""
+    try:
+        entry = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(entry, dict) or entry.get("components") != comp or not isinstance(entry.get("bound"), dict):
+        return None
+    return entry["bound"]
+
+
+def cached_bound(sc, cache_dir=None, compute=True, log=None, **params):
+    """run_bound(sc, **params) through the cache in cache_dir (default_cache_dir): an entry whose key
+    components all match is returned as it is; otherwise, with compute, the bound is computed and written
+    (atomically); without compute, None. The result carries cache_hit and the entry's path."""
+    comp = cache_key(sc, **params)
+    d = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    path = d / f"{sc.kind}-seed{int(sc.seed)}-{comp['key']}.json"
+    res = read_cached(path, comp)
+    if res is not None:
+        return dict(res, cache_hit=True, path=str(path))
+    if not compute:
+        return None
+    res = run_bound(sc, log=log, **params)
+    d.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".json")
+    with os.fdopen(fd, "w") as f:
+        json.dump({"components": comp, "bound": res}, f, indent=1, default=float)
+    os.replace(tmp, path)
+    return dict(read_cached(path, comp), cache_hit=False, path=str(path))
+
+
 def table(res: dict) -> str:
     lines = [f"Resolution bound, {res['scenario']['kind']} seed {res['scenario']['seed']} "
              f"({100 * res['truth_hazardous_fraction']:.1f} % of the scored nodes hazardous; closest frame "
@@ -220,7 +341,7 @@ def table(res: dict) -> str:
 
 def add_arguments(p):
     p.add_argument("--scenario", help="scenario .npz (default: generate --kind/--seed)")
-    p.add_argument("--kind", choices=["lunar", "gantry"], default="lunar")
+    p.add_argument("--kind", choices=["lunar", "lunar2", "gantry"], default="lunar")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--pixel-m", type=float, nargs="+", default=None,
                    help="footprints to bound (default: the closest frame's, then 2/3, 1/2 and 1/3 of it)")
@@ -229,6 +350,11 @@ def add_arguments(p):
     p.add_argument("--rolloffs", type=float, nargs="+", default=[0.2, 0.5, 1.0],
                    help="window roll-offs to try, fractions of the band (module doc)")
     p.add_argument("--out", default=None, help="directory for bound.json and bound.md")
+    p.add_argument("--for-runs", action="store_true",
+                   help="only the run reports' bound (the closest footprint, default margins, windows and FN "
+                        "limit): read or fill the cache that runs read (--cache-dir), print its summary")
+    p.add_argument("--cache-dir", default=None, help="with --for-runs: the cache (default $HDA_SIL_CACHE/bound, "
+                                                     "else out/cache/bound)")
 
 
 def main(args) -> int:
@@ -236,6 +362,14 @@ def main(args) -> int:
         sc = scn.load(args.scenario)
     else:
         sc = scn.generate(args.kind, args.seed, progress=True)
+    if args.for_runs:
+        b = cached_bound(sc, cache_dir=args.cache_dir, log=print)
+        bb = b["best"] or {}
+        print(f"run-report bound ({'cached' if b['cache_hit'] else 'computed'}, {b['path']}): footprint "
+              f"{b['pixel_m']:.3f} m, best safe identified {b['best_safe_identified_pct']:.2f} % at FN <= "
+              f"{b['fn_max_pct']:g} %" + (f" (h_tol {bb['h_tol_m']:.2f} m, margin {bb['margin_m']:.2f} m, roll-off "
+                                          f"{bb['rolloff']})" if bb else ""))
+        return 0
     p0 = closest_footprint_m(sc)
     pixels = args.pixel_m or [p0, p0 * 2 / 3, p0 / 2, p0 / 3]
     res = bound(sc, pixels, margins=tuple(args.margins), fn_max=args.fn_max, rolloffs=tuple(args.rolloffs))

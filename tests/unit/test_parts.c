@@ -281,7 +281,8 @@ static void test_staged_calls_refuse_misuse(void **state)
     }
 }
 
-/* Everything hda_finish_dem produces: the DEMs, confidence, PSF, its separable form, rock gain. */
+/* Everything hda_finish_dem produces: the DEMs, confidence, PSF, its separable form, rock gain, the
+ * map's measured quality. */
 static void assert_same_finish(const hda_ctx_t *a, const hda_ctx_t *b, size_t n)
 {
     assert_int_equal(a->state, b->state);
@@ -297,6 +298,7 @@ static void assert_same_finish(const hda_ctx_t *a, const hda_ctx_t *b, size_t n)
     assert_memory_equal(a->sr.psf_s, b->sr.psf_s, sizeof a->sr.psf_s);
     assert_memory_equal(&a->sr.psf_tail, &b->sr.psf_tail, sizeof a->sr.psf_tail);
     assert_memory_equal(&a->sr.rock_gain, &b->sr.rock_gain, sizeof a->sr.rock_gain);
+    assert_memory_equal(&a->mapm, &b->mapm, sizeof a->mapm); /* the map quality measured at the end */
 }
 
 /* The stream pushed on one core into c (fresh), ready to finish. */
