@@ -189,7 +189,8 @@ class FswClient(Flight):
         tty.setraw(self.slave)  # no echo / line discipline before hda_fsw sets its side raw
         path = os.ttyname(self.slave)
         args = [str(exe), "--link", ("serial:" if link == "serial" else "slcan:") + path, "--quiet"]
-        # HDA_FSW_PARTS=N: hda_fsw splits each frame over N threads (--parts; the same maps, docs/algorithms.md)
+        # HDA_FSW_PARTS=N: hda_fsw splits each frame and the DEM finish over N threads (--parts; the same maps,
+        # docs/algorithms.md, Parts)
         parts = os.environ.get("HDA_FSW_PARTS", "")
         if parts and int(parts) > 1:
             args += ["--parts", str(int(parts))]
