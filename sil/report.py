@@ -74,6 +74,7 @@ def report_md(m: dict) -> str:
         lines.append(f"| {label} | {m[k]:.3f} | {paper_figures(m['scenario']['kind'])[k]:g} | "
                      f"{_f(b['best'][k] if b else None, '.3f')} |")
     lines += [f"| top site truly safe | {m['top_site_truly_safe']} | | |",
+              f"| top site's clearance to truth-unsafe centres (m) | {_f(m.get('top_site_clearance_m'), '.2f')} | | |",
               f"| sites truly safe | {sum(m['sites_truly_safe'])}/{m['n_sites']} | | |",
               f"| **pose error relative to the anchor (registration), ground RMS (m)** | "
               f"**{m['pose_error_rel_ground_rms_m']:.4f}** ({m['pose_error_rel_ground_px_rms']:.3f} px) | | |",
@@ -152,6 +153,8 @@ def print_table(m: dict, file=None):
         pr(f"{'this map, best at FN <= %g %% (%%)' % c['fn_max_pct']:<36}{best['safe_identified_pct']:>12.3f}"
            f"  (h_tol {best['h_tol_m']:.2f} m; the flight's {c['flight']['h_tol_m']:.4f} m)")
     pr(f"{'top site truly safe':<36}{str(m['top_site_truly_safe']):>12}")
+    if m.get("top_site_clearance_m") is not None:
+        pr(f"{'top site clearance (m)':<36}{m['top_site_clearance_m']:>12.2f}  to the nearest truth-unsafe centre")
     pr(f"{'sites truly safe':<36}{sum(m['sites_truly_safe']):>9}/{m['n_sites']:<2}")
     pr(f"{'pose error, registration (m)':<36}{m['pose_error_rel_ground_rms_m']:>12.4f}  ground RMS relative to the "
        f"anchor ({m['pose_error_rel_ground_px_rms']:.3f} px)")

@@ -31,7 +31,8 @@ reference, exactly (the runs are deterministic: the same inputs give bit-identic
 not a figure of the run is left out: wall-clock times and rates (time_*, frames_per_s,
 wall_time_*, mean_time_per_run_s, uptime_ms), the paths of the files and whether the resolution bound came
 from its cache (cache_hit). The top-level keys added by issue 15 item 5 (ADDED_KEYS: resolution_bound,
-class_detection, operating_curve, operating_curve_error, figures) are not differences when a reference
+class_detection, operating_curve, operating_curve_error, figures; session 7: site_clearance_m, top_site_clearance_m)
+are not differences when a reference
 predates them; everything else, in them too once recorded, is compared. The maps of the two demos (maps.npz: dem,
 dem_raw, confidence, class, safe and the poses) are compared by their SHA-256.
 
@@ -65,7 +66,8 @@ IGNORED_PREFIXES = ("time_", "wall_time_")
 # bound, the per-class detection, the operating curve, the list of figures): a reference without them is
 # not a difference; when a reference has them they are compared like every other key. Nothing else is
 # tolerated, so no existing figure can change unseen.
-ADDED_KEYS = {"resolution_bound", "class_detection", "operating_curve", "operating_curve_error", "figures"}
+ADDED_KEYS = {"resolution_bound", "class_detection", "operating_curve", "operating_curve_error", "figures",
+              "site_clearance_m", "top_site_clearance_m"}
 
 
 def ignored(key: str) -> bool:

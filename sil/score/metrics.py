@@ -223,12 +223,27 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list, min_hits: int, frame: 
     return m
 
 
+def site_clearance(site_xy, truth_safe, grid: Grid):
+    """Per site, the distance (m) from the site to the nearest centre of a truth-unsafe node (truth safe-centre
+    map SAFE_NO: a footprint there fits but is not safe); inf when the map has none."""
+    xy = np.atleast_2d(np.asarray(site_xy, float))
+    ii, jj = np.nonzero(np.asarray(truth_safe) == SAFE_NO)
+    if ii.size == 0:
+        return np.full(xy.shape[0], np.inf)
+    xs = grid.x0 + (jj + 0.5) * grid.cell
+    ys = grid.y0 + (ii + 0.5) * grid.cell
+    return np.array([float(np.sqrt(np.min((xs - x) ** 2 + (ys - y) ** 2))) for x, y in xy])
+
+
 def site_scores(sc, sites: list, t_safe) -> dict:
-    """Whether each chosen site is truly safe (the truth safe-centre map at the site's cell)."""
+    """Whether each chosen site is truly safe (the truth safe-centre map at the site's cell), and its clearance
+    to the nearest truth-unsafe centre (issue 15: at least 0.5 m for the top site)."""
     xy = np.array([[s["x"], s["y"]] for s in sites]) if sites else np.zeros((0, 2))
     safe = site_truly_safe(xy, t_safe, sc.grid) if len(xy) else np.zeros(0, bool)
+    clr = site_clearance(xy, t_safe, sc.grid) if len(xy) else np.zeros(0)
     return {"sites_truly_safe": [bool(v) for v in safe], "top_site_truly_safe": bool(safe[0]) if len(safe) else False,
-            "n_sites": len(sites)}
+            "n_sites": len(sites), "site_clearance_m": [float(v) if np.isfinite(v) else None for v in clr],
+            "top_site_clearance_m": float(clr[0]) if len(clr) and np.isfinite(clr[0]) else None}
 
 
 def pose_scores(sc, poses: np.ndarray) -> dict:

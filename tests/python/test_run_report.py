@@ -17,11 +17,27 @@ from sil import opcurve
 from sil import run as R
 from sil.report import print_table, report_md
 from sil.score import bound as B
-from sil.score.metrics import class_detection
-from sil.sim.hazards import CLASS_HOLE, CLASS_OUTSIDE, CLASS_ROCK, CLASS_SLOPE
+from sil.score.metrics import class_detection, site_clearance
+from sil.sim.grid import Grid
+from sil.sim.hazards import CLASS_HOLE, CLASS_OUTSIDE, CLASS_ROCK, CLASS_SLOPE, SAFE_NO, SAFE_UNSCORED, SAFE_YES
 
 # 11 frames of 1 m pixels make a rough map: the lenient criteria of test_run_e2e leave sites to rank
 HAA_EXTRA = {"h_tol_m": 0.6, "slope_tol_rad": 0.35}
+
+
+def test_site_clearance_to_truth_unsafe_centres():
+    """Issue 15's clearance of a chosen site: the distance to the nearest truth-unsafe node centre, by hand."""
+    g = Grid(10.0, -5.0, 0.5, 8, 12)
+    t = np.full((8, 12), SAFE_YES, np.uint8)
+    t[0, :] = SAFE_UNSCORED                  # footprints that do not fit: not hazards to keep clear of
+    t[3, 4] = SAFE_NO                        # centre (10 + 4.5 * 0.5, -5 + 3.5 * 0.5) = (12.25, -3.25)
+    t[6, 10] = SAFE_NO                       # centre (15.25, -1.75)
+    sites = [(12.25 + 0.3, -3.25 + 0.4), (15.25, -1.75), (10.1, -4.9)]
+    got = site_clearance(sites, t, g)
+    assert got[0] == pytest.approx(0.5, abs=1e-12)
+    assert got[1] == pytest.approx(0.0, abs=1e-12)
+    assert got[2] == pytest.approx(np.hypot(12.25 - 10.1, -3.25 + 4.9), abs=1e-12)  # not the unscored row
+    assert np.all(np.isinf(site_clearance(sites, np.full((8, 12), SAFE_YES, np.uint8), g)))
 
 
 def test_class_detection_known_counts():
