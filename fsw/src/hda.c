@@ -245,8 +245,8 @@ int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hd
     return HDA_OK;
 }
 
-/* HDA_OK when ctx holds a frame between hda_push_begin and hda_push_end, else the error. */
-static int frame_open(const hda_ctx_t *ctx)
+/* HDA_OK when ctx is initialised and in state (between a begin and its end), else the error. */
+static int rounds_open(const hda_ctx_t *ctx, uint32_t state)
 {
     if (ctx == NULL) {
         return HDA_ERR_NULL;
@@ -254,7 +254,13 @@ static int frame_open(const hda_ctx_t *ctx)
     if (!ctx_ok(ctx)) {
         return HDA_ERR_NOT_INIT;
     }
-    return (ctx->state == HDA_STATE_FRAME) ? HDA_OK : HDA_ERR_STATE;
+    return (ctx->state == state) ? HDA_OK : HDA_ERR_STATE;
+}
+
+/* HDA_OK when ctx holds a frame between hda_push_begin and hda_push_end, else the error. */
+static int frame_open(const hda_ctx_t *ctx)
+{
+    return rounds_open(ctx, HDA_STATE_FRAME);
 }
 
 int hda_push_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts)
@@ -395,13 +401,7 @@ int hda_finish_begin(hda_ctx_t *ctx, uint32_t nparts)
 /* HDA_OK when ctx is between hda_finish_begin and hda_finish_end, else the error. */
 static int finish_open(const hda_ctx_t *ctx)
 {
-    if (ctx == NULL) {
-        return HDA_ERR_NULL;
-    }
-    if (!ctx_ok(ctx)) {
-        return HDA_ERR_NOT_INIT;
-    }
-    return (ctx->state == HDA_STATE_FINISHING) ? HDA_OK : HDA_ERR_STATE;
+    return rounds_open(ctx, HDA_STATE_FINISHING);
 }
 
 int hda_finish_work(hda_ctx_t *ctx, uint32_t part, uint32_t nparts)
