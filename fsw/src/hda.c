@@ -94,6 +94,8 @@ static void clear_map(hda_ctx_t *ctx)
     memset(ctx->safe_map, HDA_SAFE_NA, n);
     memset(&ctx->haa_result, 0, sizeof ctx->haa_result);
     ctx->mapm.valid = 0u;
+    ctx->anchor.kept = 0u;
+    memset(&ctx->reanchor, 0, sizeof ctx->reanchor);
     ctx->frames = 0u;
     ctx->last_number = 0u;
     ctx->last_time_s = 0.0;
@@ -211,6 +213,22 @@ static void after_registration(hda_ctx_t *ctx, const hda_pose_t *pose)
     }
 }
 
+/* The map's first frame is kept for the re-anchoring at the finish (reanchor below). */
+static void keep_anchor(hda_ctx_t *ctx, const hda_frame_t *frame)
+{
+    hda_anchor_frame_t *a = &ctx->anchor;
+    const size_t n = (size_t)frame->cols * frame->rows; /* = the configured FPA: frame_checks */
+    memcpy(a->range, frame->range, n * sizeof a->range[0]);
+    a->has_flags = (frame->flags != NULL) ? 1u : 0u;
+    if (frame->flags != NULL) {
+        memcpy(a->flags, frame->flags, n);
+    }
+    a->number = frame->number;
+    a->time_s = frame->time_s;
+    a->prior = frame->prior;
+    a->kept = 1u;
+}
+
 int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hda_frame_result_t *res)
 {
     hda_pose_t pose;
@@ -225,6 +243,9 @@ int hda_push_begin(hda_ctx_t *ctx, const hda_frame_t *frame, uint32_t nparts, hd
     }
     if (nparts < 1u || nparts > (uint32_t)HDA_MAX_PARTS) {
         return HDA_ERR_PART;
+    }
+    if (ctx->frames == 0u) {
+        keep_anchor(ctx, frame);
     }
     memset(&ctx->part_res, 0, sizeof ctx->part_res);
     ctx->part_res.number = frame->number;
@@ -378,6 +399,78 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
     return hda_push_end(ctx, res);
 }
 
+/*
+ * Re-anchoring (docs/algorithms.md, Registration, "Re-anchoring"; issue 15 item 3): the kept first frame is
+ * registered once more, against the finished map's template, which is still in the scratch arrays that
+ * the finish overwrites next. The prediction is the anchor's prior with the navigation walk over the
+ * map's life (the map frame cannot have left the anchor by more than the walk the registration followed).
+ * One core, before the rounds. The registration's state between frames is put back afterwards, so that
+ * a finish that ends in an error leaves the map open to frames as it was.
+ */
+static void reanchor(hda_ctx_t *ctx)
+{
+    hda_reanchor_t *ra = &ctx->reanchor;
+    const hda_anchor_frame_t *a = &ctx->anchor;
+    hda_reg_t *reg = &ctx->reg;
+    memset(ra, 0, sizeof *ra);
+    ra->status = HDA_REANCHOR_PRIOR;
+    ra->reg_status = HDA_REG_PRIOR_USED;
+    ra->anchor_prior = hda_pose_identity();
+    ra->anchor_map = ra->anchor_prior;
+    if (!a->kept) {
+        return;
+    }
+    ra->number = a->number;
+    ra->anchor_prior = a->prior;
+    ra->anchor_map = a->prior;
+    if (!ctx->cfg.reg.enable || ctx->frames <= ctx->cfg.reg.anchor_frames || !reg->ready) {
+        return; /* nothing was registered: the map frame is the anchors' */
+    }
+    {
+        const hda_reg_env_t env = reg_env(ctx);
+        const double fp = reg->footprint_m, lt = reg->last_time_s;
+        const hda_vec3_t dw = reg->last_dw, dt = reg->last_dt;
+        const uint32_t have = reg->have_last;
+        double cov[36];
+        hda_frame_t f;
+        hda_frame_result_t res;
+        hda_pose_t pose;
+        int st;
+        memcpy(cov, reg->last_cov, sizeof cov);
+        f.number = a->number;
+        f.time_s = ctx->last_time_s;
+        f.cols = ctx->cfg.sensor.cols;
+        f.rows = ctx->cfg.sensor.rows;
+        f.range = a->range;
+        f.flags = (a->has_flags != 0u) ? a->flags : NULL;
+        f.prior = a->prior;
+        reg->last_dw = hda_v3(0.0, 0.0, 0.0);
+        reg->last_dt = hda_v3(0.0, 0.0, 0.0);
+        memset(reg->last_cov, 0, sizeof reg->last_cov);
+        reg->last_time_s = a->time_s;
+        reg->have_last = 1u;
+        memset(&res, 0, sizeof res);
+        st = hda_reg_register(reg, reg_work(ctx), &env, &f, &pose, &res);
+        reg->footprint_m = fp;
+        reg->last_time_s = lt;
+        reg->last_dw = dw;
+        reg->last_dt = dt;
+        reg->have_last = have;
+        memcpy(reg->last_cov, cov, sizeof cov);
+        ra->reg_status = res.reg_status;
+        ra->iterations = res.iterations;
+        if (st == HDA_OK && (res.reg_status == HDA_REG_CONVERGED || res.reg_status == HDA_REG_DEGENERATE)) {
+            ra->status = HDA_REANCHOR_DONE;
+            ra->anchor_map = pose;
+            ra->offset_m = hda_v3_norm(hda_v3_sub(pose.t, a->prior.t));
+            ra->offset_rad = hda_q_angle_between(pose.q, a->prior.q);
+            ra->residual_rms_m = res.residual_rms_m;
+            ra->inlier_frac = res.inlier_frac;
+            memcpy(ra->cov, res.cov, sizeof ra->cov);
+        }
+    }
+}
+
 int hda_finish_begin(hda_ctx_t *ctx, uint32_t nparts)
 {
     if (ctx == NULL) {
@@ -392,6 +485,7 @@ int hda_finish_begin(hda_ctx_t *ctx, uint32_t nparts)
     if (nparts < 1u || nparts > (uint32_t)HDA_MAX_PARTS || !hda_sr_fin_fits(&ctx->cfg.grid, nparts)) {
         return HDA_ERR_PART;
     }
+    reanchor(ctx);
     hda_sr_fin_begin(&ctx->sr, nparts);
     ctx->part_n = nparts;
     ctx->state = HDA_STATE_FINISHING;
@@ -592,6 +686,75 @@ const uint8_t *hda_class_map(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->c
 const uint8_t *hda_safe_map(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->safe_map : NULL; }
 const hda_grid_t *hda_get_grid(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? &ctx->cfg.grid : NULL; }
 double hda_rock_gain(const hda_ctx_t *ctx) { return ctx_ok(ctx) ? ctx->sr.rock_gain : 0.0; }
+
+int hda_reanchor_result(const hda_ctx_t *ctx, hda_reanchor_t *out)
+{
+    if (ctx == NULL || out == NULL) {
+        return HDA_ERR_NULL;
+    }
+    if (!ctx_ok(ctx)) {
+        return HDA_ERR_NOT_INIT;
+    }
+    if ((ctx->state != HDA_STATE_FINISHED && ctx->state != HDA_STATE_HAA_DONE) ||
+        ctx->reanchor.status == HDA_REANCHOR_NONE) {
+        return HDA_ERR_STATE;
+    }
+    *out = ctx->reanchor;
+    return HDA_OK;
+}
+
+/* D = P_0 Q_0^-1, or HDA_ERR_STATE for a record that holds no map frame, HDA_ERR_POSE for one that is not
+ * a pair of poses. */
+static int reanchor_delta(const hda_reanchor_t *ra, hda_pose_t *d)
+{
+    hda_pose_t qi;
+    if (ra->status != HDA_REANCHOR_PRIOR && ra->status != HDA_REANCHOR_DONE) {
+        return HDA_ERR_STATE;
+    }
+    if (check_pose(&ra->anchor_prior) != HDA_OK || check_pose(&ra->anchor_map) != HDA_OK) {
+        return HDA_ERR_POSE;
+    }
+    qi = hda_pose_inverse(&ra->anchor_map);
+    *d = hda_pose_compose(&ra->anchor_prior, &qi);
+    return HDA_OK;
+}
+
+int hda_reanchor_pose(const hda_reanchor_t *ra, const hda_pose_t *in, hda_pose_t *out)
+{
+    hda_pose_t d, p;
+    int st;
+    if (ra == NULL || in == NULL || out == NULL) {
+        return HDA_ERR_NULL;
+    }
+    st = reanchor_delta(ra, &d);
+    if (st != HDA_OK) {
+        return st;
+    }
+    if (check_pose(in) != HDA_OK) {
+        return HDA_ERR_POSE;
+    }
+    p = hda_pose_compose(&d, in);
+    *out = p;
+    return HDA_OK;
+}
+
+int hda_reanchor_point(const hda_reanchor_t *ra, hda_vec3_t in, hda_vec3_t *out)
+{
+    hda_pose_t d;
+    int st;
+    if (ra == NULL || out == NULL) {
+        return HDA_ERR_NULL;
+    }
+    st = reanchor_delta(ra, &d);
+    if (st != HDA_OK) {
+        return st;
+    }
+    if (!hda_v3_is_finite(in)) {
+        return HDA_ERR_NOT_FINITE;
+    }
+    *out = hda_pose_apply(&d, in);
+    return HDA_OK;
+}
 
 const float *hda_psf(const hda_ctx_t *ctx, uint32_t *half_width)
 {

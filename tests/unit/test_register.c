@@ -436,6 +436,221 @@ static void test_off_map_frame_still_refused(void **state)
     assert_true(hits_total(&c) == total);
 }
 
+/* Shift (dx, dy, dz) of the finished DEM against the analytic terrain, by least squares (Gauss-Newton on
+ * z(x, y) = terrain(x - dx, y - dy) + dz over the cells with data at least 2 m inside the grid): the
+ * test's own measure of where the map holds the ground, independent of the registration. */
+static hda_vec3_t dem_shift(const hda_config_t *c)
+{
+    const float *z = hda_dem(&ctx);
+    double d[3] = {0.0, 0.0, 0.0};
+    int it;
+    for (it = 0; it < 4; it++) {
+        double A[9] = {0}, b[3] = {0}, x[3];
+        uint32_t i, j;
+        for (i = 20; i + 20 < c->grid.rows; i++) {
+            for (j = 20; j + 20 < c->grid.cols; j++) {
+                const double xc = c->grid.x0 + (j + 0.5) * c->grid.cell, yc = c->grid.y0 + (i + 0.5) * c->grid.cell;
+                const double e = 1e-4, xs = xc - d[0], ys = yc - d[1];
+                const float zz = z[i * c->grid.cols + j];
+                double g[3], r;
+                int a, k;
+                if (!isfinite(zz)) {
+                    continue;
+                }
+                /* d(model)/d(dx, dy, dz) */
+                g[0] = -(terrain(xs + e, ys, 1) - terrain(xs - e, ys, 1)) / (2 * e);
+                g[1] = -(terrain(xs, ys + e, 1) - terrain(xs, ys - e, 1)) / (2 * e);
+                g[2] = 1.0;
+                r = (double)zz - (terrain(xs, ys, 1) + d[2]);
+                for (a = 0; a < 3; a++) {
+                    b[a] += g[a] * r;
+                    for (k = 0; k < 3; k++) {
+                        A[a * 3 + k] += g[a] * g[k];
+                    }
+                }
+            }
+        }
+        /* 3 x 3 solve by Cramer's rule */
+        {
+            const double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
+                               A[2] * (A[3] * A[7] - A[4] * A[6]);
+            int a;
+            assert_true(fabs(det) > 0.0);
+            for (a = 0; a < 3; a++) {
+                double M[9];
+                int k;
+                memcpy(M, A, sizeof M);
+                for (k = 0; k < 3; k++) {
+                    M[k * 3 + a] = b[k];
+                }
+                x[a] = (M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) +
+                        M[2] * (M[3] * M[7] - M[4] * M[6])) / det;
+            }
+            for (a = 0; a < 3; a++) {
+                d[a] += x[a];
+            }
+        }
+    }
+    return hda_v3(d[0], d[1], d[2]);
+}
+
+/* Descent of n frames over the textured terrain: the first anchors frames (anchor_frames of them) on
+ * priors off by off from the second on, then registered frames with exact priors; their registered
+ * poses in reg[], truths in tru[]. */
+#define RA_FRAMES 14
+static void reanchor_descent(const hda_config_t *c, hda_vec3_t off, hda_pose_t reg[RA_FRAMES],
+                             hda_pose_t tru[RA_FRAMES])
+{
+    hda_frame_result_t r;
+    uint32_t n;
+    for (n = 0; n < RA_FRAMES; n++) {
+        hda_pose_t prior;
+        tru[n] = nadir(0.11 * n, -0.07 * n, 100.0 - 0.3 * n, hda_v3(0.0004 * n, -0.0003 * n, 0.001 * n));
+        render(c, &tru[n], 1);
+        prior = (n == 0 || n >= c->reg.anchor_frames) ? tru[n] : hda_pose_apply_twist(&tru[n], hda_v3(0, 0, 0), off);
+        assert_int_equal(push(n + 1, &prior, &r), HDA_OK);
+        assert_int_equal(r.reg_status, n < c->reg.anchor_frames ? HDA_REG_PRIOR_USED : HDA_REG_CONVERGED);
+        reg[n] = r.pose;
+    }
+}
+
+/*
+ * The start-up offset (issue 15 item 3): the first frame anchors the map, but the frames after it
+ * (here anchors too, their priors 8 cm off; on a real descent: frames registered against a map of one
+ * noisy frame) put the map a few centimetres off it, and every later frame registers against that map,
+ * not against frame 0. The re-anchoring at the finish must find where the finished map holds frame 0
+ * (against the DEM's own least-squares shift from the analytic terrain) and its correction D must take
+ * the later frames' poses back onto their truths.
+ */
+static void test_reanchor_removes_startup_offset(void **state)
+{
+    static hda_pose_t reg[RA_FRAMES], tru[RA_FRAMES];
+    hda_config_t c = cfg();
+    const hda_vec3_t off = hda_v3(0.06, -0.05, 0.03);
+    hda_reanchor_t ra;
+    hda_vec3_t shift, dq;
+    double before = 0.0, after = 0.0;
+    uint32_t n;
+    (void)state;
+    c.reg.anchor_frames = 6; /* frame 0 on its truth, frames 1 .. 5 on priors off by off */
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    reanchor_descent(&c, off, reg, tru);
+    assert_int_equal(hda_reanchor_result(&ctx, &ra), HDA_ERR_STATE); /* not before the finish */
+    assert_int_equal(hda_finish_dem(&ctx), HDA_OK);
+    assert_int_equal(hda_reanchor_result(&ctx, &ra), HDA_OK);
+    assert_int_equal(ra.status, HDA_REANCHOR_DONE);
+    assert_true(ra.reg_status == HDA_REG_CONVERGED || ra.reg_status == HDA_REG_DEGENERATE);
+    assert_int_equal(ra.number, 1);
+    assert_true(ra.anchor_prior.t.x == tru[0].t.x && ra.anchor_prior.t.y == tru[0].t.y);
+    /* where the finished map holds frame 0: Q_0 - P_0 against the DEM's own shift (the terrain moved by
+     * the map's offset, seen from frame 0's ground) */
+    shift = dem_shift(&c);
+    dq = hda_v3_sub(ra.anchor_map.t, ra.anchor_prior.t);
+    print_message("DEM shift %.4f %.4f %.4f, Q0 - P0 %.4f %.4f %.4f, offset %.4f m\n", shift.x, shift.y, shift.z,
+                  dq.x, dq.y, dq.z, ra.offset_m);
+    assert_true(hda_v3_norm(shift) > 0.05); /* the premise: the map is off frame 0 */
+    /* compared on the ground (over a 3.7 degree field of view a tilt and a horizontal shift are nearly
+     * interchangeable): frame 0's ground points from Q_0 against its true ground points moved by the shift */
+    {
+        hda_pose_t held = tru[0];
+        double e;
+        held.t = hda_v3_add(held.t, shift);
+        render(&c, &tru[0], 1);
+        e = ground_err_max(&c, &ra.anchor_map, &held);
+        print_message("frame 0 held by the map: %.4f m from the DEM's shift (%.4f m from its prior)\n", e,
+                      ground_err_max(&c, &ra.anchor_map, &tru[0]));
+        assert_true(e < 0.01);
+    }
+    assert_near(ra.offset_m, hda_v3_norm(dq), 1e-12);
+    /* the registered frames, in L through D: ground error against their truths */
+    for (n = c.reg.anchor_frames; n < RA_FRAMES; n++) {
+        hda_pose_t p;
+        render(&c, &tru[n], 1);
+        before = fmax(before, ground_err_max(&c, &reg[n], &tru[n]));
+        assert_int_equal(hda_reanchor_pose(&ra, &reg[n], &p), HDA_OK);
+        after = fmax(after, ground_err_max(&c, &p, &tru[n]));
+    }
+    print_message("registered frames' ground error: %.4f m as registered, %.4f m re-anchored\n", before, after);
+    assert_true(before > 0.05);
+    assert_true(after < 0.015);
+}
+
+/* No offset to remove: with every prior exact the re-anchoring finds the anchor where it was. */
+static void test_reanchor_no_offset_no_correction(void **state)
+{
+    static hda_pose_t reg[RA_FRAMES], tru[RA_FRAMES];
+    hda_config_t c = cfg();
+    hda_reanchor_t ra;
+    hda_vec3_t p0 = hda_v3(1.0, -2.0, 0.5), q;
+    (void)state;
+    c.reg.anchor_frames = 1;
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    reanchor_descent(&c, hda_v3(0, 0, 0), reg, tru);
+    assert_int_equal(hda_finish_dem(&ctx), HDA_OK);
+    assert_int_equal(hda_reanchor_result(&ctx, &ra), HDA_OK);
+    assert_int_equal(ra.status, HDA_REANCHOR_DONE);
+    render(&c, &tru[0], 1);
+    print_message("without a start-up error: frame 0's ground %.4f m from its prior (Q_0 - P_0 %.4f m, %.2e rad)\n",
+                  ground_err_max(&c, &ra.anchor_map, &tru[0]), ra.offset_m, ra.offset_rad);
+    assert_true(ground_err_max(&c, &ra.anchor_map, &tru[0]) < 0.01);
+    assert_int_equal(hda_reanchor_point(&ra, p0, &q), HDA_OK); /* a ground point near the grid's centre */
+    assert_true(hda_v3_norm(hda_v3_sub(q, p0)) < 0.015);
+}
+
+/* Registration off: nothing is re-registered, the map frame is the anchor's prior (D = identity); and
+ * every bad input of the three calls gets its code. */
+static void test_reanchor_prior_and_bad_input(void **state)
+{
+    hda_config_t c = cfg();
+    hda_reanchor_t ra, bad;
+    hda_frame_result_t r;
+    hda_pose_t p = nadir(0.3, 0.2, 95.0, hda_v3(0.001, 0.0, 0.002)), out;
+    hda_vec3_t v;
+    uint32_t n;
+    (void)state;
+    c.reg.enable = 0;
+    assert_int_equal(hda_init(&ctx, &c), HDA_OK);
+    assert_int_equal(hda_reanchor_result(NULL, &ra), HDA_ERR_NULL);
+    assert_int_equal(hda_reanchor_result(&ctx, NULL), HDA_ERR_NULL);
+    assert_int_equal(hda_reanchor_result(&ctx, &ra), HDA_ERR_STATE);
+    for (n = 0; n < 3; n++) {
+        hda_pose_t t = nadir(0.1 * n, 0.0, 100.0, hda_v3(0, 0, 0));
+        render(&c, &t, 1);
+        assert_int_equal(push(n + 1, &t, &r), HDA_OK);
+    }
+    assert_int_equal(hda_finish_dem(&ctx), HDA_OK);
+    assert_int_equal(hda_reanchor_result(&ctx, &ra), HDA_OK);
+    assert_int_equal(ra.status, HDA_REANCHOR_PRIOR);
+    assert_int_equal(ra.reg_status, HDA_REG_PRIOR_USED);
+    assert_memory_equal(&ra.anchor_map, &ra.anchor_prior, sizeof ra.anchor_map);
+    assert_int_equal(hda_reanchor_pose(&ra, &p, &out), HDA_OK);
+    assert_near(out.t.x, p.t.x, 1e-12);
+    assert_near(out.t.y, p.t.y, 1e-12);
+    assert_near(out.t.z, p.t.z, 1e-12);
+    assert_true(hda_q_angle_between(out.q, p.q) < 1e-9);
+    assert_int_equal(hda_reanchor_pose(NULL, &p, &out), HDA_ERR_NULL);
+    assert_int_equal(hda_reanchor_pose(&ra, NULL, &out), HDA_ERR_NULL);
+    assert_int_equal(hda_reanchor_pose(&ra, &p, NULL), HDA_ERR_NULL);
+    assert_int_equal(hda_reanchor_point(NULL, hda_v3(0, 0, 0), &v), HDA_ERR_NULL);
+    assert_int_equal(hda_reanchor_point(&ra, hda_v3(0, 0, 0), NULL), HDA_ERR_NULL);
+    assert_int_equal(hda_reanchor_point(&ra, hda_v3(NAN, 0, 0), &v), HDA_ERR_NOT_FINITE);
+    out = p;
+    out.q.w = 2.0; /* not unit */
+    assert_int_equal(hda_reanchor_pose(&ra, &out, &out), HDA_ERR_POSE);
+    bad = ra;
+    bad.anchor_map.t.x = INFINITY;
+    assert_int_equal(hda_reanchor_pose(&bad, &p, &out), HDA_ERR_POSE);
+    assert_int_equal(hda_reanchor_point(&bad, hda_v3(0, 0, 0), &v), HDA_ERR_POSE);
+    bad = ra;
+    bad.status = HDA_REANCHOR_NONE;
+    assert_int_equal(hda_reanchor_pose(&bad, &p, &out), HDA_ERR_STATE);
+    bad.status = 7u;
+    assert_int_equal(hda_reanchor_point(&bad, hda_v3(0, 0, 0), &v), HDA_ERR_STATE);
+    /* a reset forgets the anchor */
+    assert_int_equal(hda_reset(&ctx), HDA_OK);
+    assert_int_equal(hda_reanchor_result(&ctx, &ra), HDA_ERR_STATE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -448,6 +663,9 @@ int main(void)
         cmocka_unit_test(test_empty_anchor_map_starts),
         cmocka_unit_test(test_not_converged_on_adequate_map_not_backprojected),
         cmocka_unit_test(test_off_map_frame_still_refused),
+        cmocka_unit_test(test_reanchor_removes_startup_offset),
+        cmocka_unit_test(test_reanchor_no_offset_no_correction),
+        cmocka_unit_test(test_reanchor_prior_and_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

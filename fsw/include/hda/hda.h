@@ -197,6 +197,49 @@ typedef struct hda_map_quality {
     double sum2[HDA_HAA_NOISE_HCLASSES];   /**< sum of their standard errors squared, m^2 (in cell order) */
 } hda_map_quality_t;
 
+/** How the map frame relates to its anchor (hda_reanchor_t.status). */
+typedef enum hda_reanchor_status {
+    HDA_REANCHOR_NONE = 0,     /**< no finished map yet */
+    HDA_REANCHOR_PRIOR = 1,    /**< not re-registered (registration off, the anchor frame saw no map, or its
+                                    re-registration did not converge): the map frame is taken as the anchor's
+                                    prior, anchor_map = anchor_prior */
+    HDA_REANCHOR_DONE = 2      /**< the anchor frame was re-registered against the finished map: anchor_map is
+                                    where the map holds it */
+} hda_reanchor_status_t;
+
+/**
+ * The start-up offset (docs/algorithms.md, Registration, "Re-anchoring"). The map frame is meant to be the
+ * navigation frame L as the first frame's prior P_0 puts it, but the first frames register against a map
+ * of one or a few noisy frames, and the map the later frames follow is held a few centimetres off frame 0.
+ * At the finish the kept anchor frame is registered once more, against the finished map: Q_0, where the
+ * map holds frame 0. The map frame then relates to L by D = P_0 Q_0^-1 (x_L = D x_map), which
+ * hda_reanchor_pose / hda_reanchor_point apply to the map's poses and sites.
+ */
+typedef struct hda_reanchor {
+    uint32_t status;          /**< hda_reanchor_status_t */
+    uint32_t reg_status;      /**< hda_reg_status_t of the re-registration (HDA_REG_PRIOR_USED when none ran) */
+    uint32_t number;          /**< the anchor frame's number */
+    uint32_t iterations;      /**< Gauss-Newton iterations of the re-registration */
+    hda_pose_t anchor_prior;  /**< P_0: the anchor frame's navigation prior, in L */
+    hda_pose_t anchor_map;    /**< Q_0: the anchor frame's pose in the map frame */
+    double offset_m;          /**< |t(Q_0) - t(P_0)|, m */
+    double offset_rad;        /**< rotation angle between Q_0 and P_0, rad */
+    double residual_rms_m;    /**< the re-registration's inlier residual RMS, m */
+    double inlier_frac;       /**< its inlier fraction */
+    double cov[36];           /**< covariance of Q_0 (rotation vector, translation), as hda_frame_result_t.cov */
+} hda_reanchor_t;
+
+/** The map's first frame, kept for its re-registration at the finish (fixed memory: one FPA of ranges). */
+typedef struct hda_anchor_frame {
+    uint32_t kept;            /**< 1: holds the first frame of the map now in the context */
+    uint32_t has_flags;       /**< 1: flags[] holds the frame's pixel flags */
+    uint32_t number;
+    double time_s;
+    hda_pose_t prior;
+    float range[HDA_FPA_MAX_PIXELS];
+    uint8_t flags[HDA_FPA_MAX_PIXELS];
+} hda_anchor_frame_t;
+
 typedef struct hda_ctx {
     uint32_t magic;                           /**< HDA_CTX_MAGIC after hda_init */
     uint32_t state;                           /**< hda_state_t */
@@ -212,6 +255,8 @@ typedef struct hda_ctx {
     uint8_t safe_map[HDA_DEM_MAX_CELLS];
     hda_haa_result_t haa_result;
     hda_map_quality_t mapm;                      /**< the finished map's measured quality (hda_finish_dem) */
+    hda_anchor_frame_t anchor;                /**< the map's first frame (hda_push_begin), for the re-anchoring */
+    hda_reanchor_t reanchor;                  /**< the map frame against its anchor (hda_finish_begin) */
     /* the frame between hda_push_begin and hda_push_end */
     const hda_frame_t *part_frame;            /**< the frame */
     uint32_t part_n;                          /**< parts it is split over */
@@ -309,6 +354,14 @@ int hda_load_dem(hda_ctx_t *ctx, const float *dem, const uint16_t *hits, uint32_
 
 /** Run the hazard avoidance algorithm on the finished DEM. */
 int hda_run_haa(hda_ctx_t *ctx, const hda_haa_params_t *params, hda_haa_result_t *res);
+
+/** The map frame against its anchor (hda_reanchor_t), measured at the start of the finish. HDA_ERR_STATE
+ *  before hda_finish_dem (or after hda_load_dem: status HDA_REANCHOR_NONE). */
+int hda_reanchor_result(const hda_ctx_t *ctx, hda_reanchor_t *out);
+/** A pose of the map frame (a frame's registered pose) in L: *out = D *in, D = P_0 Q_0^-1. in == out allowed. */
+int hda_reanchor_pose(const hda_reanchor_t *ra, const hda_pose_t *in, hda_pose_t *out);
+/** A point of the map frame (a site, a DEM cell) in L: *out = D in. */
+int hda_reanchor_point(const hda_reanchor_t *ra, hda_vec3_t in, hda_vec3_t *out);
 
 /** Read-only accessors; NULL when ctx is not initialised. Arrays are rows*cols. */
 const float *hda_dem(const hda_ctx_t *ctx);
