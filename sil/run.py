@@ -26,7 +26,7 @@ from tqdm import tqdm
 from . import runplots
 from .opcurve import flight_curve
 from .flight.adapters import open_flight
-from .flight.binding import REG_STATUS_NAMES
+from .flight.binding import REG_STATUS_NAMES, reanchor_pose
 from .flight.config import FLIGHT_HAA, flight_config, haa_params, parse_assignments, parse_overrides
 from .flight.faults import FaultyFlight
 from .flight.lib import HdaError
@@ -138,7 +138,7 @@ def finish_run(fl, sc, poses: np.ndarray, haa_extra=None) -> dict:
     """After the frames: finish the DEM, run the HAA (the vehicle at the last frame's pose), download the
     maps, ask the status; with the times of each step and the adapter's extra metrics."""
     t0 = time.perf_counter()
-    fl.finish()
+    reanchor = fl.finish()
     t1 = time.perf_counter()
     params = haa_params(sc, poses[-1, :3], poses[-1, 3:], haa_extra)
     haa_res = fl.run_haa(params)
@@ -147,6 +147,7 @@ def finish_run(fl, sc, poses: np.ndarray, haa_extra=None) -> dict:
     t3 = time.perf_counter()
     status = fl.status()
     return {"params": params, "haa": haa_res, "maps": maps, "status": status, "extra": fl.extra_metrics(),
+            "reanchor": reanchor,
             "time_finish_dem_s": t1 - t0, "time_haa_s": t2 - t1, "time_downlink_s": t3 - t2}
 
 
@@ -154,7 +155,10 @@ def run_metrics(sc, link, fr: Frames, end: dict, realtime, poses) -> dict:
     """The metrics of a run: the scores (sil/score/metrics.py) and what the run itself measured."""
     haa_res, params = end["haa"], end["params"]
     sites = _sites_list(haa_res)
-    m = score(sc, end["maps"], fr.poses, sites, min_hits=int(FLIGHT_HAA["c_req"]))
+    # the map frame is where the finished map holds frame 0 (the flight's re-anchoring) when it says so
+    m = score(sc, end["maps"], fr.poses, sites, min_hits=int(FLIGHT_HAA["c_req"]),
+              anchor=reanchor_pose(end.get("reanchor")))
+    m["reanchor"] = end.get("reanchor")
     n, t_frames = sc.n_frames, fr.time_s
     m.update({"link": link, "frames": int(n), "frames_per_s": n / t_frames if t_frames > 0 else float("nan"),
               "frame_period_ms": 1e3 * fr.period, "time_frames_s": t_frames,

@@ -769,4 +769,5 @@ size_t hda_ctx_size(void) { return sizeof(hda_ctx_t); }
 size_t hda_config_size(void) { return sizeof(hda_config_t); }
 size_t hda_frame_size(void) { return sizeof(hda_frame_t); }
 size_t hda_frame_result_size(void) { return sizeof(hda_frame_result_t); }
+size_t hda_reanchor_size(void) { return sizeof(hda_reanchor_t); }
 size_t hda_psf_side(void) { return (size_t)HDA_PSF_MAX_SIDE; }

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import haa
-from .lib import Config, Frame, FrameResult, HdaError, Pose, check, load
+from .lib import Config, Frame, FrameResult, HdaError, Pose, Reanchor, check, load
 
 # Registration status (hda_reg_status_t)
 REG_PRIOR_USED, REG_CONVERGED, REG_DEGENERATE, REG_NOT_CONVERGED = range(4)
@@ -47,6 +47,33 @@ def pose_struct(pos, quat) -> Pose:
     p.t.x, p.t.y, p.t.z = (float(v) for v in pos)
     p.q.w, p.q.x, p.q.y, p.q.z = (float(v) for v in quat)
     return p
+
+
+REANCHOR_NONE, REANCHOR_PRIOR, REANCHOR_DONE = 0, 1, 2  # hda_reanchor_status_t
+REANCHOR_FIELDS = ("status", "reg_status", "number", "iterations", "offset_m", "offset_rad", "residual_rms_m",
+                   "inlier_frac")
+
+
+def _pose7(p) -> list:
+    return [p.t.x, p.t.y, p.t.z, p.q.w, p.q.x, p.q.y, p.q.z]
+
+
+def reanchor_dict(r) -> dict:
+    """hda_reanchor_t as the harness keeps it (the ANCHOR telemetry's fields, docs/icd.md): the scalars,
+    and anchor_prior / anchor_map as [x, y, z, qw, qx, qy, qz]."""
+    out = {k: (int(getattr(r, k)) if k in ("status", "reg_status", "number", "iterations") else
+               float(getattr(r, k))) for k in REANCHOR_FIELDS}
+    out["anchor_prior"] = [float(v) for v in _pose7(r.anchor_prior)]
+    out["anchor_map"] = [float(v) for v in _pose7(r.anchor_map)]
+    return out
+
+
+def reanchor_pose(ra: dict | None):
+    """The pose of frame 0 that defines the map frame: the re-anchored one when the flight found it, else
+    None (the first frame's prior, as before the re-anchoring)."""
+    if not ra or int(ra.get("status", REANCHOR_NONE)) != REANCHOR_DONE:
+        return None
+    return np.asarray(ra["anchor_map"], float)
 
 
 @dataclass
@@ -130,6 +157,12 @@ class Fsw:
 
     def finish_dem(self):
         self._check("hda_finish_dem", self.lib.hda_finish_dem(self._ctx))
+
+    def reanchor(self) -> dict:
+        """hda_reanchor_result after the finish: the map frame against its anchor (reanchor_dict)."""
+        r = Reanchor()
+        self._check("hda_reanchor_result", self.lib.hda_reanchor_result(self._ctx, C.byref(r)))
+        return reanchor_dict(r)
 
     def load_dem(self, dem: np.ndarray, hits: np.ndarray | None = None):
         dem = np.ascontiguousarray(dem, dtype=np.float32)

@@ -199,7 +199,7 @@ class FaultyFlight(Flight):
         return fl.run_haa(params)
 
     def finish(self):
-        self.inner.finish()
+        return self.inner.finish()
 
     def maps(self):
         return self.inner.maps()

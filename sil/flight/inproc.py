@@ -39,8 +39,9 @@ class InprocFlight(Flight):
         r = self.fsw.push_frame(number, time_s, rf, flags, prior[:3], prior[3:], allowed=None)
         return pose_dict(r)
 
-    def finish(self):
+    def finish(self) -> dict:
         self.fsw.finish_dem()
+        return self.fsw.reanchor()
 
     def run_haa(self, params: dict) -> dict:
         return self.fsw.run_haa(haa.make_params(**params))

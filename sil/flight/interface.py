@@ -8,7 +8,9 @@ sil/flight/faults.py).
     configure(cfg)                                  cfg: {group: {field: value}} (sil/flight/config.py)
     push_frame(number, t, ranges_m, prior, flags)   -> pose dict (the POSE telemetry's fields, docs/icd.md);
                                                        its 'status' is hda_push_frame's, never an exception
-    finish()                                        hda_finish_dem
+    finish()                                        hda_finish_dem -> the map frame against its anchor (the
+                                                       ANCHOR telemetry's fields, binding.reanchor_dict), or
+                                                       None from an adapter that cannot tell
     run_haa(params)                                 params: the HAA fields (sil/flight/config.py haa_params)
                                                     -> {'sites': [site dicts], ...} (the SITES telemetry's
                                                        fields; in process also the whole operating point)

@@ -101,6 +101,13 @@ class HaaResult(C.Structure):
                 ("op_met", C.c_uint32)]
 
 
+class Reanchor(C.Structure):
+    _fields_ = [("status", C.c_uint32), ("reg_status", C.c_uint32), ("number", C.c_uint32),
+                ("iterations", C.c_uint32), ("anchor_prior", Pose), ("anchor_map", Pose), ("offset_m", C.c_double),
+                ("offset_rad", C.c_double), ("residual_rms_m", C.c_double), ("inlier_frac", C.c_double),
+                ("cov", C.c_double * 36)]
+
+
 class HdaError(RuntimeError):
     """A library call returned an error status: func, code (hda_status_t), name (hda_status_str)."""
 
@@ -115,7 +122,7 @@ class HdaError(RuntimeError):
 
 # (function, argument types, return type) of every library function the harness calls
 _SIZE_FNS = ("hda_ctx_size", "hda_config_size", "hda_frame_size", "hda_frame_result_size", "hda_psf_side",
-             "hda_haa_work_size")
+             "hda_haa_work_size", "hda_reanchor_size")
 _PROTOTYPES = (
     ("hda_status_str", [C.c_int], C.c_char_p),
     ("hda_config_default", [C.POINTER(Config)], None),
@@ -123,6 +130,7 @@ _PROTOTYPES = (
     ("hda_reset", [C.c_void_p], C.c_int),
     ("hda_push_frame", [C.c_void_p, C.POINTER(Frame), C.POINTER(FrameResult)], C.c_int),
     ("hda_finish_dem", [C.c_void_p], C.c_int),
+    ("hda_reanchor_result", [C.c_void_p, C.POINTER(Reanchor)], C.c_int),
     ("hda_load_dem", [C.c_void_p, C.POINTER(C.c_float), C.POINTER(C.c_uint16), C.c_uint32, C.c_uint32], C.c_int),
     ("hda_run_haa", [C.c_void_p, C.c_void_p, C.c_void_p], C.c_int),
     ("hda_dem", [C.c_void_p], C.POINTER(C.c_float)),
@@ -138,7 +146,8 @@ _PROTOTYPES = (
                      C.c_void_p, C.POINTER(HaaResult)], C.c_int),
 )
 # mirror -> size function; the HAA structs by their index in hda_haa_struct_size
-_MIRRORS = ((Config, "hda_config_size"), (Frame, "hda_frame_size"), (FrameResult, "hda_frame_result_size"))
+_MIRRORS = ((Config, "hda_config_size"), (Frame, "hda_frame_size"), (FrameResult, "hda_frame_result_size"),
+            (Reanchor, "hda_reanchor_size"))
 _HAA_MIRRORS = (Grid, HaaParams, Site, HaaResult)
 
 _LIBS: dict[str, C.CDLL] = {}

@@ -135,10 +135,10 @@ def ground_error(est_pos, est_quat, true_pos, true_quat, dirs, ranges, to_map=No
     return float(np.sqrt(np.mean(np.sum(dh * dh, axis=1)))) if ok.any() else float("nan")
 
 
-def relative_ground_errors(sc, poses: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+def relative_ground_errors(sc, poses: np.ndarray, dirs: np.ndarray, anchor=None) -> np.ndarray:
     """Per frame: ground_error with the true pose carried into the map frame
-    (E = T_est,0 T_true,0^-1): the registration error relative to the anchor."""
-    e = anchor_transform(sc, poses)
+    (E = T_est,0 T_true,0^-1, anchor_transform): the registration error relative to the anchor."""
+    e = anchor_transform(sc, poses, anchor)
     return np.array([ground_error(poses[k, :3], poses[k, 3:], sc.truth_pos[k], sc.truth_quat[k], dirs, sc.range[k],
                                   to_map=e) for k in range(sc.n_frames)])
 
@@ -191,17 +191,18 @@ def fn_split(est_safe, truth_safe, extra, cell, radius=1.5, h_tol=0.30, slope_de
     return out
 
 
-def score(sc, maps: dict, poses: np.ndarray, sites: list, min_hits: int, frame: str = "map") -> dict:
+def score(sc, maps: dict, poses: np.ndarray, sites: list, min_hits: int, frame: str = "map", anchor=None) -> dict:
     """Scores against truth. frame 'map' (default): truth is expressed in the
     map frame, which the flight software anchors on the first frame's prior
     (docs/accuracy.md); 'landing': truth as generated, in L, so the anchor
     error of the navigation prior counts as map error. min_hits: the DEM cells
     scored have at least this many hits (the flight's c_req). The truth
     safe-centre map scored against is returned as '_truth_safe_map' (for the
-    figures; not a metric)."""
+    figures; not a metric). anchor: the flight's re-anchored pose of frame 0 (anchor_transform), which
+    defines the map frame when given."""
     h = sc.haa
     if frame == "map":
-        t_dem, t_cls, t_safe, t_extra = truth_in_map_frame(sc, poses, with_extra=True)
+        t_dem, t_cls, t_safe, t_extra = truth_in_map_frame(sc, poses, with_extra=True, anchor=anchor)
     else:
         t_dem, t_cls, t_safe = sc.truth_dem, sc.truth_class, sc.truth_safe
         t_extra = hazards.classify(t_dem, None, sc.grid.cell, float(h["radius"]), float(h["h_tol"]),
@@ -212,13 +213,13 @@ def score(sc, maps: dict, poses: np.ndarray, sites: list, min_hits: int, frame: 
                              float(h["slope_deg"]))
     m["score_frame"] = frame
     m["_truth_safe_map"] = t_safe
-    m["anchor_offset_m"] = [float(v) for v in anchor_offset(sc, poses)]
+    m["anchor_offset_m"] = [float(v) for v in anchor_offset(sc, poses, anchor)]
     if frame == "map":
         m["landing_frame_metrics"] = metrics(maps["safe"], sc.truth_safe)
     m["class_agreement"] = class_agreement(maps["class"], t_cls)
     m["class_detection"] = class_detection(maps["class"], t_cls)
     m.update(site_scores(sc, sites, t_safe))
-    m.update(pose_scores(sc, poses))
+    m.update(pose_scores(sc, poses, anchor))
     m.update(dem_scores(maps, t_dem, min_hits))
     return m
 
@@ -246,8 +247,10 @@ def site_scores(sc, sites: list, t_safe) -> dict:
             "top_site_clearance_m": float(clr[0]) if len(clr) and np.isfinite(clr[0]) else None}
 
 
-def pose_scores(sc, poses: np.ndarray) -> dict:
-    """Pose errors of a run: absolute (ground, position, attitude) and relative to the anchor."""
+def pose_scores(sc, poses: np.ndarray, anchor=None) -> dict:
+    """Pose errors of a run: absolute (ground, position, attitude) and relative to the anchor (the
+    re-anchored map frame when anchor is given; then also, as *_prior_anchor, relative to the first frame's
+    prior, which is what the map frame was before the re-anchoring)."""
     dirs = sc.pixel_dirs()
     g_err, p_err, a_err = [], [], []
     for k in range(sc.n_frames):
@@ -262,13 +265,16 @@ def pose_scores(sc, poses: np.ndarray) -> dict:
          "pose_error_att_rms_deg": float(np.sqrt(np.mean(np.square(a_err))))}
     # relative to the first frame (the map is anchored on the first frame's prior): the ground
     # points of frame k with the flight pose against the truth moved into the map frame
-    rel = relative_ground_errors(sc, poses, dirs)
-    m["pose_error_rel_ground_rms_m"] = float(np.sqrt(np.nanmean(rel * rel)))
-    m["pose_error_rel_ground_max_m"] = float(np.nanmax(rel))
     # the same in units of each frame's pixel footprint (median range / focal length in pixels):
     # the issue's "0.1 pixel footprint on the ground"
     fp = np.array([float(np.median(r[r > 0])) if np.any(r > 0) else np.nan for r in sc.range]) / float(sc.sensor["f"])
-    m["pose_error_rel_ground_px_rms"] = float(np.sqrt(np.nanmean((rel / fp) ** 2)))
+    for suffix, a in (("", anchor), ("_prior_anchor", None)):
+        if suffix and anchor is None:
+            break
+        rel = relative_ground_errors(sc, poses, dirs, a)
+        m[f"pose_error_rel_ground_rms_m{suffix}"] = float(np.sqrt(np.nanmean(rel * rel)))
+        m[f"pose_error_rel_ground_max_m{suffix}"] = float(np.nanmax(rel))
+        m[f"pose_error_rel_ground_px_rms{suffix}"] = float(np.sqrt(np.nanmean((rel / fp) ** 2)))
     return m
 
 

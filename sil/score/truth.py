@@ -9,16 +9,19 @@ from ..sim import geometry as geo
 from ..sim import hazards
 
 
-def anchor_transform(sc, poses: np.ndarray):
-    """The map frame is anchored on the first frame's (prior) pose, so it is
-    the true frame moved by E = T_est,0 T_true,0^-1: p_map = E_R p_L + E_t."""
-    e_r = geo.quat_to_rot(poses[0, 3:]) @ geo.quat_to_rot(sc.truth_quat[0]).T
-    return e_r, poses[0, :3] - e_r @ np.asarray(sc.truth_pos[0], float)
+def anchor_transform(sc, poses: np.ndarray, anchor=None):
+    """The map frame is anchored on the first frame, so it is the true frame moved by
+    E = T_est,0 T_true,0^-1: p_map = E_R p_L + E_t. T_est,0 is the flight's re-anchored pose of frame 0
+    (anchor: [x, y, z, qw, qx, qy, qz], where the finished map holds frame 0; the ANCHOR telemetry,
+    docs/icd.md) when the run gives one, else the first frame's pose as reported (its prior)."""
+    a = np.asarray(poses[0] if anchor is None else anchor, float)
+    e_r = geo.quat_to_rot(a[3:]) @ geo.quat_to_rot(sc.truth_quat[0]).T
+    return e_r, a[:3] - e_r @ np.asarray(sc.truth_pos[0], float)
 
 
-def anchor_offset(sc, poses: np.ndarray) -> np.ndarray:
+def anchor_offset(sc, poses: np.ndarray, anchor=None) -> np.ndarray:
     """Where the map frame puts the landing-site origin: E(0) = E_t."""
-    return anchor_transform(sc, poses)[1]
+    return anchor_transform(sc, poses, anchor)[1]
 
 
 def truth_dem_in_map_frame(sc, e_r: np.ndarray, e_t: np.ndarray) -> np.ndarray:
@@ -53,10 +56,10 @@ def truth_dem_in_map_frame(sc, e_r: np.ndarray, e_t: np.ndarray) -> np.ndarray:
     return np.where(bad, np.nan, acc / 4.0).astype(np.float32)
 
 
-def truth_in_map_frame(sc, poses, with_extra=False):
+def truth_in_map_frame(sc, poses, with_extra=False, anchor=None):
     """Truth DEM and maps on the flight grid in the map frame (anchor_transform); with_extra: also the
     classification's per-cell heights and per-node slopes (sil.truth.classify's third output)."""
-    e_r, e_t = anchor_transform(sc, poses)
+    e_r, e_t = anchor_transform(sc, poses, anchor)
     dem = truth_dem_in_map_frame(sc, e_r, e_t)
     g, h = sc.grid, sc.haa
     cls, safe, extra = hazards.classify(dem, None, g.cell, float(h["radius"]), float(h["h_tol"]), float(h["slope_deg"]))

@@ -17,21 +17,25 @@ def _drive(link, sc):
         fl.configure(flight_config(sc))
         poses = [fl.push_frame(k + 1, float(sc.t[k]), sc.range[k], R.frame_prior(sc, k), sc.flags[k])
                  for k in range(sc.n_frames)]
-        fl.finish()
+        anchor = fl.finish()
         last = poses[-1]
         # the elevation tolerance as given (h_tol_psf 0): on this small map the onboard operating point
         # leaves no safe site, and the sites are what is compared
         haa = fl.run_haa(haa_params(sc, last["t"], last["q"], {"h_tol_psf": 0}))
         maps = fl.maps()
         alive = fl.alive()
-    return poses, haa, maps, alive
+    return poses, haa, maps, alive, anchor
 
 
 def test_inproc_and_serial_adapters_agree(lunar_small):
     sc = lunar_small
-    a_poses, a_haa, a_maps, a_alive = _drive("inproc", sc)
-    b_poses, b_haa, b_maps, b_alive = _drive("serial", sc)
+    a_poses, a_haa, a_maps, a_alive, a_anchor = _drive("inproc", sc)
+    b_poses, b_haa, b_maps, b_alive, b_anchor = _drive("serial", sc)
     assert a_alive and b_alive
+    # the map frame against its anchor (the ANCHOR telemetry): the same record, re-anchored, the anchor's
+    # prior the first frame's
+    assert a_anchor == b_anchor and a_anchor["status"] == 2 and a_anchor["number"] == 1
+    assert a_anchor["anchor_prior"] == list(R.frame_prior(sc, 0))
     for a, b in zip(a_poses, b_poses):
         assert set(a) == set(b)                     # the POSE telemetry's fields, from both
         assert a["status"] == b["status"] == 0 and a["number"] == b["number"]

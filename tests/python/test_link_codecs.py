@@ -300,7 +300,7 @@ def test_description_lists_are_what_the_c_side_compiles():
     """The parser reads the lists the C compiler reads: their lengths are the ICD's figures."""
     lens = {"CONFIG": 252, "RESET": 4, "FRAME_HDR": 88, "EMPTY": 0, "HAA": 144, "LOAD_DEM": 12, "MAP_REQ": 8,
             "ACK": 12, "CALL_STATUS": 4, "POSE": 416, "SITES": 60, "SITE": 76, "MAP_TILE": 16,
-            "STATUS": 40 + 4 * 18, "REJECT": 12}
+            "STATUS": 40 + 4 * 18, "REJECT": 12, "ANCHOR": 448}
     for macro, n in lens.items():
         assert struct.calcsize(">" + _fmt(_list(macro))) == n, macro
     listed = set(re.findall(r"#define HDA_MSG_(\w+)_FIELDS\(X, V, R\)", _DESC))
@@ -310,7 +310,7 @@ def test_description_lists_are_what_the_c_side_compiles():
 
 def test_python_apids_and_ids_are_the_c_ones():
     for name in ("CONFIGURE", "RESET", "FRAME", "FINISH_DEM", "RUN_HAA", "LOAD_DEM", "MAP_REQUEST",
-                 "STATUS_REQUEST", "SHUTDOWN", "ACK", "POSE", "SITES", "MAP_TILE", "STATUS", "REJECT"):
+                 "STATUS_REQUEST", "SHUTDOWN", "ACK", "POSE", "SITES", "MAP_TILE", "STATUS", "REJECT", "ANCHOR"):
         assert getattr(msg, name) == _define("HDA_APID_" + name), name
     for name in ("U16", "U32", "F32"):
         assert getattr(msg, "RANGE_" + name) == _define("HDA_RANGE_" + name)
@@ -438,6 +438,18 @@ def test_sites_match_the_description():
         for k in range(n):
             _check_decoded(site, svals[k], d["sites"][k])
         assert msg.encode_sites(d["status"], d) == body
+
+
+def test_anchor_matches_the_description():
+    f = _list("ANCHOR")
+    assert _expand(msg.ANCHOR_FMT) == _fmt(f)
+    vals = _values(f)
+    body = _pack(f, vals)
+    d = msg.decode_anchor(body)
+    _check_decoded(f, vals, d)
+    assert msg.encode_anchor(d) == body
+    with pytest.raises(LinkError):
+        msg.decode_anchor(body[:-8])
 
 
 def test_status_matches_the_description():

@@ -142,6 +142,32 @@ static void test_sites(void **state)
     assert_int_equal(hda_msg_decode_sites(msg_sites, msg_sites_len - 76, &st, &r), HDA_ERR_MSG);
 }
 
+static void test_anchor(void **state)
+{
+    hda_reanchor_t r;
+    hda_wr_t w;
+    (void)state;
+    assert_int_equal(hda_msg_decode_anchor(msg_anchor, msg_anchor_len, &r), HDA_OK);
+    assert_int_equal(r.status, HDA_REANCHOR_DONE);
+    assert_int_equal(r.reg_status, HDA_REG_CONVERGED);
+    assert_int_equal(r.number, 1);
+    assert_int_equal(r.iterations, 9);
+    assert_true(r.anchor_prior.t.y == -549.75);
+    assert_true(r.anchor_prior.q.x == -0.96875);
+    assert_true(r.anchor_map.t.x == 0.3125);
+    assert_true(r.anchor_map.t.z == 952.53125);
+    assert_true(r.offset_m == 0.0546875);
+    assert_true(r.inlier_frac == 0.97);
+    assert_true(r.cov[35] == 1e-6 * 35);
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_anchor(&w, &r), HDA_OK);
+    assert_int_equal(w.n, HDA_MSG_ANCHOR_LEN);
+    assert_memory_equal(out, msg_anchor, msg_anchor_len);
+    assert_int_equal(hda_msg_decode_anchor(msg_anchor, msg_anchor_len - 8, &r), HDA_ERR_MSG);
+    assert_int_equal(hda_msg_decode_anchor(NULL, msg_anchor_len, &r), HDA_ERR_NULL);
+    assert_int_equal(hda_msg_encode_anchor(&w, NULL), HDA_ERR_NULL);
+}
+
 static void test_status_ack_reject(void **state)
 {
     hda_msg_status_t s;
@@ -224,7 +250,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_config), cmocka_unit_test(test_haa),   cmocka_unit_test(test_frame),
-        cmocka_unit_test(test_pose),   cmocka_unit_test(test_sites), cmocka_unit_test(test_status_ack_reject),
+        cmocka_unit_test(test_pose),   cmocka_unit_test(test_sites), cmocka_unit_test(test_anchor), cmocka_unit_test(test_status_ack_reject),
         cmocka_unit_test(test_reset_and_cells),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

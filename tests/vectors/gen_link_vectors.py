@@ -82,6 +82,11 @@ def build():
     m["load_dem"] = msg.encode_load_dem(np.array([[1.0, math.nan], [2.5, -1.0]], np.float32),
                                         np.array([[1, 0], [2, 3]], np.uint16)).hex()
     m["reject"] = msg.encode_reject(-80, 0x102, 9, 4).hex()
+    m["anchor"] = msg.encode_anchor(dict(status=2, reg_status=1, number=1, iterations=9,
+                                         anchor_prior=(0.25, -549.75, 952.5, 0.25, -0.96875, 0.0, 0.0),
+                                         anchor_map=(0.3125, -549.6875, 952.53125, 0.25, -0.96875, 0.0, 0.0),
+                                         offset_m=0.0546875, offset_rad=7e-5, residual_rms_m=0.049, inlier_frac=0.97,
+                                         cov=[1e-6 * k for k in range(36)])).hex()
     v["msg"] = m
     return v
 

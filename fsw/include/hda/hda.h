@@ -382,6 +382,7 @@ size_t hda_ctx_size(void);
 size_t hda_config_size(void);
 size_t hda_frame_size(void);
 size_t hda_frame_result_size(void);
+size_t hda_reanchor_size(void);
 /** Side of the PSF array returned by hda_psf (HDA_PSF_MAX_SIDE). */
 size_t hda_psf_side(void);
 

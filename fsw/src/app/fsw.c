@@ -537,11 +537,21 @@ static answer_t cmd_frame(const tc_t *tc)
     return frame_complete();
 }
 
+/* FINISH_DEM: the finish, then (when it succeeded) the map frame against its anchor in ANCHOR, then the ACK. */
 static answer_t cmd_finish(const tc_t *tc)
 {
+    const int rc = (s_app.cfg.finish != NULL) ? s_app.cfg.finish(s_app.cfg.finish_user, &s_ctx) : hda_finish_dem(&s_ctx);
+    hda_reanchor_t ra;
     (void)tc;
-    return ack((s_app.cfg.finish != NULL) ? s_app.cfg.finish(s_app.cfg.finish_user, &s_ctx) : hda_finish_dem(&s_ctx),
-               0);
+    if (rc == HDA_OK && hda_reanchor_result(&s_ctx, &ra) == HDA_OK) {
+        hda_wr_t w = body_writer();
+        if (hda_msg_encode_anchor(&w, &ra) == HDA_OK) {
+            send_tm(HDA_APID_ANCHOR, w.n);
+        } else {
+            s_app.cnt[HDA_CNT_TX_DROPS]++; /* cannot happen: the body is of fixed length */
+        }
+    }
+    return ack(rc, 0);
 }
 
 static answer_t cmd_haa(const tc_t *tc)

@@ -117,3 +117,11 @@ int hda_msg_decode_status(const uint8_t *b, size_t n, hda_msg_status_t *s)
     }
     return rc;
 }
+
+int hda_msg_decode_anchor(const uint8_t *b, size_t n, hda_reanchor_t *r)
+{
+    if (b == NULL || r == NULL) {
+        return HDA_ERR_NULL;
+    }
+    return hda_msg_decode_exact(b, n, r, &hda_msg_desc_anchor);
+}

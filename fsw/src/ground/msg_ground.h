@@ -22,6 +22,7 @@ int hda_msg_decode_ack(const uint8_t *b, size_t n, hda_msg_ack_t *a);
 int hda_msg_decode_reject(const uint8_t *b, size_t n, hda_msg_reject_t *a);
 int hda_msg_decode_pose_tm(const uint8_t *b, size_t n, int32_t *status, hda_frame_result_t *r);
 int hda_msg_decode_sites(const uint8_t *b, size_t n, int32_t *status, hda_haa_result_t *r);
+int hda_msg_decode_anchor(const uint8_t *b, size_t n, hda_reanchor_t *r);
 /** Decode the header and check the cells' length; *data points at the cells (big-endian). */
 int hda_msg_decode_map_tile(const uint8_t *b, size_t n, hda_msg_map_tile_t *t, const uint8_t **data);
 int hda_msg_decode_status(const uint8_t *b, size_t n, hda_msg_status_t *s);

@@ -65,6 +65,9 @@ MSG_DESC(status, HDA_MSG_STATUS_FIELDS)
 #define MSG_S hda_msg_reject_t
 MSG_DESC(reject, HDA_MSG_REJECT_FIELDS)
 #undef MSG_S
+#define MSG_S hda_reanchor_t
+MSG_DESC(anchor, HDA_MSG_ANCHOR_FIELDS)
+#undef MSG_S
 
 /* The lengths the descriptions give are the ICD's figures. */
 #define LEN_IS(name, len, v) typedef char msg_len_is_##name[((len) == (v)) ? 1 : -1];
@@ -82,6 +85,7 @@ LEN_IS(site, HDA_MSG_SITE_LEN, 76u)
 LEN_IS(map_tile, HDA_MSG_MAP_TILE_HDR_LEN, 16u)
 LEN_IS(status, HDA_MSG_STATUS_LEN, 40u + 4u * 18u)
 LEN_IS(reject, HDA_MSG_REJECT_LEN, 12u)
+LEN_IS(anchor, HDA_MSG_ANCHOR_LEN, 16u + 18u * 8u + 36u * 8u)
 
 /* ------------------------------------------------------------ the walker */
 /* One element of `size` bytes at p (host order) to the wire, big-endian. */
@@ -341,6 +345,11 @@ int hda_msg_encode_sites(hda_wr_t *w, int32_t status, const hda_haa_result_t *r)
         hda_msg_put(w, &r->sites[k], &hda_msg_desc_site);
     }
     return wr_done(w);
+}
+
+int hda_msg_encode_anchor(hda_wr_t *w, const hda_reanchor_t *r)
+{
+    return hda_msg_encode_desc(w, r, &hda_msg_desc_anchor);
 }
 
 int hda_msg_encode_map_tile_hdr(hda_wr_t *w, const hda_msg_map_tile_t *t)

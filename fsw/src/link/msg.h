@@ -32,6 +32,7 @@
 #define HDA_APID_MAP_TILE 0x203u
 #define HDA_APID_STATUS 0x204u
 #define HDA_APID_REJECT 0x205u
+#define HDA_APID_ANCHOR 0x206u
 
 /* Range encodings of a frame message. */
 #define HDA_RANGE_U16 1u  /**< uint16 counts, range = count * scale, 0 = no return */
@@ -84,6 +85,7 @@ enum hda_fsw_counter {
 #define HDA_MSG_MAP_TILE_HDR_LEN HDA_MSG_LEN(HDA_MSG_MAP_TILE_FIELDS)
 #define HDA_MSG_STATUS_LEN HDA_MSG_LEN(HDA_MSG_STATUS_FIELDS)
 #define HDA_MSG_REJECT_LEN HDA_MSG_LEN(HDA_MSG_REJECT_FIELDS)
+#define HDA_MSG_ANCHOR_LEN HDA_MSG_LEN(HDA_MSG_ANCHOR_FIELDS)
 
 typedef struct hda_msg_reset {
     uint32_t mode;         /**< 0 (the only mode) */
@@ -171,6 +173,7 @@ typedef struct hda_msg_desc {
 extern const hda_msg_desc_t hda_msg_desc_config, hda_msg_desc_reset, hda_msg_desc_frame_hdr, hda_msg_desc_haa,
     hda_msg_desc_load_dem, hda_msg_desc_map_req, hda_msg_desc_ack, hda_msg_desc_call_status, hda_msg_desc_pose,
     hda_msg_desc_sites, hda_msg_desc_site, hda_msg_desc_map_tile, hda_msg_desc_status, hda_msg_desc_reject;
+extern const hda_msg_desc_t hda_msg_desc_anchor;
 
 /** Write the fields of s; errors in w->err. */
 void hda_msg_put(hda_wr_t *w, const void *s, const hda_msg_desc_t *d);
@@ -208,5 +211,6 @@ int hda_msg_encode_map_tile_hdr(hda_wr_t *w, const hda_msg_map_tile_t *t);
 /** n cells of a map (float, uint16_t or uint8_t, by the map's element) after a tile header. */
 int hda_msg_put_map_cells(hda_wr_t *w, uint8_t map, const void *cells, size_t n);
 int hda_msg_encode_status(hda_wr_t *w, const hda_msg_status_t *s);
+int hda_msg_encode_anchor(hda_wr_t *w, const hda_reanchor_t *r);
 
 #endif

@@ -264,4 +264,31 @@
     X(U16, seq) \
     X(U32, total)
 
+/* ANCHOR (0x206): hda_reanchor_t, the map frame against its anchor, sent before the ACK of a FINISH_DEM
+ * that succeeded */
+#define HDA_MSG_ANCHOR_FIELDS(X, V, R) \
+    X(U32, status) \
+    X(U32, reg_status) \
+    X(U32, number) \
+    X(U32, iterations) \
+    X(F64, anchor_prior.t.x) \
+    X(F64, anchor_prior.t.y) \
+    X(F64, anchor_prior.t.z) \
+    X(F64, anchor_prior.q.w) \
+    X(F64, anchor_prior.q.x) \
+    X(F64, anchor_prior.q.y) \
+    X(F64, anchor_prior.q.z) \
+    X(F64, anchor_map.t.x) \
+    X(F64, anchor_map.t.y) \
+    X(F64, anchor_map.t.z) \
+    X(F64, anchor_map.q.w) \
+    X(F64, anchor_map.q.x) \
+    X(F64, anchor_map.q.y) \
+    X(F64, anchor_map.q.z) \
+    X(F64, offset_m) \
+    X(F64, offset_rad) \
+    X(F64, residual_rms_m) \
+    X(F64, inlier_frac) \
+    V(F64, cov, 36)
+
 #endif

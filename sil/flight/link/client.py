@@ -387,8 +387,15 @@ class FswClient(Flight):
         return self.transact(msg.FINISH_DEM, b"", timeout=max(self.timeout_s, 60.0))[0]
 
     def finish(self):
-        """The flight interface's finish (sil/flight/interface.py): FINISH_DEM."""
-        self.finish_dem()
+        """The flight interface's finish (sil/flight/interface.py): FINISH_DEM; the ANCHOR telemetry before its
+        ACK (the map frame against its anchor, as sil.flight.binding.reanchor_dict without cov), None without."""
+        ack, tms = self.transact(msg.FINISH_DEM, b"", timeout=max(self.timeout_s, 60.0))
+        anchor = None
+        for a, b in tms:
+            if a == msg.ANCHOR:
+                anchor = msg.decode_anchor(b)
+                anchor.pop("cov")
+        return anchor
 
     def run_haa(self, params=None):
         ack, tms = self.transact(msg.RUN_HAA, msg.encode_haa(params), timeout=max(self.timeout_s, 60.0),

@@ -8,11 +8,12 @@ from .errors import LinkError, ERR_MSG
 
 # APIDs
 CONFIGURE, RESET, FRAME, FINISH_DEM, RUN_HAA, LOAD_DEM, MAP_REQUEST, STATUS_REQUEST, SHUTDOWN = range(0x100, 0x109)
-ACK, POSE, SITES, MAP_TILE, STATUS, REJECT = range(0x200, 0x206)
+ACK, POSE, SITES, MAP_TILE, STATUS, REJECT, ANCHOR = range(0x200, 0x207)
 TC_APIDS = {CONFIGURE: "configure", RESET: "reset", FRAME: "frame", FINISH_DEM: "finish_dem", RUN_HAA: "run_haa",
             LOAD_DEM: "load_dem", MAP_REQUEST: "map_request", STATUS_REQUEST: "status_request",
             SHUTDOWN: "shutdown"}
-TM_APIDS = {ACK: "ack", POSE: "pose", SITES: "sites", MAP_TILE: "map_tile", STATUS: "status", REJECT: "reject"}
+TM_APIDS = {ACK: "ack", POSE: "pose", SITES: "sites", MAP_TILE: "map_tile", STATUS: "status", REJECT: "reject",
+            ANCHOR: "anchor"}
 
 RANGE_U16, RANGE_U32, RANGE_F32 = 1, 2, 3
 MAP_DEM, MAP_DEM_RAW, MAP_CONF, MAP_CLASS, MAP_SAFE = 1, 2, 3, 4, 5
@@ -255,6 +256,32 @@ def decode_sites(b):
     out = dict(status=v[0], n_sites=n, aim_x=v[2], aim_y=v[3], n_evaluated=v[4], n_safe=v[5], n_candidates=v[6],
                n_rock=v[7], n_hole=v[8], n_slope=v[9], n_lowconf=v[10], n_outside=v[11], h_tol_used_m=v[12])
     out["sites"] = [dict(zip(SITE_NAMES, struct.unpack_from(SITE_FMT, b, 64 + 76 * k))) for k in range(n)]
+    return out
+
+
+# ------------------------------------------------------------------ anchor (the map frame against its anchor)
+ANCHOR_FMT = ">4I7d7d4d36d"
+ANCHOR_INTS = ["status", "reg_status", "number", "iterations"]
+ANCHOR_REALS = ["offset_m", "offset_rad", "residual_rms_m", "inlier_frac"]
+assert struct.calcsize(ANCHOR_FMT) == 448
+
+
+def encode_anchor(r):
+    """hda_reanchor_t as sil.flight.binding.reanchor_dict gives it (cov optional: zeros)."""
+    cov = np.ravel(r.get("cov", np.zeros(36)))
+    return struct.pack(ANCHOR_FMT, *[int(r[k]) for k in ANCHOR_INTS], *r["anchor_prior"], *r["anchor_map"],
+                       *[float(r[k]) for k in ANCHOR_REALS], *cov)
+
+
+def decode_anchor(b):
+    """The ANCHOR body as sil.flight.binding.reanchor_dict, with cov (6 x 6)."""
+    if len(b) != 448:
+        raise LinkError(ERR_MSG, "anchor length %d" % len(b))
+    v = struct.unpack(ANCHOR_FMT, b)
+    out = dict(zip(ANCHOR_INTS, v[:4]))
+    out["anchor_prior"], out["anchor_map"] = list(v[4:11]), list(v[11:18])
+    out.update(zip(ANCHOR_REALS, v[18:22]))
+    out["cov"] = np.array(v[22:58]).reshape(6, 6)
     return out
 
 
