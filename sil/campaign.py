@@ -114,7 +114,8 @@ KEEP = ["hazards_detected_pct", "safe_identified_pct", "false_positive_pct", "fa
         "pose_error_att_rms_deg", "dem_rms_error_m", "dem_raw_rms_error_m", "dem_coverage_pct",
         "frames", "frames_per_s", "reg_status_counts", "frame_errors", "scored", "truth_hazardous",
         "truth_safe", "false_negative", "false_positive", "class_agreement", "anchor_offset_m", "sites",
-        "time_frames_s", "time_haa_s", "link", "fn_split", "operating_point", "site_clearance_m", "top_site_clearance_m"]
+        "time_frames_s", "time_haa_s", "link", "fn_split", "operating_point", "site_clearance_m", "top_site_clearance_m",
+        "pose_error_rel_ground_rms_m_prior_anchor", "pose_error_rel_ground_px_rms_prior_anchor", "reanchor"]
 
 
 def draw_params(kind: str, seed: int, index: int, small: bool = False, bound: bool = False) -> dict:

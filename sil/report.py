@@ -11,6 +11,15 @@ from .flight.pil import print_counts
 from .score.metrics import paper_figures
 
 
+
+def _prior_anchor(m: dict) -> str:
+    """The relative pose error against the first frame's prior, when the run re-anchored (docs/algorithms.md,
+    Registration, "Re-anchoring"): what the start-up offset was."""
+    if m.get("pose_error_rel_ground_rms_m_prior_anchor") is None:
+        return ""
+    return (f"; {m['pose_error_rel_ground_rms_m_prior_anchor']:.4f} m "
+            f"({m['pose_error_rel_ground_px_rms_prior_anchor']:.3f} px) against the first frame's prior")
+
 def jsonable(o):
     """o with numpy values as Python ones and non-finite floats as None (JSON-ready)."""
     if isinstance(o, dict):
@@ -77,7 +86,7 @@ def report_md(m: dict) -> str:
               f"| top site's clearance to truth-unsafe centres (m) | {_f(m.get('top_site_clearance_m'), '.2f')} | | |",
               f"| sites truly safe | {sum(m['sites_truly_safe'])}/{m['n_sites']} | | |",
               f"| **pose error relative to the anchor (registration), ground RMS (m)** | "
-              f"**{m['pose_error_rel_ground_rms_m']:.4f}** ({m['pose_error_rel_ground_px_rms']:.3f} px) | | |",
+              f"**{m['pose_error_rel_ground_rms_m']:.4f}** ({m['pose_error_rel_ground_px_rms']:.3f} px){_prior_anchor(m)} | | |",
               f"| pose error absolute (dominated by the anchor's prior error), ground RMS (m) | "
               f"{m['pose_error_ground_rms_m']:.4f} | | |",
               f"| DEM RMS error (m) | {m['dem_rms_error_m']:.4f} (before filter {m['dem_raw_rms_error_m']:.4f}) | | |",
@@ -157,7 +166,7 @@ def print_table(m: dict, file=None):
         pr(f"{'top site clearance (m)':<36}{m['top_site_clearance_m']:>12.2f}  to the nearest truth-unsafe centre")
     pr(f"{'sites truly safe':<36}{sum(m['sites_truly_safe']):>9}/{m['n_sites']:<2}")
     pr(f"{'pose error, registration (m)':<36}{m['pose_error_rel_ground_rms_m']:>12.4f}  ground RMS relative to the "
-       f"anchor ({m['pose_error_rel_ground_px_rms']:.3f} px)")
+       f"anchor ({m['pose_error_rel_ground_px_rms']:.3f} px){_prior_anchor(m)}")
     pr(f"{'pose error, absolute (m)':<36}{m['pose_error_ground_rms_m']:>12.4f}  dominated by the anchor's prior error")
     fs = m.get("fn_split")
     if fs:

@@ -399,6 +399,31 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
     return hda_push_end(ctx, res);
 }
 
+/* Distance between the ground points that Q_0 and P_0 give the anchor frame's central pixel at its mean valid
+ * range: the map's offset where frame 0 saw it (the translations alone differ by the tilt / shift ambiguity of a
+ * narrow field of view). */
+static double anchor_ground_offset(const hda_ctx_t *ctx, const hda_pose_t *q0)
+{
+    const hda_anchor_frame_t *a = &ctx->anchor;
+    const hda_sensor_cfg_t *sc = &ctx->cfg.sensor;
+    const uint32_t n = sc->cols * sc->rows;
+    double sum = 0.0;
+    uint32_t k, used = 0u;
+    hda_vec3_t p;
+    for (k = 0u; k < n; k++) {
+        const double r = (double)a->range[k];
+        if (hda_sensor_range_ok(sc, r) && (a->has_flags == 0u || a->flags[k] == 0u)) {
+            sum += r;
+            used++;
+        }
+    }
+    if (used == 0u) {
+        return 0.0;
+    }
+    p = hda_v3_scale(hda_sensor_dir(sc, sc->cx, sc->cy), sum / (double)used);
+    return hda_v3_norm(hda_v3_sub(hda_pose_apply(q0, p), hda_pose_apply(&a->prior, p)));
+}
+
 /*
  * Re-anchoring (docs/algorithms.md, Registration, "Re-anchoring"; issue 15 item 3): the kept first frame is
  * registered once more, against the finished map's template, which is still in the scratch arrays that
@@ -462,7 +487,7 @@ static void reanchor(hda_ctx_t *ctx)
         if (st == HDA_OK && (res.reg_status == HDA_REG_CONVERGED || res.reg_status == HDA_REG_DEGENERATE)) {
             ra->status = HDA_REANCHOR_DONE;
             ra->anchor_map = pose;
-            ra->offset_m = hda_v3_norm(hda_v3_sub(pose.t, a->prior.t));
+            ra->offset_m = anchor_ground_offset(ctx, &pose);
             ra->offset_rad = hda_q_angle_between(pose.q, a->prior.q);
             ra->residual_rms_m = res.residual_rms_m;
             ra->inlier_frac = res.inlier_frac;

@@ -561,7 +561,13 @@ static void test_reanchor_removes_startup_offset(void **state)
                       ground_err_max(&c, &ra.anchor_map, &tru[0]));
         assert_true(e < 0.01);
     }
-    assert_near(ra.offset_m, hda_v3_norm(dq), 1e-12);
+    {
+        /* the record's offset: frame 0's central ground point by Q_0 against P_0 (at its mean range, about 100 m) */
+        const hda_vec3_t p = hda_v3_scale(hda_sensor_dir(&c.sensor, c.sensor.cx, c.sensor.cy), 100.0);
+        const double g = hda_v3_norm(hda_v3_sub(hda_pose_apply(&ra.anchor_map, p), hda_pose_apply(&ra.anchor_prior, p)));
+        assert_near(ra.offset_m, g, 0.002);
+        assert_near(ra.offset_m, hda_v3_norm(shift), 0.01);
+    }
     /* the registered frames, in L through D: ground error against their truths */
     for (n = c.reg.anchor_frames; n < RA_FRAMES; n++) {
         hda_pose_t p;

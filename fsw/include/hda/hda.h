@@ -222,7 +222,8 @@ typedef struct hda_reanchor {
     uint32_t iterations;      /**< Gauss-Newton iterations of the re-registration */
     hda_pose_t anchor_prior;  /**< P_0: the anchor frame's navigation prior, in L */
     hda_pose_t anchor_map;    /**< Q_0: the anchor frame's pose in the map frame */
-    double offset_m;          /**< |t(Q_0) - t(P_0)|, m */
+    double offset_m;          /**< distance between the ground points Q_0 and P_0 give the anchor frame's central
+                                   pixel at its mean range: the map's offset where frame 0 saw it, m */
     double offset_rad;        /**< rotation angle between Q_0 and P_0, rad */
     double residual_rms_m;    /**< the re-registration's inlier residual RMS, m */
     double inlier_frac;       /**< its inlier fraction */
