@@ -58,6 +58,15 @@ def bound_lines(m: dict) -> list:
                    f"FN {bb['false_negative_pct']:.4f} % (h_tol {bb['h_tol_m']:.2f} m, margin {bb['margin_m']:.2f} m, "
                    f"roll-off {bb['rolloff']}); this run's safe identified is {_f(share, '.1f')} % of it"
                    f"{' (cached)' if b.get('cache_hit') else ''}.")
+        rq = b.get("requirement")
+        if rq:
+            rs = 100.0 * m["safe_identified_pct"] / rq["safe_identified_pct"] if rq["safe_identified_pct"] else None
+            out.append(f"Requirement bound (the same band-limited truth at the largest tolerance that still flags the "
+                       f"design-reference rock, a paraboloid {rq['ref_height_m']:.3f} m high and {rq['ref_diameter_m']:.2f} m "
+                       f"wide, which keeps {rq['ref_peak_frac']:.3f} of its peak: h_tol {rq['h_tol_m']:.3f} m): "
+                       f"{rq['safe_identified_pct']:.2f} % safe identified, FN {rq['false_negative_pct']:.4f} %; "
+                       f"this run's safe identified is {_f(rs, '.1f')} % of it. A tolerance above it misses that rock "
+                       f"even without noise.")
     else:
         rb = m.get("resolution_bound") or {}
         out.append("Resolution bound: " + (rb.get("note") or "not computed") + ".")
@@ -154,6 +163,14 @@ def print_table(m: dict, file=None):
            f"(footprint {b['pixel_m']:.3f} m, h_tol {bb['h_tol_m']:.2f} m, margin {bb['margin_m']:.2f} m"
            f"{', cached' if b.get('cache_hit') else ''})")
         pr(f"{'safe identified / bound (%)':<36}{100.0 * m['safe_identified_pct'] / bb['safe_identified_pct']:>12.1f}")
+        rq = b.get("requirement")
+        if rq:
+            pr(f"{'requirement bound: safe identified (%)':<36}{rq['safe_identified_pct']:>12.3f}  FN "
+               f"{rq['false_negative_pct']:.4f} % at h_tol {rq['h_tol_m']:.3f} m (the band-limited truth at the "
+               f"tolerance that flags the {rq['ref_diameter_m']:.2f} m wide reference rock)")
+            if rq["safe_identified_pct"]:
+                pr(f"{'safe identified / requirement bound (%)':<36}"
+                   f"{100.0 * m['safe_identified_pct'] / rq['safe_identified_pct']:>12.1f}")
     else:
         pr(f"  bound: {(m.get('resolution_bound') or {}).get('note', 'not computed')}")
     c = m.get("operating_curve")

@@ -96,6 +96,50 @@ def reference_rock_peaks(pixel_m: float, diameter=0.60, height=0.30, cell=0.035,
             for k, z in shapes.items()}
 
 
+# The flight's design-reference hazard (fsw/include/hda/hda_haa.h HDA_HAA_REF_HD_RATIO; docs/algorithms.md,
+# "Operating point from a detection requirement"): a paraboloid cap as high (above its own footprint plane) as
+# the criterion's h_tol, height / diameter this ratio. tests/python/test_sil_bound.py checks it against the C.
+REF_HD_RATIO = 0.65
+
+
+def reference_height(h_tol: float, ratio: float, radius: float) -> float:
+    """The reference rock's height H whose feature height above the plane of its footprint (the rock lifts it
+    by its volume pi R^2 H / 2 spread over the footprint, R = H / (2 ratio)) is h_tol: H - H^3 / (8 ratio^2
+    r^2) = h_tol, by the fixed point the flight uses (hda_haa_ref_height)."""
+    k = 1.0 / (8.0 * ratio * ratio * radius * radius)
+    h = float(h_tol)
+    for _ in range(60):
+        h = h_tol + k * h ** 3
+    return h
+
+
+def requirement_point(sc, pixel_m: float, rolloffs=(0.2, 0.5, 1.0), ratio: float = REF_HD_RATIO) -> dict:
+    """What the passband allows a rule that must flag the design-reference rock (the requirement bound): the
+    noise-free truth band-limited at 1 / pixel_m, classified at the largest tolerance that still flags that
+    rock there (its band-limited peak minus the lift of its footprint plane; no noise, so any detection
+    probability), with the criteria's radius and slope and no margin; the window that keeps the most safe
+    ground. The oracle bound (bound) chooses its tolerance with the truth instead, so it may miss such a rock."""
+    g, haa = sc.grid, sc.haa
+    r = float(haa["radius"])
+    hr = reference_height(float(haa["h_tol"]), ratio, r)
+    rr = 0.5 * hr / ratio
+    lift = 0.5 * hr * rr * rr / (r * r)
+    tdem = sc.truth_dem.astype(np.float64)
+    best = None
+    for ro in rolloffs:
+        frac = reference_rock_peaks(pixel_m, diameter=2.0 * rr, height=hr, rolloffs=(ro,))["paraboloid"]
+        h_req = frac * hr - lift
+        d = band_limit(tdem, g.cell, 1.0 / pixel_m, ro)
+        _, safe, _ = hazards.classify(d, None, g.cell, radius=r, h_tol=float(h_req), slope_deg=float(haa["slope_deg"]))
+        met = metrics(safe, sc.truth_safe)
+        cand = {"rolloff": ro, "ref_peak_frac": frac, "h_tol_m": float(h_req),
+                **{k: met[k] for k in ("safe_identified_pct", "hazards_detected_pct", "false_negative_pct",
+                                       "false_positive_pct")}}
+        if best is None or cand["safe_identified_pct"] > best["safe_identified_pct"]:
+            best = cand
+    return dict(best, ref_hd_ratio=ratio, ref_height_m=hr, ref_diameter_m=2.0 * rr, lift_m=lift)
+
+
 def closest_footprint_m(sc) -> float:
     """Across-track ground footprint of one pixel of the closest frame: slant range to the target
     (the L-frame origin) times the pixel's angular size at the boresight, 1 / f."""
@@ -206,7 +250,7 @@ CURVE_H = tuple(float(v) for v in np.round(np.arange(0.04, 0.305, 0.02), 3))
 # the modules whose code the bound's figures depend on
 _CODE = (Path(__file__).resolve(), Path(demeval.__file__).resolve(), Path(hazards.__file__).resolve(),
          Path(__file__).resolve().parent / "metrics.py")
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: the requirement bound (requirement_point) added
 
 
 def code_digest() -> str:
@@ -261,6 +305,7 @@ def run_bound(sc, fn_max=0.01, margins=(0.0, 0.1, 0.2), rolloffs=(0.2, 0.5, 1.0)
         d = band_limit(sc.truth_dem.astype(np.float64), sc.grid.cell, 1.0 / p0, best["rolloff"])
         out["curve"] = curve(d, sc.truth_safe, sc.grid.cell, sc.haa, best["margin_m"],
                              list(curve_h) + [best["h_tol_m"]])
+    out["requirement"] = requirement_point(sc, p0, rolloffs=tuple(rolloffs))
     return out
 
 

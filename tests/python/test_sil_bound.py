@@ -93,3 +93,36 @@ def test_reference_rock_keeps_its_peak_at_a_fine_footprint_and_loses_it_at_a_coa
         assert coarse[k] < 0.5 * fine[k], (k, coarse[k])
     # blunter shapes keep more of their peak
     assert coarse["paraboloid"] < coarse["dome_p2"] < coarse["boxy_p4"]
+
+
+def test_reference_ratio_is_the_flight_one_and_its_height_solves_the_lift_equation():
+    import re
+    from pathlib import Path
+    h = (Path(__file__).resolve().parents[2] / "fsw/include/hda/hda_haa.h").read_text()
+    assert float(re.search(r"#define HDA_HAA_REF_HD_RATIO ([0-9.]+)", h).group(1)) == bound.REF_HD_RATIO
+    hr = bound.reference_height(0.30, 0.65, 1.5)
+    # H - H^3 / (8 ratio^2 r^2) = h_tol: the feature height above the footprint plane the rock lifts
+    assert hr - hr ** 3 / (8 * 0.65 ** 2 * 1.5 ** 2) == pytest.approx(0.30, abs=1e-12) and hr > 0.30
+
+
+def test_requirement_point_flags_the_reference_rock_and_no_higher_tolerance_does():
+    """A paraboloid of the reference shape, 5 % higher than the reference (so truth calls it a hazard), seen
+    through a 0.6 m footprint: the requirement point's tolerance flags it (no false negative), one 3 cm higher
+    misses it, and the tolerance is the band-limited reference peak minus the lift."""
+    grid = Grid.centred(160, 160, CELL)
+    haa = {"radius": 1.5, "h_tol": 0.30, "slope_deg": 10.0}
+    hr = bound.reference_height(0.30, bound.REF_HD_RATIO, 1.5)
+    rr = 0.5 * hr / bound.REF_HD_RATIO
+    rho = np.hypot(grid.xc()[None, :], grid.yc()[:, None]) / rr
+    dem = np.where(rho < 1, 1.05 * hr * (1 - rho ** 2), 0.0).astype(np.float32)
+    _, safe, _ = hz.classify(dem, None, CELL, **haa)
+    assert np.any(safe == 0)  # truth: the rock is a hazard
+    sc = types.SimpleNamespace(grid=grid, haa=haa, truth_dem=dem, truth_safe=safe)
+    rq = bound.requirement_point(sc, 0.6, rolloffs=(0.2,))
+    frac = bound.reference_rock_peaks(0.6, diameter=2 * rr, height=hr, rolloffs=(0.2,))["paraboloid"]
+    assert rq["ref_peak_frac"] == frac and 0.2 < frac < 0.9
+    assert rq["h_tol_m"] == pytest.approx(frac * hr - 0.5 * hr * rr ** 2 / 1.5 ** 2)
+    assert rq["false_negative_pct"] == 0.0 and rq["safe_identified_pct"] > 0.0
+    d = bound.band_limit(dem.astype(np.float64), CELL, 1.0 / 0.6, 0.2)
+    _, s_hi, _ = hz.classify(d, None, CELL, radius=1.5, h_tol=rq["h_tol_m"] + 0.03, slope_deg=10.0)
+    assert mt.metrics(s_hi, safe)["false_negative_pct"] > 0.0
