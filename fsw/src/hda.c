@@ -402,6 +402,9 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
 /* Distance between the ground points that Q_0 and P_0 give the anchor frame's central pixel at its mean valid
  * range: the map's offset where frame 0 saw it (the translations alone differ by the tilt / shift ambiguity of a
  * narrow field of view). */
+/* Pixels of the anchor frame's mean range (anchor_ground_offset): every this-many-th. */
+#define HDA_REANCHOR_RANGE_STEP 7u
+
 static double anchor_ground_offset(const hda_ctx_t *ctx, const hda_pose_t *q0)
 {
     const hda_anchor_frame_t *a = &ctx->anchor;
@@ -410,7 +413,7 @@ static double anchor_ground_offset(const hda_ctx_t *ctx, const hda_pose_t *q0)
     double sum = 0.0;
     uint32_t k, used = 0u;
     hda_vec3_t p;
-    for (k = 0u; k < n; k++) {
+    for (k = 0u; k < n; k += HDA_REANCHOR_RANGE_STEP) {
         const double r = (double)a->range[k];
         if (hda_sensor_range_ok(sc, r) && (a->has_flags == 0u || a->flags[k] == 0u)) {
             sum += r;
