@@ -4,9 +4,9 @@ tolerances, with the flight's other parameters (radius, c_req, step, the margin 
 applied), each safe-centre map scored against the truth the run was scored against (the map frame).
 
 The flight's own point is on the curve: at its applied tolerance the replay gives the downlinked safe map
-bit for bit (replay_exact says whether it did). The in-process link reports the margin and slope tolerance
-the flight applied; the serial and CAN links' SITES telemetry carries only the elevation tolerance
-(docs/icd.md), so they are recovered from the downlinked maps: the slope tolerance by bisection on the
+bit for bit (replay_exact says whether it did). Every link reports the margin and slope tolerance the flight
+applied (in process the HAA result, over serial and CAN the SITES header, docs/icd.md 4.3); a result
+without them has them recovered from the downlinked maps: the slope tolerance by bisection on the
 number of SLOPE cells of the class map (the set of SLOPE cells shrinks as the tolerance grows, and does not
 depend on the elevation tolerance or the margin), then the margin by bisection on the number of safe
 nodes."""

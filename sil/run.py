@@ -220,8 +220,9 @@ OP_FIELDS = ("h_tol_used_m", "margin_used_m", "slope_tol_used_rad", "p_detect", 
 
 
 def operating_point(haa_res, params) -> dict:
-    """The operating point the flight applied, as its result reports it. Over the serial and CAN links the
-    SITES telemetry carries only h_tol_used_m (docs/icd.md); the other fields are then None."""
+    """The operating point the flight applied, as its result reports it: the in-process result, or the SITES
+    telemetry's header over the serial and CAN links (docs/icd.md 4.3), which carries all of OP_FIELDS. A
+    field the result lacks is None."""
     r = haa_res if isinstance(haa_res, dict) else {}
     op = {k: (float(r[k]) if k in r else None) for k in OP_FIELDS}
     if op["slope_tol_used_rad"] is not None:

@@ -11,7 +11,7 @@ sil/flight/faults.py).
     finish()                                        hda_finish_dem
     run_haa(params)                                 params: the HAA fields (sil/flight/config.py haa_params)
                                                     -> {'sites': [site dicts], ...} (the SITES telemetry's
-                                                       fields; in process also the whole operating point)
+                                                       fields, the operating point among them)
     maps()                                          -> {name: array} for MAP_NAMES
     status(), alive(), close()
 

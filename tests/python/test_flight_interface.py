@@ -23,8 +23,10 @@ def _drive(link, sc):
         # leaves no safe site, and the sites are what is compared
         haa = fl.run_haa(haa_params(sc, last["t"], last["q"], {"h_tol_psf": 0}))
         maps = fl.maps()
+        # the requirement-derived operating point (every field of it set), after the maps of the run above
+        haa_req = fl.run_haa(haa_params(sc, last["t"], last["q"], {"h_tol_psf": 2}))
         alive = fl.alive()
-    return poses, haa, maps, alive
+    return poses, dict(haa, req=haa_req), maps, alive
 
 
 def test_inproc_and_serial_adapters_agree(lunar_small):
@@ -40,7 +42,16 @@ def test_inproc_and_serial_adapters_agree(lunar_small):
         assert np.array_equal(a["cov"], b["cov"])
     assert isinstance(a_haa["sites"], list) and a_haa["n_sites"] == b_haa["n_sites"] == len(a_haa["sites"]) == 5
     assert a_haa["sites"] == b_haa["sites"]
-    assert a_haa["h_tol_used_m"] == b_haa["h_tol_used_m"]
+    # the operating point: the SITES telemetry carries all of it, bit for bit what the library returned
+    for a, b in ((a_haa, b_haa), (a_haa["req"], b_haa["req"])):
+        for k in R.OP_FIELDS:
+            assert k in b and a[k] == b[k], k
+        assert R.operating_point(a, {"h_tol_psf": 2}) == R.operating_point(b, {"h_tol_psf": 2})
+    req = b_haa["req"]
+    assert req["status"] == 0 and 0.0 < req["p_detect"] <= 1.0 and req["ref_peak_m"] > 0.0
+    assert req["sigma_dem_m"] > 0.0 and req["sigma_dem_p50_m"] > 0.0 and req["sigma_slope_rad"] > 0.0
+    assert req["op_met"] in (0, 1) and req["h_tol_used_m"] != a_haa["h_tol_used_m"]
+    assert a_haa["p_detect"] == 0.0 and a_haa["margin_used_m"] == 0.0  # h_tol_psf 0: as given
     assert tuple(a_maps) == tuple(b_maps) == MAP_NAMES
     for name in MAP_NAMES:
         assert a_maps[name].dtype == b_maps[name].dtype and a_maps[name].shape == b_maps[name].shape

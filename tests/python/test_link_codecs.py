@@ -189,6 +189,9 @@ def test_messages_roundtrip():
     assert pose["cells_hit"] == 20000 and pose["cov"][5, 5] == 0.035
     sites = msg.decode_sites(bytes.fromhex(m["sites"]))
     assert sites["n_sites"] == 2 and sites["sites"][1]["row"] == 44
+    assert (sites["h_tol_used_m"], sites["margin_used_m"], sites["p_detect"], sites["sigma_slope_rad"],
+            sites["op_met"]) == (0.1875, 0.0625, 0.9990234375, 0.00390625, 1)
+    assert msg.encode_sites(0, sites).hex() == m["sites"]
     st = msg.decode_status(bytes.fromhex(m["status"]))
     assert st["counters"]["rej_crc"] == 6 and msg.encode_status(st).hex() == m["status"]
     t = msg.decode_map_tile(bytes.fromhex(m["map_tile"]))
@@ -299,7 +302,7 @@ def _check_decoded(fields, vals, d, skip=()):
 def test_description_lists_are_what_the_c_side_compiles():
     """The parser reads the lists the C compiler reads: their lengths are the ICD's figures."""
     lens = {"CONFIG": 252, "RESET": 4, "FRAME_HDR": 88, "EMPTY": 0, "HAA": 144, "LOAD_DEM": 12, "MAP_REQ": 8,
-            "ACK": 12, "CALL_STATUS": 4, "POSE": 416, "SITES": 60, "SITE": 76, "MAP_TILE": 16,
+            "ACK": 12, "CALL_STATUS": 4, "POSE": 416, "SITES": 120, "SITE": 76, "MAP_TILE": 16,
             "STATUS": 40 + 4 * 18, "REJECT": 12}
     for macro, n in lens.items():
         assert struct.calcsize(">" + _fmt(_list(macro))) == n, macro
@@ -429,6 +432,11 @@ def test_sites_match_the_description():
     head, site = _list("CALL_STATUS") + _list("SITES"), _list("SITE")
     assert _expand(msg.SITES_HDR_FMT) == _fmt(head) and _expand(msg.SITE_FMT) == _fmt(site)
     assert [m for _, _, m, _ in site] == msg.SITE_NAMES
+    assert [m for _, _, m, _ in head] == [k for k, _ in msg.SITES_HDR_FIELDS]
+    # the operating point of hda_haa_result_t (fsw/include/hda/hda_haa.h) is all in the header
+    assert [m for _, _, m, _ in head][-9:] == msg.SITES_OP_NAMES == [
+        "h_tol_used_m", "margin_used_m", "slope_tol_used_rad", "p_detect", "ref_peak_m", "sigma_dem_m",
+        "sigma_dem_p50_m", "sigma_slope_rad", "op_met"]
     for n in (0, 1, 3):
         vals = _values(head, dict(n_sites=n))
         svals = [_values(site, seed=100 * (k + 1)) for k in range(n)]

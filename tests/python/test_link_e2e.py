@@ -41,6 +41,11 @@ def test_scene_served(runs):
     # the box rock (x 1.5..2.5, y 0.5..1.5 -> cols 79..88, rows 69..78) is classified as a hazard
     assert (cls[69:79, 79:89] & 0x01).any()
     assert r["sites"]["n_sites"] >= 1
+    # the operating point in the SITES header: h_tol_psf 0 applies the criteria as given
+    op = {k: r["sites"][k] for k in msg.SITES_OP_NAMES}
+    assert op == dict(h_tol_used_m=link_scene.HAA["h_tol_m"], margin_used_m=0.0,
+                      slope_tol_used_rad=msg.haa_default()["slope_tol_rad"], p_detect=0.0, ref_peak_m=0.0,
+                      sigma_dem_m=0.0, sigma_dem_p50_m=0.0, sigma_slope_rad=0.0, op_met=0)
     s0 = r["sites"]["sites"][0]
     x0, x1, y0, y1, _ = link_scene.ROCK
     assert not (x0 - 1.0 <= s0["x"] <= x1 + 1.0 and y0 - 1.0 <= s0["y"] <= y1 + 1.0)

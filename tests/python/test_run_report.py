@@ -161,23 +161,29 @@ def test_operating_curve_through_the_flight_point(report_runs, link):
     fn = [p["false_negative_pct"] for p in c["points"]]
     assert all(b >= a for a, b in zip(sid, sid[1:])) and all(b >= a for a, b in zip(fn, fn[1:]))
     op = m["operating_point"]
-    if link == "inproc":
-        assert c["applied"]["source"] == "reported"
-        assert c["applied"]["slope_tol_rad"] == op["slope_tol_used_rad"]
-    else:  # SITES carries h_tol only: slope tolerance and margin recovered from the maps
-        assert op["slope_tol_used_rad"] is None and c["applied"]["source"].startswith("recovered")
+    # in process and over the link (the SITES header carries the whole operating point): reported
+    assert c["applied"]["source"] == "reported"
+    assert c["applied"]["slope_tol_rad"] == op["slope_tol_used_rad"]
+    assert c["applied"]["margin_m"] == op["margin_used_m"]
+    assert all(op[k] is not None for k in R.OP_FIELDS)
     on_disk = json.loads((o / "metrics.json").read_text())
     assert on_disk["operating_curve"]["flight"] == f
     assert any(p.endswith("operating_curve.png") for p in on_disk["figures"])
     assert (o / "operating_curve.png").stat().st_size > 10000
 
 
-def test_serial_recovers_what_inproc_reports(report_runs):
-    a = report_runs["inproc"][0]["operating_curve"]
-    b = report_runs["serial"][0]["operating_curve"]
-    # the recovered slope tolerance and margin give the same maps at every tolerance as the reported ones
-    assert a["points"] == b["points"]
-    assert b["applied"]["margin_m"] == pytest.approx(a["applied"]["margin_m"], abs=0.07)
+def test_serial_reports_what_inproc_reports(report_runs, lunar_small):
+    a_m, b_m = report_runs["inproc"][0], report_runs["serial"][0]
+    assert a_m["operating_point"] == b_m["operating_point"]      # metrics.json's operating_point, every field
+    a, b = a_m["operating_curve"], b_m["operating_curve"]
+    assert a["points"] == b["points"] and a["applied"] == b["applied"]
+    # without the reported slope tolerance and margin they are recovered from the downlinked maps, and
+    # give the same maps at every tolerance as the reported ones
+    maps = dict(np.load(report_runs["serial"][1] / "maps.npz"))
+    op = dict(b_m["operating_point"], slope_tol_used_rad=None, margin_used_m=None)
+    rec = opcurve.recover_point(maps, lunar_small.grid, b_m["haa"], op)
+    assert rec["source"].startswith("recovered")
+    assert rec["margin_m"] == pytest.approx(a["applied"]["margin_m"], abs=0.07)
 
 
 def test_report_and_table_carry_the_comparison(report_runs, small_bound):

@@ -136,10 +136,105 @@ static void test_sites(void **state)
     assert_int_equal(r.sites[1].row, 44);
     assert_int_equal(r.sites[0].margin, 8);
     assert_true(r.sites[1].score == 0.5);
+    /* the operating point, as gen_link_vectors.py wrote it */
+    assert_true(r.h_tol_used_m == 0.1875);
+    assert_true(r.margin_used_m == 0.0625);
+    assert_true(r.slope_tol_used_rad == 0.15625);
+    assert_true(r.p_detect == 0.9990234375);
+    assert_true(r.ref_peak_m == 0.21875);
+    assert_true(r.sigma_dem_m == 0.0234375);
+    assert_true(r.sigma_dem_p50_m == 0.01953125);
+    assert_true(r.sigma_slope_rad == 0.00390625);
+    assert_int_equal(r.op_met, 1);
     hda_wr_init(&w, out, sizeof out);
     assert_int_equal(hda_msg_encode_sites(&w, st, &r), HDA_OK);
     assert_memory_equal(out, msg_sites, msg_sites_len);
     assert_int_equal(hda_msg_decode_sites(msg_sites, msg_sites_len - 76, &st, &r), HDA_ERR_MSG);
+    assert_int_equal(hda_msg_decode_sites(msg_sites, msg_sites_len - 1, &st, &r), HDA_ERR_MSG);
+    assert_int_equal(hda_msg_decode_sites(msg_sites, HDA_MSG_SITES_HDR_LEN - 1, &st, &r), HDA_ERR_MSG);
+}
+
+static uint32_t be32(const uint8_t *p)
+{
+    return ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | (uint32_t)p[3];
+}
+
+static double be_f64(const uint8_t *p)
+{
+    uint64_t u = ((uint64_t)be32(p) << 32) | (uint64_t)be32(p + 4);
+    double d;
+    memcpy(&d, &u, sizeof d);
+    return d;
+}
+
+/* SITES, field by field at the byte offsets of docs/icd.md 4.3 (written here by hand, not from the
+ * description): a field moved, dropped or of another width fails. */
+static void test_sites_layout(void **state)
+{
+    hda_haa_result_t r, d;
+    int32_t st;
+    hda_wr_t w;
+    (void)state;
+    memset(&r, 0, sizeof r);
+    r.n_sites = 1;
+    r.aim_x = 1.5;
+    r.aim_y = -2.5;
+    r.n_evaluated = 101;
+    r.n_safe = 102;
+    r.n_candidates = 103;
+    r.n_rock = 104;
+    r.n_hole = 105;
+    r.n_slope = 106;
+    r.n_lowconf = 107;
+    r.n_outside = 108;
+    r.h_tol_used_m = 0.21;
+    r.margin_used_m = 0.07;
+    r.slope_tol_used_rad = 0.16;
+    r.p_detect = 0.9991;
+    r.ref_peak_m = 0.27;
+    r.sigma_dem_m = 0.031;
+    r.sigma_dem_p50_m = 0.029;
+    r.sigma_slope_rad = 0.004;
+    r.op_met = 1;
+    r.sites[0].x = 3.25;
+    r.sites[0].score = 0.75;
+    hda_wr_init(&w, out, sizeof out);
+    assert_int_equal(hda_msg_encode_sites(&w, -7, &r), HDA_OK);
+    assert_int_equal(HDA_MSG_SITES_HDR_LEN, 124);
+    assert_int_equal(w.n, 124 + 76);
+    assert_int_equal((int32_t)be32(out + 0), -7);
+    assert_int_equal(be32(out + 4), 1);
+    assert_true(be_f64(out + 8) == 1.5);
+    assert_true(be_f64(out + 16) == -2.5);
+    assert_int_equal(be32(out + 24), 101);
+    assert_int_equal(be32(out + 28), 102);
+    assert_int_equal(be32(out + 32), 103);
+    assert_int_equal(be32(out + 36), 104);
+    assert_int_equal(be32(out + 40), 105);
+    assert_int_equal(be32(out + 44), 106);
+    assert_int_equal(be32(out + 48), 107);
+    assert_int_equal(be32(out + 52), 108);
+    assert_true(be_f64(out + 56) == 0.21);
+    assert_true(be_f64(out + 64) == 0.07);
+    assert_true(be_f64(out + 72) == 0.16);
+    assert_true(be_f64(out + 80) == 0.9991);
+    assert_true(be_f64(out + 88) == 0.27);
+    assert_true(be_f64(out + 96) == 0.031);
+    assert_true(be_f64(out + 104) == 0.029);
+    assert_true(be_f64(out + 112) == 0.004);
+    assert_int_equal(be32(out + 120), 1);
+    assert_true(be_f64(out + 124) == 3.25);      /* the first site begins after the header */
+    assert_true(be_f64(out + 124 + 68) == 0.75); /* its score, the last field */
+    memset(&d, 0xA5, sizeof d);
+    assert_int_equal(hda_msg_decode_sites(out, w.n, &st, &d), HDA_OK);
+    assert_int_equal(st, -7);
+    assert_true(d.h_tol_used_m == r.h_tol_used_m && d.margin_used_m == r.margin_used_m);
+    assert_true(d.slope_tol_used_rad == r.slope_tol_used_rad && d.p_detect == r.p_detect);
+    assert_true(d.ref_peak_m == r.ref_peak_m && d.sigma_dem_m == r.sigma_dem_m);
+    assert_true(d.sigma_dem_p50_m == r.sigma_dem_p50_m && d.sigma_slope_rad == r.sigma_slope_rad);
+    assert_int_equal(d.op_met, 1);
+    assert_int_equal(d.n_outside, 108);
+    assert_true(d.sites[0].x == 3.25 && d.sites[0].score == 0.75);
 }
 
 static void test_status_ack_reject(void **state)
@@ -224,7 +319,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_config), cmocka_unit_test(test_haa),   cmocka_unit_test(test_frame),
-        cmocka_unit_test(test_pose),   cmocka_unit_test(test_sites), cmocka_unit_test(test_status_ack_reject),
+        cmocka_unit_test(test_pose),   cmocka_unit_test(test_sites), cmocka_unit_test(test_sites_layout),
+        cmocka_unit_test(test_status_ack_reject),
         cmocka_unit_test(test_reset_and_cells),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -68,7 +68,9 @@ def build():
                 px_outlier=6, cells_hit=20000)
     m["pose"] = msg.encode_pose(0, pose).hex()
     sites = dict(aim_x=0.5, aim_y=-0.5, n_evaluated=100, n_safe=50, n_candidates=40, n_rock=10, n_hole=2, n_slope=3,
-                 n_lowconf=4, n_outside=5,
+                 n_lowconf=4, n_outside=5, h_tol_used_m=0.1875, margin_used_m=0.0625, slope_tol_used_rad=0.15625,
+                 p_detect=0.9990234375, ref_peak_m=0.21875, sigma_dem_m=0.0234375, sigma_dem_p50_m=0.01953125,
+                 sigma_slope_rad=0.00390625, op_met=1,
                  sites=[dict(x=1.0, y=2.0, z=0.01, row=80, col=74, slope_rad=0.01, roughness_m=0.002, margin=8,
                              confidence=5.5, divert_m=1.5, score=0.25),
                         dict(x=-1.0, y=-2.0, z=-0.01, row=44, col=54, slope_rad=0.02, roughness_m=0.003, margin=7,

@@ -191,8 +191,9 @@
     X(U32, px_outlier) \
     X(U32, cells_hit)
 
-/* SITES (0x202), after the call status: the header of hda_haa_result_t, then n_sites (at most
- * HDA_MAX_SITES) times HDA_MSG_SITE_FIELDS, best first */
+/* SITES (0x202), after the call status: the header of hda_haa_result_t (the counts, then the
+ * operating point applied: every member after n_outside), then n_sites (at most HDA_MAX_SITES)
+ * times HDA_MSG_SITE_FIELDS, best first */
 #define HDA_MSG_SITES_FIELDS(X, V, R) \
     X(U32, n_sites) \
     X(F64, aim_x) \
@@ -205,7 +206,15 @@
     X(U32, n_slope) \
     X(U32, n_lowconf) \
     X(U32, n_outside) \
-    X(F64, h_tol_used_m)
+    X(F64, h_tol_used_m) \
+    X(F64, margin_used_m) \
+    X(F64, slope_tol_used_rad) \
+    X(F64, p_detect) \
+    X(F64, ref_peak_m) \
+    X(F64, sigma_dem_m) \
+    X(F64, sigma_dem_p50_m) \
+    X(F64, sigma_slope_rad) \
+    X(U32, op_met)
 
 /* one site of SITES: hda_haa_site_t */
 #define HDA_MSG_SITE_FIELDS(X, V, R) \

@@ -71,7 +71,7 @@ def merge_config(cfg):
 
 
 def _cast(t, v):
-    return int(v) if t == "I" else float(v)
+    return int(v) if t in ("I", "i") else float(v)
 
 
 def encode_config(cfg):
@@ -230,31 +230,44 @@ def decode_pose(b):
 
 
 # ------------------------------------------------------------------ sites
-SITES_HDR_FMT = ">iI2d8Id"
-SITE_FMT = ">3d2I2dI3d"
-SITE_NAMES = ["x", "y", "z", "row", "col", "slope_rad", "roughness_m", "margin", "confidence", "divert_m", "score"]
-assert struct.calcsize(SITES_HDR_FMT) == 64 and struct.calcsize(SITE_FMT) == 76
+# SITES: the call status, the header of hda_haa_result_t (its counts, then the operating point the flight
+# applied), then per site hda_haa_site_t; the lists of fsw/src/link/msg_desc.h in order (docs/icd.md 4.3).
+SITES_HDR_FIELDS = [("status", "i"), ("n_sites", "I"), ("aim_x", "d"), ("aim_y", "d"), ("n_evaluated", "I"),
+                    ("n_safe", "I"), ("n_candidates", "I"), ("n_rock", "I"), ("n_hole", "I"), ("n_slope", "I"),
+                    ("n_lowconf", "I"), ("n_outside", "I"), ("h_tol_used_m", "d"), ("margin_used_m", "d"),
+                    ("slope_tol_used_rad", "d"), ("p_detect", "d"), ("ref_peak_m", "d"), ("sigma_dem_m", "d"),
+                    ("sigma_dem_p50_m", "d"), ("sigma_slope_rad", "d"), ("op_met", "I")]
+SITE_FIELDS = [("x", "d"), ("y", "d"), ("z", "d"), ("row", "I"), ("col", "I"), ("slope_rad", "d"),
+               ("roughness_m", "d"), ("margin", "I"), ("confidence", "d"), ("divert_m", "d"), ("score", "d")]
+SITES_HDR_FMT = ">" + "".join(t for _, t in SITES_HDR_FIELDS)
+SITE_FMT = ">" + "".join(t for _, t in SITE_FIELDS)
+SITE_NAMES = [k for k, _ in SITE_FIELDS]
+SITES_HDR_LEN, SITE_LEN = struct.calcsize(SITES_HDR_FMT), struct.calcsize(SITE_FMT)
+assert SITES_HDR_LEN == 124 and SITE_LEN == 76
+# the header fields after the counts: the operating point (0 where the result leaves them unset)
+SITES_OP_NAMES = [k for k, _ in SITES_HDR_FIELDS[SITES_HDR_FIELDS.index(("h_tol_used_m", "d")):]]
 
 
 def encode_sites(status, r):
-    b = struct.pack(SITES_HDR_FMT, status, len(r["sites"]), r["aim_x"], r["aim_y"], r["n_evaluated"], r["n_safe"],
-                    r["n_candidates"], r["n_rock"], r["n_hole"], r["n_slope"], r["n_lowconf"], r["n_outside"],
-                    r.get("h_tol_used_m", 0.0))
+    vals = [status, len(r["sites"])]
+    for k, t in SITES_HDR_FIELDS[2:]:
+        v = r.get(k, 0) if k in SITES_OP_NAMES else r[k]
+        vals.append(_cast(t, v))
+    b = struct.pack(SITES_HDR_FMT, *vals)
     for s in r["sites"]:
-        b += struct.pack(SITE_FMT, *[s[k] for k in SITE_NAMES])
+        b += struct.pack(SITE_FMT, *[_cast(t, s[k]) for k, t in SITE_FIELDS])
     return b
 
 
 def decode_sites(b):
-    if len(b) < 64:
+    if len(b) < SITES_HDR_LEN:
         raise LinkError(ERR_MSG, "sites length")
-    v = struct.unpack_from(SITES_HDR_FMT, b, 0)
-    n = v[1]
-    if len(b) != 64 + 76 * n:
+    out = dict(zip([k for k, _ in SITES_HDR_FIELDS], struct.unpack_from(SITES_HDR_FMT, b, 0)))
+    n = out["n_sites"]
+    if len(b) != SITES_HDR_LEN + SITE_LEN * n:
         raise LinkError(ERR_MSG, "sites length")
-    out = dict(status=v[0], n_sites=n, aim_x=v[2], aim_y=v[3], n_evaluated=v[4], n_safe=v[5], n_candidates=v[6],
-               n_rock=v[7], n_hole=v[8], n_slope=v[9], n_lowconf=v[10], n_outside=v[11], h_tol_used_m=v[12])
-    out["sites"] = [dict(zip(SITE_NAMES, struct.unpack_from(SITE_FMT, b, 64 + 76 * k))) for k in range(n)]
+    out["sites"] = [dict(zip(SITE_NAMES, struct.unpack_from(SITE_FMT, b, SITES_HDR_LEN + SITE_LEN * k)))
+                    for k in range(n)]
     return out
 
 
