@@ -13,7 +13,7 @@ sil/flight/faults.py).
                                                        None from an adapter that cannot tell
     run_haa(params)                                 params: the HAA fields (sil/flight/config.py haa_params)
                                                     -> {'sites': [site dicts], ...} (the SITES telemetry's
-                                                       fields; in process also the whole operating point)
+                                                       fields, the operating point among them)
     maps()                                          -> {name: array} for MAP_NAMES
     status(), alive(), close()
 
