@@ -114,7 +114,7 @@ static void check_tm_packet(const uint8_t *p, size_t n)
     const uint8_t *b;
     size_t bl;
     FZ_CHECK(hda_spp_decode(p, n, &h, &b, &bl) == HDA_OK);
-    FZ_CHECK(h.type == HDA_SPP_TYPE_TM && h.apid >= HDA_APID_ACK && h.apid <= HDA_APID_REJECT);
+    FZ_CHECK(h.type == HDA_SPP_TYPE_TM && h.apid >= HDA_APID_ACK && h.apid <= HDA_APID_ANCHOR);
     if (h.apid == HDA_APID_STATUS) {
         s_status_seen++;
     } else if (h.apid == HDA_APID_MAP_TILE) {

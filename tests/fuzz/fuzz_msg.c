@@ -91,6 +91,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             FZ_CHECK(memcmp(&r, &r2, sizeof r) == 0);
         }
     }
+    { /* anchor (the map frame against its anchor) */
+        hda_reanchor_t r, r2;
+        memset(&r2, 0, sizeof r2);
+        rc = hda_msg_decode_anchor(b, size, &r);
+        RD_OK(rc);
+        if (rc == HDA_OK) {
+            hda_wr_init(&w, out, sizeof out);
+            FZ_CHECK(hda_msg_encode_anchor(&w, &r) == HDA_OK && w.n == size && memcmp(out, b, size) == 0);
+            FZ_CHECK(hda_msg_decode_anchor(out, w.n, &r2) == HDA_OK && memcmp(&r, &r2, sizeof r) == 0);
+        }
+    }
     { /* ack, reject */
         hda_msg_ack_t a, a2;
         hda_msg_reject_t j, j2;

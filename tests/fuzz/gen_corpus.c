@@ -180,6 +180,19 @@ static void gen_msg(void)
     hda_wr_init(&w, buf, sizeof buf);
     (void)hda_msg_encode_sites(&w, 0, &hr);
     EMIT("sites");
+    {
+        hda_reanchor_t ra;
+        memset(&ra, 0, sizeof ra);
+        ra.status = HDA_REANCHOR_DONE;
+        ra.reg_status = HDA_REG_CONVERGED;
+        ra.number = 1u;
+        ra.anchor_prior = fz_nadir(1, 2, 3);
+        ra.anchor_map = fz_nadir(1.05, 2.0, 3.0);
+        ra.offset_m = 0.05;
+        hda_wr_init(&w, buf, sizeof buf);
+        (void)hda_msg_encode_anchor(&w, &ra);
+        EMIT("anchor");
+    }
     hda_wr_init(&w, buf, sizeof buf);
     (void)hda_msg_encode_ack(&w, &a);
     EMIT("ack");

@@ -258,6 +258,7 @@ typedef struct g_tm {
     hda_msg_reject_t rej;    /* REJECT */
     hda_msg_map_tile_t tile; /* MAP_TILE */
     int32_t pose_status;     /* POSE */
+    hda_reanchor_t anchor;   /* ANCHOR */
 } g_tm_t;
 
 static struct {
@@ -294,6 +295,8 @@ static void g_keep(const uint8_t *p, size_t n)
         assert_int_equal(hda_msg_decode_map_tile(b, bl, &t->tile, &d), HDA_OK);
     } else if (h.apid == HDA_APID_POSE) {
         t->pose_status = (int32_t)hda_get_be32(b);
+    } else if (h.apid == HDA_APID_ANCHOR) {
+        assert_int_equal(hda_msg_decode_anchor(b, bl, &t->anchor), HDA_OK);
     }
 }
 
@@ -816,6 +819,38 @@ static void test_load_dem_shape_checked(void **state)
     assert_near(hda_dem(hda_fsw_ctx())[128 + 1], 0.01, 1e-6);   /* row 1 is not part of the ridge */
 }
 
+/* FINISH_DEM answers ANCHOR (the map frame against its anchor, docs/icd.md 4.7) and then its ACK when the
+ * finish succeeds, the ACK alone when it fails (a map without data). */
+static void test_finish_sends_anchor_before_ack(void **state)
+{
+    uint16_t seq;
+    int n0;
+    (void)state;
+    g_start(HDA_LINK_SERIAL);
+    t_configure(48);
+    n0 = g.n_tm;
+    seq = g_send(HDA_APID_FINISH_DEM, NULL, 0);
+    assert_true(g_status(HDA_APID_FINISH_DEM, seq) < 0); /* no frame: nothing to finish */
+    assert_int_equal(g_count(HDA_APID_ANCHOR), 0);
+    assert_int_equal(g.n_tm, n0 + 1);
+    assert_int_equal(t_frame(7, 0.1), HDA_OK);
+    assert_int_equal(t_frame(8, 0.2), HDA_OK);
+    assert_int_equal(t_frame(9, 0.3), HDA_OK);
+    n0 = g.n_tm;
+    seq = g_send(HDA_APID_FINISH_DEM, NULL, 0);
+    assert_int_equal(g_status(HDA_APID_FINISH_DEM, seq), HDA_OK);
+    assert_int_equal(g.n_tm, n0 + 2);
+    assert_int_equal(g.tm[n0].apid, HDA_APID_ANCHOR);
+    assert_int_equal(g.tm[n0 + 1].apid, HDA_APID_ACK);
+    assert_int_equal(g.tm[n0].anchor.number, 7); /* the map's first frame */
+    assert_true(g.tm[n0].anchor.status == HDA_REANCHOR_PRIOR || g.tm[n0].anchor.status == HDA_REANCHOR_DONE);
+    {
+        hda_reanchor_t ra;
+        assert_int_equal(hda_reanchor_result(hda_fsw_ctx(), &ra), HDA_OK);
+        assert_memory_equal(&ra, &g.tm[n0].anchor, sizeof ra); /* the library's record, as it is */
+    }
+}
+
 /* ---------------------------------------------------------------------- defect 3 */
 static void test_bogus_frame_does_not_wedge(void **state)
 {
@@ -1182,6 +1217,7 @@ int main(void)
         cmocka_unit_test(test_dl_single_tile_mid_download_can),
         cmocka_unit_test(test_dl_single_tile_then_all),
         cmocka_unit_test(test_load_dem_shape_checked),
+        cmocka_unit_test(test_finish_sends_anchor_before_ack),
         cmocka_unit_test(test_bogus_frame_does_not_wedge),
         cmocka_unit_test(test_bogus_first_frame_resync),
         cmocka_unit_test(test_refused_configure_answers_in_flight),
