@@ -59,10 +59,13 @@ def test_run_outputs_and_scores(runs, lunar_small):
     assert on_disk["link"] == "serial" and on_disk["frames"] == lunar_small.n_frames
     assert (d / "report.md").exists()
     assert (d / "classification_sites.png").stat().st_size > 10000
-    # the scores are the truth module's metrics on the downlinked safe-centre map
+    # the scores are the truth module's metrics on the downlinked safe-centre map, in the map frame the flight
+    # reported (ANCHOR: where the finished map holds frame 0)
+    from sil.flight.binding import REANCHOR_DONE, reanchor_pose
     from sil.score import metrics as mt
     from sil.score.truth import truth_in_map_frame
-    _, _, t_safe = truth_in_map_frame(lunar_small, maps["poses"])
+    assert on_disk["reanchor"]["status"] == REANCHOR_DONE and on_disk["reanchor"]["number"] == 1
+    _, _, t_safe = truth_in_map_frame(lunar_small, maps["poses"], anchor=reanchor_pose(on_disk["reanchor"]))
     ref = mt.metrics(maps["safe"], t_safe)
     assert m["false_negative"] == ref["false_negative"] and m["false_positive"] == ref["false_positive"]
     # rates are consistent with the counts
