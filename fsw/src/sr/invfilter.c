@@ -13,8 +13,9 @@
  * with H the PSF convolution normalised over the cells that hold data,
  * (H z)(c) = sum_k psf(k) m(c+k) z(c+k) / sum_k psf(k) m(c+k). The PSF is an
  * auto/cross-correlation, so its transfer function H(f) is real and in
- * [0, 1]; after N iterations the overall response is 1 - (1 - beta H)^N, of
- * magnitude <= 1 for beta <= 1: no unbounded noise gain, no ringing growth.
+ * [0, 1]; after N iterations from z_0 = d the overall response to the terrain
+ * is 1 - (1 - H)(1 - beta H)^N, in [0, 1] for beta <= 1 (no ringing growth), and
+ * the noise gain (that response over H) at most 1 + N beta.
  */
 #include <math.h>
 #include <stddef.h>
