@@ -4,7 +4,8 @@ and the map's own operating curve, without re-running the descent for every sett
 One descent per scenario (the flight library in process, the run's prior poses, as `sil run --link inproc`);
 then the context is copied, and for every (N, beta) the copy is restored, the filter fields of the context's
 configuration are set, and hda_finish_dem, hda_run_haa (the flight's requirement-derived operating point)
-and the operating curve (sil/opcurve.py) run on that map. Scores as sil run's (map frame).
+and the operating curve (sil/opcurve.py) run on that map. Scores as sil run's (map frame). It copies and edits the context
+through the binding's private buffer (Fsw._ctx): a study tool, not a harness command.
 
 .venv/bin/python scripts/filter_study.py --scenario /work/scen/lunar-seed1-s1.npz --out out/study/lunar1.json
     [--grid N:beta,N:beta,...] [--set sr.filter_policy=1]
@@ -26,7 +27,7 @@ from sil.flight.config import FLIGHT_HAA, flight_config, haa_params, parse_overr
 from sil.flight.inproc import InprocFlight  # noqa: E402
 from sil.opcurve import flight_curve  # noqa: E402
 from sil.report import jsonable  # noqa: E402
-from sil.run import _sites_list, operating_point, push_frames  # noqa: E402
+from sil.run import operating_point, push_frames  # noqa: E402
 from sil.score.metrics import score  # noqa: E402
 from sil.sim import scenario as scn  # noqa: E402
 
@@ -36,6 +37,12 @@ DEFAULT_GRID = ("6:1.0,2:1.0,3:1.0,4:1.0,5:1.0,8:1.0,10:1.0,12:1.0,"
 
 # the operating curve's tolerances: every 5 mm (sil/opcurve.py's sweep is every 10 mm)
 SWEEP = tuple(float(v) for v in np.round(np.arange(0.02, 0.3025, 0.005), 4))
+
+
+def sites_list(res) -> list:
+    """The HAA result's sites as plain dicts (as sil run's metrics)."""
+    return [{k: (float(v) if isinstance(v, (float, np.floating)) else int(v)) for k, v in st.items()}
+            for st in res["sites"]]
 
 
 def sr_offset(raw: bytes, cfg) -> int:
@@ -79,7 +86,7 @@ def main() -> int:
         params = haa_params(sc, frames.poses[-1, :3], frames.poses[-1, 3:], None)
         res = fl.run_haa(params)
         maps = fl.maps()
-        m = score(sc, maps, frames.poses, _sites_list(res), min_hits=int(FLIGHT_HAA["c_req"]))
+        m = score(sc, maps, frames.poses, sites_list(res), min_hits=int(FLIGHT_HAA["c_req"]))
         truth_safe = m.pop("_truth_safe_map")
         op = operating_point(res, params)
         row = {"N": int(n_s), "beta": float(b_s), "h_tol_used_m": op["h_tol_used_m"], "ref_peak_m": op["ref_peak_m"],
