@@ -80,14 +80,15 @@ class HaaParams(C.Structure):
                 ("c_req", C.c_uint32), ("step", C.c_uint32), ("margin_m", C.c_double),
                 ("vehicle_pos", Vec3), ("vehicle_att", Quat), ("divert_max_m", C.c_double),
                 ("w_rough", C.c_double), ("w_slope", C.c_double), ("w_margin", C.c_double),
-                ("w_divert", C.c_double), ("n_sites", C.c_uint32), ("h_tol_psf", C.c_uint32)]
+                ("w_divert", C.c_double), ("n_sites", C.c_uint32), ("h_tol_psf", C.c_uint32),
+                ("clear_m", C.c_double)]
 
 
 class Site(C.Structure):
     _fields_ = [("x", C.c_double), ("y", C.c_double), ("z", C.c_double),
                 ("row", C.c_uint32), ("col", C.c_uint32), ("slope_rad", C.c_double),
                 ("roughness_m", C.c_double), ("margin", C.c_uint32), ("confidence", C.c_double),
-                ("divert_m", C.c_double), ("score", C.c_double)]
+                ("divert_m", C.c_double), ("score", C.c_double), ("clearance_m", C.c_double)]
 
 
 class HaaResult(C.Structure):

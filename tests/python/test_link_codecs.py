@@ -301,8 +301,8 @@ def _check_decoded(fields, vals, d, skip=()):
 
 def test_description_lists_are_what_the_c_side_compiles():
     """The parser reads the lists the C compiler reads: their lengths are the ICD's figures."""
-    lens = {"CONFIG": 252, "RESET": 4, "FRAME_HDR": 88, "EMPTY": 0, "HAA": 144, "LOAD_DEM": 12, "MAP_REQ": 8,
-            "ACK": 12, "CALL_STATUS": 4, "POSE": 416, "SITES": 120, "SITE": 76, "MAP_TILE": 16,
+    lens = {"CONFIG": 252, "RESET": 4, "FRAME_HDR": 88, "EMPTY": 0, "HAA": 152, "LOAD_DEM": 12, "MAP_REQ": 8,
+            "ACK": 12, "CALL_STATUS": 4, "POSE": 416, "SITES": 120, "SITE": 84, "MAP_TILE": 16,
             "STATUS": 40 + 4 * 18, "REJECT": 12}
     for macro, n in lens.items():
         assert struct.calcsize(">" + _fmt(_list(macro))) == n, macro

@@ -48,6 +48,8 @@ static void test_haa(void **state)
     assert_true(p.vehicle_att.x == 1.0);
     assert_true(p.divert_max_m == 6.0);
     assert_int_equal(p.n_sites, 3);
+    assert_true(p.clear_m == 0.75); /* the last field */
+    assert_int_equal(HDA_MSG_HAA_LEN, 152);
     hda_wr_init(&w, out, sizeof out);
     assert_int_equal(hda_msg_encode_haa(&w, &p), HDA_OK);
     assert_memory_equal(out, msg_haa, msg_haa_len);
@@ -136,6 +138,8 @@ static void test_sites(void **state)
     assert_int_equal(r.sites[1].row, 44);
     assert_int_equal(r.sites[0].margin, 8);
     assert_true(r.sites[1].score == 0.5);
+    assert_true(r.sites[0].clearance_m == 0.625);
+    assert_true(r.sites[1].clearance_m == 1.875);
     /* the operating point, as gen_link_vectors.py wrote it */
     assert_true(r.h_tol_used_m == 0.1875);
     assert_true(r.margin_used_m == 0.0625);
@@ -149,7 +153,7 @@ static void test_sites(void **state)
     hda_wr_init(&w, out, sizeof out);
     assert_int_equal(hda_msg_encode_sites(&w, st, &r), HDA_OK);
     assert_memory_equal(out, msg_sites, msg_sites_len);
-    assert_int_equal(hda_msg_decode_sites(msg_sites, msg_sites_len - 76, &st, &r), HDA_ERR_MSG);
+    assert_int_equal(hda_msg_decode_sites(msg_sites, msg_sites_len - 84, &st, &r), HDA_ERR_MSG);
     assert_int_equal(hda_msg_decode_sites(msg_sites, msg_sites_len - 1, &st, &r), HDA_ERR_MSG);
     assert_int_equal(hda_msg_decode_sites(msg_sites, HDA_MSG_SITES_HDR_LEN - 1, &st, &r), HDA_ERR_MSG);
 }
@@ -198,10 +202,11 @@ static void test_sites_layout(void **state)
     r.op_met = 1;
     r.sites[0].x = 3.25;
     r.sites[0].score = 0.75;
+    r.sites[0].clearance_m = 0.875;
     hda_wr_init(&w, out, sizeof out);
     assert_int_equal(hda_msg_encode_sites(&w, -7, &r), HDA_OK);
     assert_int_equal(HDA_MSG_SITES_HDR_LEN, 124);
-    assert_int_equal(w.n, 124 + 76);
+    assert_int_equal(w.n, 124 + 84);
     assert_int_equal((int32_t)be32(out + 0), -7);
     assert_int_equal(be32(out + 4), 1);
     assert_true(be_f64(out + 8) == 1.5);
@@ -224,7 +229,8 @@ static void test_sites_layout(void **state)
     assert_true(be_f64(out + 112) == 0.004);
     assert_int_equal(be32(out + 120), 1);
     assert_true(be_f64(out + 124) == 3.25);      /* the first site begins after the header */
-    assert_true(be_f64(out + 124 + 68) == 0.75); /* its score, the last field */
+    assert_true(be_f64(out + 124 + 68) == 0.75); /* its score */
+    assert_true(be_f64(out + 124 + 76) == 0.875); /* its clearance, the last field */
     memset(&d, 0xA5, sizeof d);
     assert_int_equal(hda_msg_decode_sites(out, w.n, &st, &d), HDA_OK);
     assert_int_equal(st, -7);
@@ -234,7 +240,7 @@ static void test_sites_layout(void **state)
     assert_true(d.sigma_dem_p50_m == r.sigma_dem_p50_m && d.sigma_slope_rad == r.sigma_slope_rad);
     assert_int_equal(d.op_met, 1);
     assert_int_equal(d.n_outside, 108);
-    assert_true(d.sites[0].x == 3.25 && d.sites[0].score == 0.75);
+    assert_true(d.sites[0].x == 3.25 && d.sites[0].score == 0.75 && d.sites[0].clearance_m == 0.875);
 }
 
 static void test_status_ack_reject(void **state)

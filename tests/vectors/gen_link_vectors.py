@@ -53,7 +53,7 @@ def build():
     m = {}
     m["config"] = msg.encode_config(cfg).hex()
     m["haa"] = msg.encode_haa(dict(radius_m=1.0, h_tol_m=0.2, vehicle_pos=(1.0, 2.0, 30.0),
-                                   vehicle_att=(0.0, 1.0, 0.0, 0.0), divert_max_m=6.0, n_sites=3)).hex()
+                                   vehicle_att=(0.0, 1.0, 0.0, 0.0), divert_max_m=6.0, n_sites=3, clear_m=0.75)).hex()
     rng = np.arange(12, dtype=np.float64).reshape(3, 4) * 0.5 + 20.0
     rng[1, 2] = 0.0
     flags = np.zeros((3, 4), np.uint8)
@@ -72,9 +72,9 @@ def build():
                  p_detect=0.9990234375, ref_peak_m=0.21875, sigma_dem_m=0.0234375, sigma_dem_p50_m=0.01953125,
                  sigma_slope_rad=0.00390625, op_met=1,
                  sites=[dict(x=1.0, y=2.0, z=0.01, row=80, col=74, slope_rad=0.01, roughness_m=0.002, margin=8,
-                             confidence=5.5, divert_m=1.5, score=0.25),
+                             confidence=5.5, divert_m=1.5, score=0.25, clearance_m=0.625),
                         dict(x=-1.0, y=-2.0, z=-0.01, row=44, col=54, slope_rad=0.02, roughness_m=0.003, margin=7,
-                             confidence=4.5, divert_m=2.5, score=0.5)])
+                             confidence=4.5, divert_m=2.5, score=0.5, clearance_m=1.875)])
     m["sites"] = msg.encode_sites(0, sites).hex()
     st = dict(state=3, frames=6, last_error=-80, last_error_apid=0xFFFF, link=1, ctx_bytes=80502648, uptime_ms=1234,
               version=1, counters={k: i + 1 for i, k in enumerate(msg.COUNTERS)})

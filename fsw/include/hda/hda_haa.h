@@ -58,7 +58,21 @@ typedef struct hda_haa_params {
                                  hazard (a rock h_tol_m high, HDA_HAA_REF_HD_RATIO) and the map's own PSF
                                  and per-cell noise, so that the hazard is flagged with probability
                                  HDA_HAA_DETECT_PROB; margin_m is then added to the derived margin */
+    double clear_m;         /**< clearance required of a site (docs/algorithms.md, HAA step 5): no node that the
+                                 map classifies unsafe (safe map HDA_SAFE_NO) lies closer than clear_m to its
+                                 centre; 0 = none required; [0, HDA_HAA_MAX_RADIUS_CELLS cells]
+                                 (default HDA_HAA_CLEAR_DEFAULT_M) */
 } hda_haa_params_t;
+
+/* ---------------------------------------------------------- site clearance
+ * The requirement (issue 15): the chosen site keeps at least HDA_HAA_CLEAR_REQ_M between its
+ * centre and the nearest unsafe footprint centre. The map's positions carry an error against the
+ * terrain (the relative registration error; the absolute anchor error moves map and site together),
+ * allowed for by HDA_HAA_CLEAR_POS_M: 0.1 px of registration error (issue 15's bound for terrain
+ * family B) on the ground pixel of the lunar descents (0.80-0.82 m at their start), 0.08 m, rounded up. */
+#define HDA_HAA_CLEAR_REQ_M 0.5
+#define HDA_HAA_CLEAR_POS_M 0.1
+#define HDA_HAA_CLEAR_DEFAULT_M (HDA_HAA_CLEAR_REQ_M + HDA_HAA_CLEAR_POS_M)
 
 /** h_tol_psf value of the requirement-derived operating point. */
 #define HDA_HAA_OP_REQUIREMENT 2u
@@ -72,6 +86,9 @@ typedef struct hda_haa_site {
     double confidence;     /**< mean hits over the footprint */
     double divert_m;       /**< distance from the aim point */
     double score;          /**< ranking score, lower is better */
+    double clearance_m;    /**< distance from the centre to the nearest node centre the map classifies unsafe
+                                (HDA_SAFE_NO), m, searched within clear_m + radius_m: that radius when none
+                                lies within it (the clearance is at least that) */
 } hda_haa_site_t;
 
 typedef struct hda_haa_result {
@@ -194,6 +211,9 @@ int hda_haa_oppoint(const hda_haa_mapq_t *q, double h_ref_m, double hd_ratio, do
 /** Side of the square blocks of cells (and of nodes) whose height ranges set the quantum. */
 #define HDA_HAA_BLK 16
 #define HDA_HAA_BROWS (((HDA_DEM_MAX_ROWS) + (HDA_HAA_BLK)-1) / (HDA_HAA_BLK))
+/** Columns of a block of a lattice row in the ranking (its least candidate bound is kept per block). */
+#define HDA_HAA_RBLK 32
+#define HDA_HAA_RBCOLS (((HDA_DEM_MAX_COLS) + (HDA_HAA_RBLK)-1) / (HDA_HAA_RBLK))
 #define HDA_HAA_BCOLS (((HDA_DEM_MAX_COLS) + (HDA_HAA_BLK)-1) / (HDA_HAA_BLK))
 
 typedef struct hda_haa_work {
@@ -213,6 +233,7 @@ typedef struct hda_haa_work {
     uint32_t mode;                /**< 0: certified fast path; 1: every plane exact (reference; set per run) */
     uint32_t n_exact_plane;       /**< nodes whose plane was computed exactly (diagnostic) */
     uint32_t n_exact_rank;        /**< candidate scores computed exactly (diagnostic) */
+    uint32_t n_clear_rej;         /**< candidates a pick passed over for want of clearance (diagnostic) */
     /* ring of the footprint rows: quantised fields (unsigned, wrapping) and,
      * for bands with no data, the row prefix sums of valid, valid j, valid j^2 (modulo 2^32) */
     uint32_t qz[HDA_HAA_SPAN][HDA_HAA_N_QFIELD][HDA_HAA_PCOLS];
@@ -246,6 +267,9 @@ typedef struct hda_haa_work {
     int32_t cover_hw[HDA_DEM_MAX_ROWS + 1]; /**< coverage half-width per column distance */
     double row_best[HDA_DEM_MAX_ROWS];
     int32_t row_best_j[HDA_DEM_MAX_ROWS];
+    float rb_best[HDA_DEM_MAX_ROWS][HDA_HAA_RBCOLS]; /**< least candidate bound of each block of a lattice row */
+    int16_t rb_j[HDA_DEM_MAX_ROWS][HDA_HAA_RBCOLS];  /**< its column; -1: no candidate in the block */
+    int32_t row_tree[2 * (HDA_DEM_MAX_ROWS)];        /**< tournament tree of the rows by least bound (rank.c) */
     uint8_t row_eval[HDA_DEM_MAX_ROWS];  /**< the row holds candidates evaluated in the current pick */
     uint8_t row_mg[HDA_DEM_MAX_COLS + 16]; /**< safe neighbours of the nodes of a lattice row */
 } hda_haa_work_t;

@@ -57,6 +57,7 @@ typedef enum hda_status {
     HDA_ERR_HAA_QUALITY = -69,    /**< the map carries no usable measured quality (PSF, hit spread) for the
                                        requirement-derived operating point */
     HDA_ERR_DEM_SHAPE = -70,      /**< a loaded DEM's rows or cols differ from the configured grid's */
+    HDA_ERR_HAA_CLEAR = -71,      /**< site clearance invalid (not finite, < 0 or beyond HDA_HAA_MAX_RADIUS_CELLS cells) */
 
     /* Link / message errors (-80 .. -99). */
     HDA_ERR_CRC = -80,            /**< CRC mismatch */

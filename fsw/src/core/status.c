@@ -35,6 +35,7 @@ const char *hda_status_str(int status)
     case HDA_ERR_HAA_SITES: return "HDA_ERR_HAA_SITES";
     case HDA_ERR_HAA_DIVERT: return "HDA_ERR_HAA_DIVERT";
     case HDA_ERR_HAA_QUALITY: return "HDA_ERR_HAA_QUALITY";
+    case HDA_ERR_HAA_CLEAR: return "HDA_ERR_HAA_CLEAR";
     case HDA_ERR_DEM_EMPTY: return "HDA_ERR_DEM_EMPTY";
     case HDA_ERR_DEM_SHAPE: return "HDA_ERR_DEM_SHAPE";
     case HDA_ERR_CRC: return "HDA_ERR_CRC";

@@ -42,6 +42,7 @@ void hda_haa_params_default(hda_haa_params_t *p)
     p->w_divert = 1.0;
     p->n_sites = (HDA_MAX_SITES < 5) ? (uint32_t)HDA_MAX_SITES : 5u;
     p->h_tol_psf = 0u;
+    p->clear_m = HDA_HAA_CLEAR_DEFAULT_M;
 }
 
 static int weight_ok(double x)
@@ -139,6 +140,9 @@ int hda_haa_check_params(const hda_haa_params_t *p, const hda_grid_t *g)
     }
     if (p->n_sites < 1u || p->n_sites > (uint32_t)HDA_MAX_SITES) {
         return HDA_ERR_HAA_SITES;
+    }
+    if (!isfinite(p->clear_m) || p->clear_m < 0.0 || p->clear_m > (double)HDA_HAA_MAX_RADIUS_CELLS * g->cell) {
+        return HDA_ERR_HAA_CLEAR;
     }
     return HDA_OK;
 }

@@ -6,7 +6,10 @@
  * margin = safe nodes among the 8 lattice neighbours (step apart).
  * Selection is greedy in (score, row, col) order: a candidate is taken when it
  * lies at least 2 r from every site already taken, i.e. (di^2 + dj^2) s^2 >=
- * 4 r^2 - 1e-9.
+ * 4 r^2 - 1e-9, and no node the safe map marks HDA_SAFE_NO lies closer than
+ * clear_m to it ((di^2 + dj^2) s^2 < clear_m^2 - 1e-9); the clearance is
+ * searched, in a window of radius clear_m, only for the candidate a pick is
+ * about to score exactly, and a candidate without it is excluded for good.
  *
  * Scores are computed exactly (haa_node_exact: the plane and residuals summed
  * directly) only where needed. Every candidate first gets a lower bound of its
@@ -24,21 +27,103 @@
 
 #define HAA_BOUND_MASK (HAA_F_CAND | HAA_F_EXCL | HAA_F_EVAL)
 
-static void row_rescan(hda_haa_work_t *w, uint32_t i, uint32_t cols, uint32_t m, uint32_t step)
+/* Candidates of a lattice row are kept in blocks of HDA_HAA_RBLK columns, each with its least bound
+ * (rb_best, rb_j); the row's least bound (row_best, row_best_j) is the least of its blocks, and the
+ * rows are the leaves of a tournament tree (row_tree: leaf rows + i, node k the better of 2k and
+ * 2k + 1, the root 1), so that a change of one node costs a block, the row's blocks and a path of the
+ * tree instead of the row and every row. Ties go to the lower column, then the lower row. */
+#if (HDA_DEM_MAX_COLS) > 32767
+#error "rb_j holds columns in int16_t"
+#endif
+
+/* The better of rows a and b: a candidate, the lesser least bound, then the lower row; -1: neither has one. */
+static int32_t row_better(const hda_haa_work_t *w, int32_t a, int32_t b)
+{
+    int ca = (a >= 0 && w->row_best_j[a] >= 0), cb = (b >= 0 && w->row_best_j[b] >= 0);
+    if (!ca) {
+        return cb ? b : -1;
+    }
+    if (!cb) {
+        return a;
+    }
+    return (w->row_best[b] < w->row_best[a] || (w->row_best[b] == w->row_best[a] && b < a)) ? b : a;
+}
+
+/* The tree path of row i after its least bound changed. */
+static void tree_update(hda_haa_work_t *w, uint32_t rows, uint32_t i)
+{
+    uint32_t k;
+    for (k = (rows + i) >> 1; k > 0u; k >>= 1) {
+        w->row_tree[k] = row_better(w, w->row_tree[2u * k], w->row_tree[2u * k + 1u]);
+    }
+}
+
+/* The tree of all rows (their row_best, row_best_j set). */
+static void tree_build(hda_haa_work_t *w, uint32_t rows)
+{
+    uint32_t k;
+    for (k = 0u; k < rows; k++) {
+        w->row_tree[rows + k] = (int32_t)k;
+    }
+    for (k = rows - 1u; k > 0u; k--) {
+        w->row_tree[k] = row_better(w, w->row_tree[2u * k], w->row_tree[2u * k + 1u]);
+    }
+}
+
+/* The row holding the least bound left (-1: none). */
+static int32_t tree_best(const hda_haa_work_t *w, uint32_t rows)
+{
+    int32_t r = (rows > 1u) ? w->row_tree[1] : 0;
+    return (r >= 0 && w->row_best_j[r] >= 0) ? r : -1;
+}
+
+/* Block b of lattice row i from the flags and bounds. */
+static void block_rescan(hda_haa_work_t *w, uint32_t i, uint32_t b, uint32_t cols, uint32_t m, uint32_t step)
 {
     const uint8_t *fl = w->flag + (size_t)i * cols;
     const float *sc = w->lb_rough + (size_t)i * cols;
+    uint32_t j0 = b * (uint32_t)HDA_HAA_RBLK, j1 = j0 + (uint32_t)HDA_HAA_RBLK - 1u, j;
     float best = 0.0f;
     int32_t bj = -1;
-    uint32_t j;
-    for (j = m; j + m < cols; j += step) {
+    j0 = (j0 > m) ? m + ((j0 - m + step - 1u) / step) * step : m; /* first lattice column >= j0 */
+    j1 = (j1 + m + 1u > cols) ? cols - 1u - m : j1;
+    for (j = j0; j <= j1; j += step) {
         if ((fl[j] & HAA_BOUND_MASK) == HAA_F_CAND && (bj < 0 || sc[j] < best)) {
             best = sc[j];
             bj = (int32_t)j;
         }
     }
+    w->rb_best[i][b] = best;
+    w->rb_j[i][b] = (int16_t)bj;
+}
+
+/* Row i's least bound from its blocks, and its tree path. */
+static void row_from_blocks(hda_haa_work_t *w, uint32_t i, uint32_t rows, uint32_t cols)
+{
+    uint32_t nb = (cols + (uint32_t)HDA_HAA_RBLK - 1u) / (uint32_t)HDA_HAA_RBLK, b;
+    float best = 0.0f;
+    int32_t bj = -1;
+    for (b = 0u; b < nb; b++) {
+        if (w->rb_j[i][b] >= 0 && (bj < 0 || w->rb_best[i][b] < best)) {
+            best = w->rb_best[i][b];
+            bj = (int32_t)w->rb_j[i][b];
+        }
+    }
     w->row_best[i] = (double)best;
     w->row_best_j[i] = bj;
+    tree_update(w, rows, i);
+}
+
+/* Lattice row i after the flags or bounds of its columns j0..j1 changed. */
+static void row_rescan(hda_haa_work_t *w, uint32_t i, uint32_t j0, uint32_t j1, uint32_t rows, uint32_t cols,
+                       uint32_t m, uint32_t step)
+{
+    uint32_t b;
+    j1 = (j1 < cols) ? j1 : cols - 1u;
+    for (b = j0 / (uint32_t)HDA_HAA_RBLK; b <= j1 / (uint32_t)HDA_HAA_RBLK; b++) {
+        block_rescan(w, i, b, cols, m, step);
+    }
+    row_from_blocks(w, i, rows, cols);
 }
 
 static double site_confidence(const hda_haa_work_t *w, const hda_grid_t *g, const uint16_t *hits, uint32_t i,
@@ -85,6 +170,66 @@ static inline uint32_t margin_of(const hda_grid_t *g, const uint8_t *safe_map, u
         }
     }
     return mg;
+}
+
+/* floor(sqrt(t)), t < 2^32. */
+static uint32_t isqrt_u32(uint32_t t)
+{
+    uint32_t r = (uint32_t)sqrt((double)t), it;
+    for (it = 0u; it < 2u; it++) { /* fix the rounding of sqrt */
+        if ((uint64_t)r * r > (uint64_t)t) {
+            r--;
+        } else if ((uint64_t)(r + 1u) * (r + 1u) <= (uint64_t)t) {
+            r++;
+        } else {
+            break;
+        }
+    }
+    return r;
+}
+
+/* Clearance window search (docs/algorithms.md, HAA step 5): the least di^2 + dj^2 (cells^2) from
+ * node (i, j) to a node that the safe map marks HDA_SAFE_NO, over the disk di^2 + dj^2 <= t2 clipped
+ * to the grid; UINT32_MAX when there is none. Rows are visited outward from di = 0 and a row is
+ * skipped once di^2 alone reaches the least found. The search returns at once when a node with
+ * (di^2 + dj^2) cell^2 < stop_m2 is found (stop_m2 <= 0: never). At most (2 sqrt(t2) + 1)^2 reads. */
+static uint32_t unsafe_d2(const hda_grid_t *g, const uint8_t *safe_map, uint32_t i, uint32_t j, uint32_t t2,
+                          double stop_m2)
+{
+    uint32_t rows = g->rows, cols = g->cols, rc = isqrt_u32(t2), best = UINT32_MAX, k;
+    double c2 = g->cell * g->cell;
+    for (k = 0u; k <= 2u * rc; k++) {
+        uint32_t a = (k + 1u) / 2u, a2 = a * a, hw, j0, j1, jj; /* di = 0, -1, +1, -2, +2, ... */
+        int64_t r = ((k & 1u) != 0u) ? (int64_t)i - (int64_t)a : (int64_t)i + (int64_t)a;
+        const uint8_t *row;
+        if (r < 0 || r >= (int64_t)rows || a2 >= best) {
+            continue;
+        }
+        hw = isqrt_u32(t2 - a2);
+        j0 = (j > hw) ? j - hw : 0u;
+        j1 = (j + hw < cols) ? j + hw : cols - 1u;
+        row = safe_map + (size_t)r * cols;
+        for (jj = j0; jj <= j1; jj++) {
+            if (row[jj] == HDA_SAFE_NO) {
+                uint32_t dj = (jj > j) ? jj - j : j - jj, d2 = a2 + dj * dj;
+                if (d2 < best) {
+                    best = d2;
+                    if ((double)d2 * c2 < stop_m2) {
+                        return best;
+                    }
+                }
+            }
+        }
+    }
+    return best;
+}
+
+/* The site lacks clearance: a node the map classifies unsafe lies closer than clear_m to it. */
+static int lacks_clearance(const hda_grid_t *g, const uint8_t *safe_map, uint32_t i, uint32_t j, uint32_t t2_clear,
+                           double lim_m2)
+{
+    uint32_t d2 = unsafe_d2(g, safe_map, i, j, t2_clear, lim_m2);
+    return d2 != UINT32_MAX && (double)d2 * g->cell * g->cell < lim_m2;
 }
 
 /* Distance of node (i, j) from the aim point. */
@@ -185,7 +330,19 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
     double qq = w->q, rb_e = w->rb_e, rb_kg = w->rb_kg, rb_eg = w->rb_eg;
     double k_r = p->w_rough / p->h_tol_m, k_s = p->w_slope / p->slope_tol_rad, k_m = p->w_margin;
     double k_m8 = p->w_margin / 8.0, k_d = p->w_divert / p->divert_max_m;
+    /* clearance: a node the map classifies unsafe closer than clear_m, (di^2 + dj^2) s^2 < clear_m^2 - 1e-9,
+     * disqualifies a candidate; searched over di^2 + dj^2 <= t2_clear. A site's reported clearance is
+     * searched within clear_m + radius_m. */
+    int clear_on = (p->clear_m > 0.0);
+    double clear_lim = p->clear_m * p->clear_m - HAA_FP_EPS, clear_rep = p->clear_m + p->radius_m;
+    uint32_t t2_clear = clear_on ? haa_t2(p->clear_m, cell) : 0u, t2_rep = haa_t2(clear_rep, cell);
+    uint32_t nrb = (cols + (uint32_t)HDA_HAA_RBLK - 1u) / (uint32_t)HDA_HAA_RBLK;
     w->n_exact_rank = 0u;
+    w->n_clear_rej = 0u;
+    for (i = 0u; i < rows; i++) { /* rows off the lattice hold no candidate */
+        w->row_best_j[i] = -1;
+        w->row_best[i] = 0.0;
+    }
     /* score lower bounds, into lb_rough, and the least bound of every lattice
      * row; only the columns of the divert circle (widened by a node; the flags
      * CAND, EXCL, EVAL are clear after planes.c) */
@@ -196,8 +353,11 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
         float *lb = w->lb_rough + (size_t)i * cols, best = 0.0f;
         const float *lg = w->lb_grad + (size_t)i * cols;
         int32_t bj = -1;
-        uint32_t mg_lo = 1u, mg_hi = 0u;
+        uint32_t mg_lo = 1u, mg_hi = 0u, b;
         w->row_eval[i] = 0u;
+        for (b = 0u; b < nrb; b++) {
+            w->rb_j[i][b] = -1;
+        }
         if (r2 >= 0.0) {
             double half = sqrt(r2), x0 = (aim_x - half - g->x0) / cell - 1.5, x1 = (aim_x + half - g->x0) / cell + 0.5;
             uint32_t ja = (x0 <= (double)m) ? m : ((x0 >= (double)cols) ? cols : (uint32_t)x0);
@@ -257,11 +417,17 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
                     best = v;
                     bj = (int32_t)j;
                 }
+                b = j / (uint32_t)HDA_HAA_RBLK;
+                if (w->rb_j[i][b] < 0 || v < w->rb_best[i][b]) {
+                    w->rb_best[i][b] = v;
+                    w->rb_j[i][b] = (int16_t)j;
+                }
             }
         }
         w->row_best[i] = (double)best;
         w->row_best_j[i] = bj;
     }
+    tree_build(w, rows);
     res->n_candidates = ncand;
     res->n_sites = 0u;
     for (k = 0u; k < p->n_sites && k < (uint32_t)HDA_MAX_SITES; k++) {
@@ -272,26 +438,26 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
         hda_haa_site_t *s;
         /* least bound; exact scores until the best is below every bound left */
         for (it = 0u; it <= ncand; it++) {
-            int32_t li = -1, lj;
-            double lb = 0.0, sc;
+            int32_t li = tree_best(w, rows), lj;
+            double lb = (li >= 0) ? w->row_best[li] : 0.0, sc;
             float gf, rf, zf;
             size_t idx;
-            for (i = m; i + m < rows; i += step) {
-                if (w->row_best_j[i] >= 0 && (li < 0 || w->row_best[i] < lb)) {
-                    lb = w->row_best[i];
-                    li = (int32_t)i;
-                }
-            }
             if (li < 0 || (bi >= 0 && best < lb)) {
                 break;
             }
             lj = w->row_best_j[li];
             idx = (size_t)li * cols + (size_t)lj;
+            if (clear_on && lacks_clearance(g, safe_map, (uint32_t)li, (uint32_t)lj, t2_clear, clear_lim)) {
+                w->flag[idx] |= HAA_F_EXCL; /* never a site: out of every later pick */
+                w->n_clear_rej++;
+                row_rescan(w, (uint32_t)li, (uint32_t)lj, (uint32_t)lj, rows, cols, m, step);
+                continue;
+            }
             sc = exact_score(w, g, dem, p, safe_map, (uint32_t)li, (uint32_t)lj, aim_x, aim_y, &gf, &rf, &zf);
             w->flag[idx] |= HAA_F_EVAL;
             w->lb_rough[idx] = f_down_score(sc);
             w->row_eval[li] = 1u;
-            row_rescan(w, (uint32_t)li, cols, m, step);
+            row_rescan(w, (uint32_t)li, (uint32_t)lj, (uint32_t)lj, rows, cols, m, step);
             if (bi < 0 || sc < best || (sc == best && idx < (size_t)bi * cols + (size_t)bj)) {
                 best = sc;
                 bi = li;
@@ -309,7 +475,7 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
                     fl[j] = (uint8_t)(fl[j] & (uint8_t)~HAA_F_EVAL);
                 }
                 w->row_eval[i] = 0u;
-                row_rescan(w, i, cols, m, step);
+                row_rescan(w, i, 0u, cols - 1u, rows, cols, m, step);
             }
         }
         if (bi < 0) {
@@ -329,6 +495,10 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
             s->divert_m = sqrt(dx * dx + dy * dy);
         }
         s->score = best;
+        {
+            uint32_t d2 = unsafe_d2(g, safe_map, (uint32_t)bi, (uint32_t)bj, t2_rep, 0.0);
+            s->clearance_m = (d2 == UINT32_MAX) ? clear_rep : sqrt((double)d2) * cell;
+        }
         res->n_sites = k + 1u;
         /* exclude the nodes closer than 2 r, rescan their rows */
         i0 = ((uint32_t)bi > excl_r) ? (uint32_t)bi - excl_r : 0u;
@@ -349,7 +519,7 @@ void haa_rank(hda_haa_work_t *w, const hda_grid_t *g, const float *dem, const ui
                     w->flag[(size_t)i * cols + j] |= HAA_F_EXCL;
                 }
             }
-            row_rescan(w, i, cols, m, step);
+            row_rescan(w, i, j0, j1, rows, cols, m, step);
         }
     }
 }

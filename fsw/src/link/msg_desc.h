@@ -130,7 +130,8 @@
     X(F64, w_margin) \
     X(F64, w_divert) \
     X(U32, n_sites) \
-    X(U32, h_tol_psf)
+    X(U32, h_tol_psf) \
+    X(F64, clear_m)
 
 /* LOAD_DEM (0x105) header: hda_msg_load_dem_t. Then nrows x cols cells of HDA_MSG_LOAD_DEM_CELL,
  * then, when has_hits is 1, nrows x cols of HDA_MSG_LOAD_DEM_HITS (two planes, not interleaved). */
@@ -228,7 +229,8 @@
     X(U32, margin) \
     X(F64, confidence) \
     X(F64, divert_m) \
-    X(F64, score)
+    X(F64, score) \
+    X(F64, clearance_m)
 
 /* MAP_TILE (0x203) header: hda_msg_map_tile_t. Then nrows x cols cells of the map's element
  * (HDA_MSG_MAP_ELEMS), row-major. */

@@ -167,16 +167,16 @@ def decode_frame(b):
 HAA_FIELDS = [("radius_m", "d"), ("h_tol_m", "d"), ("slope_tol_rad", "d"), ("c_req", "I"), ("step", "I"),
               ("margin_m", "d"), ("vehicle_pos", "3d"), ("vehicle_att", "4d"), ("divert_max_m", "d"),
               ("w_rough", "d"), ("w_slope", "d"), ("w_margin", "d"), ("w_divert", "d"), ("n_sites", "I"),
-              ("h_tol_psf", "I")]
+              ("h_tol_psf", "I"), ("clear_m", "d")]
 HAA_FMT = ">" + "".join(t for _, t in HAA_FIELDS)
-assert struct.calcsize(HAA_FMT) == 144
+assert struct.calcsize(HAA_FMT) == 152
 
 
 def haa_default():
     """hda_haa_params_default() of fsw/src/haa/haa.c."""
     return dict(radius_m=1.5, h_tol_m=0.30, slope_tol_rad=10.0 * math.pi / 180.0, c_req=1, step=1, margin_m=0.0,
                 vehicle_pos=(0.0, 0.0, 500.0), vehicle_att=(0.0, 1.0, 0.0, 0.0), divert_max_m=30.0, w_rough=1.0,
-                w_slope=1.0, w_margin=1.0, w_divert=1.0, n_sites=5, h_tol_psf=0)
+                w_slope=1.0, w_margin=1.0, w_divert=1.0, n_sites=5, h_tol_psf=0, clear_m=0.5 + 0.1)
 
 
 def encode_haa(params=None):
@@ -195,7 +195,7 @@ def encode_haa(params=None):
 
 
 def decode_haa(b):
-    if len(b) != 144:
+    if len(b) != struct.calcsize(HAA_FMT):
         raise LinkError(ERR_MSG, "haa length")
     v = list(struct.unpack(HAA_FMT, b))
     out = {}
@@ -238,12 +238,13 @@ SITES_HDR_FIELDS = [("status", "i"), ("n_sites", "I"), ("aim_x", "d"), ("aim_y",
                     ("slope_tol_used_rad", "d"), ("p_detect", "d"), ("ref_peak_m", "d"), ("sigma_dem_m", "d"),
                     ("sigma_dem_p50_m", "d"), ("sigma_slope_rad", "d"), ("op_met", "I")]
 SITE_FIELDS = [("x", "d"), ("y", "d"), ("z", "d"), ("row", "I"), ("col", "I"), ("slope_rad", "d"),
-               ("roughness_m", "d"), ("margin", "I"), ("confidence", "d"), ("divert_m", "d"), ("score", "d")]
+               ("roughness_m", "d"), ("margin", "I"), ("confidence", "d"), ("divert_m", "d"), ("score", "d"),
+               ("clearance_m", "d")]
 SITES_HDR_FMT = ">" + "".join(t for _, t in SITES_HDR_FIELDS)
 SITE_FMT = ">" + "".join(t for _, t in SITE_FIELDS)
 SITE_NAMES = [k for k, _ in SITE_FIELDS]
 SITES_HDR_LEN, SITE_LEN = struct.calcsize(SITES_HDR_FMT), struct.calcsize(SITE_FMT)
-assert SITES_HDR_LEN == 124 and SITE_LEN == 76
+assert SITES_HDR_LEN == 124 and SITE_LEN == 84
 # the header fields after the counts: the operating point (0 where the result leaves them unset)
 SITES_OP_NAMES = [k for k, _ in SITES_HDR_FIELDS[SITES_HDR_FIELDS.index(("h_tol_used_m", "d")):]]
 
@@ -255,7 +256,7 @@ def encode_sites(status, r):
         vals.append(_cast(t, v))
     b = struct.pack(SITES_HDR_FMT, *vals)
     for s in r["sites"]:
-        b += struct.pack(SITE_FMT, *[_cast(t, s[k]) for k, t in SITE_FIELDS])
+        b += struct.pack(SITE_FMT, *[_cast(t, s.get(k, 0.0) if k == "clearance_m" else s[k]) for k, t in SITE_FIELDS])
     return b
 
 
