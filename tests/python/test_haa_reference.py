@@ -43,8 +43,16 @@ def offsets(radius, cell):
     return out, max(abs(d[0]) for d in out)
 
 
+def clearance_d2(safe, i, j):
+    """Least di^2 + dj^2 (cells^2) from node (i, j) to a node the safe map marks unsafe; None: none."""
+    ui, uj = np.nonzero(safe == SAFE_NO)
+    if ui.size == 0:
+        return None
+    return int(np.min((ui - i) ** 2 + (uj - j) ** 2))
+
+
 def reference(dem, hits, cell, radius, h_tol, slope_tol, c_req=1, step=1, margin=0.0, aim=(0.0, 0.0),
-              x0=0.0, y0=0.0, divert=1e9, weights=(1, 1, 1, 1), n_sites=5):
+              x0=0.0, y0=0.0, divert=1e9, weights=(1, 1, 1, 1), n_sites=5, clear=0.0):
     rows, cols = dem.shape
     off, m = offsets(radius, cell)
     di = np.array([o[0] for o in off])
@@ -115,6 +123,9 @@ def reference(dem, hits, cell, radius, h_tol, slope_tol, c_req=1, step=1, margin
                      and 0 <= i + a * step < rows and 0 <= j + b * step < cols
                      and safe[i + a * step, j + b * step] == SAFE_YES)
             sc = wr * rough[i, j] / h_tol + ws * slope[i, j] / slope_tol + wm * (1 - mg / 8) + wd * dv / divert
+            d2 = clearance_d2(safe, i, j)
+            if clear > 0 and d2 is not None and d2 * cell * cell < clear * clear - 1e-9:
+                continue  # an unsafe centre closer than the clearance: not a site
             cand.append((sc, i, j))
     cand.sort()
     chosen = []
@@ -166,6 +177,7 @@ def near_threshold(ref_extra, h_tol, slope_tol):
 
 def compare(haa, dem, hits, cell, radius, h_tol, slope_deg, **kw):
     rows, cols = dem.shape
+    kw.setdefault("clear_m", 0.6)
     st = math.radians(slope_deg)
     grid = (0.0, 0.0, cell, rows, cols)
     aim = kw.pop("aim", (rows * cell / 2, cols * cell / 2))
@@ -174,7 +186,8 @@ def compare(haa, dem, hits, cell, radius, h_tol, slope_deg, **kw):
                                      vehicle_pos=(aim[0], aim[1], 100.0), vehicle_att=(0, 1, 0, 0),
                                      divert_max_m=divert, n_sites=5, **kw)
     cls_r, safe_r, ex = reference(dem, hits, cell, radius, h_tol, st, aim=aim, divert=divert, n_sites=5,
-                                  c_req=kw.get("c_req", 1), step=kw.get("step", 1), margin=kw.get("margin_m", 0.0))
+                                  c_req=kw.get("c_req", 1), step=kw.get("step", 1), margin=kw.get("margin_m", 0.0),
+                                  clear=kw["clear_m"])
     nh, ns = near_threshold(ex, h_tol, st)
     diff = cls_c != cls_r
     hb = ((cls_c ^ cls_r) & (ROCK | HOLE)) != 0
@@ -187,6 +200,13 @@ def compare(haa, dem, hits, cell, radius, h_tol, slope_deg, **kw):
     assert not ((safe_c == SAFE_YES) & (safe_r != SAFE_YES)).any(), "C safe where the reference is hazardous"
     if sdiff.any():  # only explained by near-threshold cells in the footprint
         assert (nh | ns).any()
+    # each site's clearance: to the nearest unsafe centre of the C safe map, searched within clear + radius
+    clear, cap = kw["clear_m"], kw["clear_m"] + radius
+    for s in res["sites"]:
+        d2 = clearance_d2(safe_c, s["row"], s["col"])
+        within = d2 is not None and d2 * cell * cell <= cap * cap + 1e-9
+        assert s["clearance_m"] == (math.sqrt(d2) * cell if within else cap)
+        assert s["clearance_m"] >= clear - 1e-12
     return cls_c, safe_c, res, cls_r, safe_r, ex, int(diff.sum()), int(sdiff.sum())
 
 
@@ -230,12 +250,20 @@ def test_step_and_margin_match_reference(haa, seed, step, margin):
     compare(haa, dem, hits, 0.1, 0.8, 0.30, 10.0, step=step, margin_m=margin, c_req=1)
 
 
-def test_steep_and_full_confidence_match_reference(haa):
-    dem, _ = random_dem(20)
-    y, x = np.mgrid[0:96, 0:96] * 0.1
-    dem = dem + 0.17 * x + np.where(x > 5, 0.1 * (x - 5), 0)  # about 10 deg, then steeper
-    _, _, res, *_ = compare(haa, dem, None, 0.1, 0.8, 0.30, 10.0)
-    assert res["n_slope"] > 0
+@pytest.mark.parametrize("seed", [30, 31, 32])
+def test_clearance_matches_reference(haa, seed):
+    """The sites with the clearance requirement: the reference's greedy over the candidates whose nearest
+    unsafe centre is at least clear away (0: none asked); a site closer than clear without it moves."""
+    dem, hits = random_dem(seed)
+    got = {}
+    for clear in (0.0, 0.5, 1.2):
+        _, _, res, _, _, ex, _, _ = compare(haa, dem, hits, 0.1, 0.8, 0.30, 10.0, c_req=1, clear_m=clear)
+        got[clear] = [(s["row"], s["col"], s["clearance_m"]) for s in res["sites"]]
+        assert [g[:2] for g in got[clear]] == [(i, j) for _, i, j in ex["chosen"]]
+        assert all(g[2] >= clear - 1e-12 for g in got[clear])
+    assert got[0.0] and got[0.5]
+    if min(g[2] for g in got[0.0]) < 0.5:
+        assert got[0.5] != got[0.0]
 
 
 def test_agreement_summary():

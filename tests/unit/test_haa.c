@@ -486,6 +486,195 @@ static void test_ranking_and_separation(void **state)
     }
 }
 
+/* ------------------------------------------------------------------ site clearance
+ * A one-cell rock 1 m high at cell (32, 32) on level ground: the footprints (r = 8 cells) that hold
+ * it, centres with di^2 + dj^2 <= 64 cells^2, are the only unsafe nodes. Scores by divert only, the
+ * aim point on node (32, 41), one cell from the unsafe disk. Expected sites from a brute-force
+ * clearance (the nearest unsafe centre over all nodes) and the greedy rule written here. */
+#define CL_I 32
+#define CL_J 32
+static int cl_unsafe(int i, int j)
+{
+    return fits(i, j) && (i - CL_I) * (i - CL_I) + (j - CL_J) * (j - CL_J) <= M * M;
+}
+
+/* Least di^2 + dj^2 from (i, j) to an unsafe node (brute force over the map), -1: none. */
+static int cl_d2(int i, int j)
+{
+    int a, b, best = -1;
+    for (a = 0; a < R; a++) {
+        for (b = 0; b < C; b++) {
+            int d2 = (a - i) * (a - i) + (b - j) * (b - j);
+            if (cl_unsafe(a, b) && (best < 0 || d2 < best)) {
+                best = d2;
+            }
+        }
+    }
+    return best;
+}
+
+static void clearance_scene(hda_haa_params_t *p, double clear_m, uint32_t n_sites)
+{
+    params(p);
+    fill_plane(0.0, 0.0, 0.0);
+    dem[CL_I * C + CL_J] = 1.0f;
+    p->w_rough = p->w_slope = p->w_margin = 0.0;
+    p->w_divert = 1.0;
+    p->vehicle_pos.x = (41 + 0.5) * CELL;
+    p->vehicle_pos.y = (CL_I + 0.5) * CELL;
+    p->clear_m = clear_m;
+    p->n_sites = n_sites;
+}
+
+/* The sites the rule gives: least divert (C's expression), then (row, col); clearance >= clear_m
+ * ((d2 s^2 >= clear^2 - 1e-9); 2 r apart. */
+static uint32_t cl_expected(const hda_haa_params_t *p, int *ei, int *ej, uint32_t n_max)
+{
+    static double sc[N];
+    static uint8_t used[N];
+    uint32_t n = 0u;
+    int i, j, k;
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            double x = grid.x0 + ((double)j + 0.5) * CELL, y = grid.y0 + ((double)i + 0.5) * CELL;
+            double dx = x - res.aim_x, dy = y - res.aim_y;
+            int d2 = cl_d2(i, j);
+            used[i * C + j] = 0;
+            sc[i * C + j] = sqrt(dx * dx + dy * dy) / p->divert_max_m;
+            if (!fits(i, j) || cl_unsafe(i, j) || (d2 >= 0 && (double)d2 * CELL * CELL < p->clear_m * p->clear_m - 1e-9)) {
+                used[i * C + j] = 1; /* not a candidate */
+            }
+        }
+    }
+    while (n < n_max) {
+        int bi = -1, bj = -1;
+        for (i = 0; i < R; i++) {
+            for (j = 0; j < C; j++) {
+                int ok = !used[i * C + j];
+                for (k = 0; ok && k < (int)n; k++) {
+                    int d2 = (i - ei[k]) * (i - ei[k]) + (j - ej[k]) * (j - ej[k]);
+                    ok = (double)d2 * CELL * CELL >= 4.0 * RAD * RAD - 1e-9;
+                }
+                if (ok && (bi < 0 || sc[i * C + j] < sc[bi * C + bj])) {
+                    bi = i;
+                    bj = j;
+                }
+            }
+        }
+        if (bi < 0) {
+            break;
+        }
+        ei[n] = bi;
+        ej[n] = bj;
+        n++;
+    }
+    return n;
+}
+
+static void test_clearance_site_moved(void **state)
+{
+    hda_haa_params_t p;
+    int ei[HDA_MAX_SITES], ej[HDA_MAX_SITES], i, j;
+    uint32_t k, n;
+    (void)state;
+    /* the scene is what the comment says */
+    clearance_scene(&p, 0.0, 1u);
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    for (i = 0; i < R; i++) {
+        for (j = 0; j < C; j++) {
+            if (fits(i, j)) {
+                assert_int_equal(safe[i * C + j], cl_unsafe(i, j) ? HDA_SAFE_NO : HDA_SAFE_YES);
+            }
+        }
+    }
+    /* no clearance asked: the node at the aim point, one cell from the unsafe disk; its clearance
+     * reported exactly, 0.1 m */
+    assert_int_equal(res.n_sites, 1);
+    assert_int_equal(res.sites[0].row, CL_I);
+    assert_int_equal(res.sites[0].col, 41);
+    assert_true(res.sites[0].clearance_m == sqrt(1.0) * CELL);
+    /* 0.35, 0.6, 1.05 m asked: five sites each, moved away from the disk as the brute force gives them,
+     * each with its clearance reported */
+    {
+        static const double clears[] = { 0.35, 0.6, 1.05 };
+        uint32_t c;
+        for (c = 0; c < 3u; c++) {
+            clearance_scene(&p, clears[c], 5u);
+            assert_int_equal(run(&p, NULL), HDA_OK);
+            n = cl_expected(&p, ei, ej, 5u);
+            assert_true(n >= 3u);
+            assert_int_equal(res.n_sites, n);
+            for (k = 0; k < n; k++) {
+                int d2 = cl_d2(ei[k], ej[k]);
+                assert_int_equal(res.sites[k].row, ei[k]);
+                assert_int_equal(res.sites[k].col, ej[k]);
+                assert_true(d2 > 0);
+                assert_true(res.sites[k].clearance_m ==
+                            ((double)d2 * CELL * CELL <= (p.clear_m + RAD) * (p.clear_m + RAD) + 1e-9
+                                 ? sqrt((double)d2) * CELL : p.clear_m + RAD));
+                assert_true(res.sites[k].clearance_m >= clears[c] - 1e-12);
+            }
+            if (c == 0u) {
+                /* by hand: (30, 43) and (34, 43) are the nearest to the aim (sqrt 8 cells) with
+                 * sqrt 13 cells (0.36 m) to the unsafe node (32, 40); the lower row wins the tie */
+                assert_int_equal(res.sites[0].row, 30);
+                assert_int_equal(res.sites[0].col, 43);
+                assert_true(res.sites[0].clearance_m == sqrt(13.0) * CELL);
+            }
+        }
+    }
+    /* the candidates are all safe nodes within the divert limit, whatever the clearance */
+    clearance_scene(&p, 0.0, 1u);
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    n = res.n_candidates;
+    clearance_scene(&p, 1.05, 1u);
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    assert_int_equal(res.n_candidates, n);
+    assert_true(work.n_clear_rej > 0u);
+    /* a clearance no node has (the map is 6.4 m wide): no site, and not an error */
+    clearance_scene(&p, 6.3, 5u);
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    assert_int_equal(res.n_sites, 0);
+    /* no unsafe node within clear_m + radius_m: that radius reported */
+    params(&p);
+    fill_plane(0.0, 0.0, 0.0);
+    p.clear_m = 0.6;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    assert_true(res.n_sites >= 1u);
+    assert_true(res.sites[0].clearance_m == 0.6 + RAD);
+}
+
+/* The clearance on the step lattice: only lattice nodes are classified, so only they count. */
+static void test_clearance_step_lattice(void **state)
+{
+    hda_haa_params_t p;
+    int ei[HDA_MAX_SITES], ej[HDA_MAX_SITES];
+    uint32_t k, n;
+    (void)state;
+    clearance_scene(&p, 0.45, 3u);
+    p.step = 3u;
+    assert_int_equal(run(&p, NULL), HDA_OK);
+    n = cl_expected(&p, ei, ej, 0u); /* sets the aim scores only */
+    (void)n;
+    for (k = 0; k < res.n_sites; k++) {
+        int i = (int)res.sites[k].row, j = (int)res.sites[k].col, a, b, best = -1;
+        assert_int_equal((i - M) % 3, 0);
+        assert_int_equal((j - M) % 3, 0);
+        for (a = M; a < R - M; a += 3) {
+            for (b = M; b < C - M; b += 3) {
+                int d2 = (a - i) * (a - i) + (b - j) * (b - j);
+                if (cl_unsafe(a, b) && (best < 0 || d2 < best)) {
+                    best = d2;
+                }
+            }
+        }
+        assert_true(best > 0);
+        assert_true((double)best * CELL * CELL >= 0.45 * 0.45 - 1e-9);
+        assert_true(res.sites[k].clearance_m == sqrt((double)best) * CELL);
+    }
+    assert_true(res.n_sites >= 1u);
+}
+
 static void test_deterministic(void **state)
 {
     hda_haa_params_t p;
@@ -582,6 +771,7 @@ static void test_fast_equals_exact_random(void **state)
         p.c_req = (t % 3 == 2) ? 3u : 1u;
         p.h_tol_m = 0.12 + 0.02 * (t % 4);
         p.n_sites = 8;
+        p.clear_m = 0.15 * (double)(t % 4); /* 0 (none) .. 0.45 m */
         compare_modes(&p, (t % 6 == 5) ? NULL : hits);
         print_message("    random %d: %u exact planes, %u exact scores, %u candidates\n", t, work.n_exact_plane,
                       work.n_exact_rank, res.n_candidates);
@@ -725,6 +915,21 @@ static void test_bad_params(void **state)
     }
     BAD(n_sites, 0u, HDA_ERR_HAA_SITES);
     BAD(n_sites, HDA_MAX_SITES + 1u, HDA_ERR_HAA_SITES);
+    BAD(clear_m, -0.01, HDA_ERR_HAA_CLEAR);
+    BAD(clear_m, NAN, HDA_ERR_HAA_CLEAR);
+    BAD(clear_m, INFINITY, HDA_ERR_HAA_CLEAR);
+    BAD(clear_m, HDA_HAA_MAX_RADIUS_CELLS * CELL + 0.01, HDA_ERR_HAA_CLEAR); /* window beyond 64 cells */
+    {
+        q = p;
+        q.clear_m = HDA_HAA_MAX_RADIUS_CELLS * CELL; /* the largest accepted */
+        assert_int_equal(hda_haa_check_params(&q, &grid), HDA_OK);
+        q.clear_m = 0.0; /* none required */
+        assert_int_equal(hda_haa_check_params(&q, &grid), HDA_OK);
+        assert_string_equal(hda_status_str(HDA_ERR_HAA_CLEAR), "HDA_ERR_HAA_CLEAR");
+        hda_haa_params_default(&q);
+        assert_true(q.clear_m == HDA_HAA_CLEAR_REQ_M + HDA_HAA_CLEAR_POS_M);
+        assert_true(fabs(q.clear_m - 0.6) < 1e-15);
+    }
 #undef BAD
     /* grid */
     g.cell = 0.0;
@@ -778,6 +983,8 @@ int main(void)
         cmocka_unit_test(test_margin),
         cmocka_unit_test(test_aim_and_divert),
         cmocka_unit_test(test_ranking_and_separation),
+        cmocka_unit_test(test_clearance_site_moved),
+        cmocka_unit_test(test_clearance_step_lattice),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_fast_equals_exact_random),
         cmocka_unit_test(test_fast_equals_exact_thresholds),

@@ -194,7 +194,7 @@ int hda_haa_oppoint(const hda_haa_mapq_t *q, double h_ref_m, double hd_ratio, do
 /* ------------------------------------------------------------------ workspace
  * Fixed memory of the HAA (docs/algorithms.md, "HAA"). The caller owns it;
  * its contents between calls are scratch. At the 1024 x 1024 default with a
- * 64-cell maximum radius it is about 14.2 MiB (hda_haa_work_size()). */
+ * 64-cell maximum radius it is about 14.4 MiB (hda_haa_work_size()). */
 
 /** Rows of the footprint span: 2 * max radius + 1. */
 #define HDA_HAA_SPAN (2 * (HDA_HAA_MAX_RADIUS_CELLS) + 1)

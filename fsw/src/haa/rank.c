@@ -36,6 +36,11 @@
 #error "rb_j holds columns in int16_t"
 #endif
 
+static int32_t lower_row(int32_t a, int32_t b)
+{
+    return (a < b) ? a : b;
+}
+
 /* The better of rows a and b: a candidate, the lesser least bound, then the lower row; -1: neither has one. */
 static int32_t row_better(const hda_haa_work_t *w, int32_t a, int32_t b)
 {
@@ -46,7 +51,10 @@ static int32_t row_better(const hda_haa_work_t *w, int32_t a, int32_t b)
     if (!cb) {
         return a;
     }
-    return (w->row_best[b] < w->row_best[a] || (w->row_best[b] == w->row_best[a] && b < a)) ? b : a;
+    if (w->row_best[a] != w->row_best[b]) {
+        return (w->row_best[b] < w->row_best[a]) ? b : a;
+    }
+    return lower_row(a, b);
 }
 
 /* The tree path of row i after its least bound changed. */
