@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .flight.link.msg import haa_default
 from .flight.pil import print_counts
 from .score.metrics import paper_figures
 
@@ -75,6 +76,9 @@ def report_md(m: dict) -> str:
                      f"{_f(b['best'][k] if b else None, '.3f')} |")
     lines += [f"| top site truly safe | {m['top_site_truly_safe']} | | |",
               f"| top site's clearance to truth-unsafe centres (m) | {_f(m.get('top_site_clearance_m'), '.2f')} | | |",
+              f"| top site's clearance to the map's unsafe centres, onboard (m; asked: "
+              f"{_f(m.get('haa', {}).get('clear_m', haa_default()['clear_m']), '.2f')}) | "
+              f"{_f(m['sites'][0].get('clearance_m') if m.get('sites') else None, '.2f')} | | |",
               f"| sites truly safe | {sum(m['sites_truly_safe'])}/{m['n_sites']} | | |",
               f"| **pose error relative to the anchor (registration), ground RMS (m)** | "
               f"**{m['pose_error_rel_ground_rms_m']:.4f}** ({m['pose_error_rel_ground_px_rms']:.3f} px) | | |",
