@@ -462,7 +462,7 @@ static void rec_haa(fz_t *z)
     case 5: p.divert_max_m = fz_f64(z, 2.0); break;
     case 6: p.c_req = fz_u32v(z, 1u, 65535u); break;
     case 7: p.h_tol_m = fz_f64(z, 0.3); break;
-    default: break;
+    default: p.clear_m = fz_f64(z, 0.6); break;
     }
     hda_wr_init(&w, body, sizeof body);
     FZ_CHECK(hda_msg_encode_haa(&w, &p) == HDA_OK);

@@ -50,6 +50,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     p.w_margin = fz_f64(&z, 1.0);
     p.w_divert = fz_f64(&z, 1.0);
     p.n_sites = fz_u32v(&z, 4u, HDA_MAX_SITES);
+    p.clear_m = fz_f64(&z, 0.3);
     nc = rows * cols;
     for (k = 0; k < nc; k++) {
         uint8_t b = fz_u8(&z);
@@ -83,6 +84,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             FZ_CHECK(r.sites[k].row < rows && r.sites[k].col < cols);
             FZ_CHECK(sm[r.sites[k].row * cols + r.sites[k].col] == HDA_SAFE_YES);
             FZ_CHECK(k == 0u || r.sites[k].score >= r.sites[k - 1u].score);
+            /* the clearance asked: no unsafe centre at d^2 s^2 < clear_m^2 - 1e-9 */
+            FZ_CHECK(r.sites[k].clearance_m * r.sites[k].clearance_m >= p.clear_m * p.clear_m - 2e-9);
+            FZ_CHECK(r.sites[k].clearance_m <= p.clear_m + p.radius_m + 1e-9);
         }
         for (k = 0; k < nc; k++) {
             FZ_CHECK(cm[k] <= 0x1Fu);
