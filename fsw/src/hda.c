@@ -402,6 +402,9 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
 /* Distance between the ground points that Q_0 and P_0 give the anchor frame's central pixel at its mean valid
  * range: the map's offset where frame 0 saw it (the translations alone differ by the tilt / shift ambiguity of a
  * narrow field of view). */
+/* The re-registration of the anchor frame takes every HDA_REANCHOR_STRIDE-th pixel of the registration's
+ * pixel stride in each direction (reanchor). */
+#define HDA_REANCHOR_STRIDE 2u
 /* Pixels of the anchor frame's mean range (anchor_ground_offset): every this-many-th. */
 #define HDA_REANCHOR_RANGE_STEP 7u
 
@@ -455,7 +458,8 @@ static void reanchor(hda_ctx_t *ctx)
         return; /* nothing was registered: the map frame is the anchors' */
     }
     {
-        const hda_reg_env_t env = reg_env(ctx);
+        hda_reg_cfg_t rc = ctx->cfg.reg;
+        hda_reg_env_t env = reg_env(ctx);
         const double fp = reg->footprint_m, lt = reg->last_time_s;
         const hda_vec3_t dw = reg->last_dw, dt = reg->last_dt;
         const uint32_t have = reg->have_last;
@@ -465,6 +469,10 @@ static void reanchor(hda_ctx_t *ctx)
         hda_pose_t pose;
         int st;
         memcpy(cov, reg->last_cov, sizeof cov);
+        /* every HDA_REANCHOR_STRIDE-th pixel of a frame's registration in each direction: a quarter of the
+         * samples, 1.5 M instructions instead of 6.0 M, so that the finish keeps its budget (docs/algorithms.md) */
+        rc.pixel_stride = (rc.pixel_stride * HDA_REANCHOR_STRIDE <= 64u) ? rc.pixel_stride * HDA_REANCHOR_STRIDE : 64u;
+        env.cfg = &rc;
         f.number = a->number;
         f.time_s = ctx->last_time_s;
         f.cols = ctx->cfg.sensor.cols;
