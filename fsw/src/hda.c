@@ -77,6 +77,7 @@ static hda_reg_env_t reg_env(const hda_ctx_t *ctx)
     e.map.hits = ctx->sr.hits;
     e.frames = ctx->frames;
     e.last_time_s = ctx->last_time_s;
+    e.finest_only = 0u;
     return e;
 }
 
@@ -402,9 +403,6 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
 /* Distance between the ground points that Q_0 and P_0 give the anchor frame's central pixel at its mean valid
  * range: the map's offset where frame 0 saw it (the translations alone differ by the tilt / shift ambiguity of a
  * narrow field of view). */
-/* The re-registration of the anchor frame takes every HDA_REANCHOR_STRIDE-th pixel of the registration's
- * pixel stride in each direction (reanchor). */
-#define HDA_REANCHOR_STRIDE 2u
 /* Pixels of the anchor frame's mean range (anchor_ground_offset): every this-many-th. */
 #define HDA_REANCHOR_RANGE_STEP 7u
 
@@ -458,7 +456,6 @@ static void reanchor(hda_ctx_t *ctx)
         return; /* nothing was registered: the map frame is the anchors' */
     }
     {
-        hda_reg_cfg_t rc = ctx->cfg.reg;
         hda_reg_env_t env = reg_env(ctx);
         const double fp = reg->footprint_m, lt = reg->last_time_s;
         const hda_vec3_t dw = reg->last_dw, dt = reg->last_dt;
@@ -469,10 +466,10 @@ static void reanchor(hda_ctx_t *ctx)
         hda_pose_t pose;
         int st;
         memcpy(cov, reg->last_cov, sizeof cov);
-        /* every HDA_REANCHOR_STRIDE-th pixel of a frame's registration in each direction: a quarter of the
-         * samples, 1.5 M instructions instead of 6.0 M, so that the finish keeps its budget (docs/algorithms.md) */
-        rc.pixel_stride = (rc.pixel_stride * HDA_REANCHOR_STRIDE <= 64u) ? rc.pixel_stride * HDA_REANCHOR_STRIDE : 64u;
-        env.cfg = &rc;
+        /* the finest level only: the map frame is centimetres off the anchor, well inside the finest level's
+         * reach (its template is the map box-averaged over a pixel footprint), and the coarser levels' steps are
+         * what the finish's budget cannot spare (docs/algorithms.md) */
+        env.finest_only = 1u;
         f.number = a->number;
         f.time_s = ctx->last_time_s;
         f.cols = ctx->cfg.sensor.cols;

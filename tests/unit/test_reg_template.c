@@ -48,6 +48,7 @@ static hda_reg_env_t env_of(const hda_reg_cfg_t *cfg, const hda_sensor_t *s, con
     e.map.hits = hits;
     e.frames = 1u;
     e.last_time_s = 0.0;
+    e.finest_only = 0u;
     return e;
 }
 

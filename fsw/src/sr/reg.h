@@ -19,6 +19,7 @@ typedef struct hda_reg_env {
     hda_reg_map_t map;
     uint32_t frames;       /**< frames already in the map */
     double last_time_s;    /**< time tag of the last frame in the map */
+    uint32_t finest_only;  /**< 1: Gauss-Newton on the finest level only (the re-anchoring, hda.c); 0: coarse to fine */
 } hda_reg_env_t;
 
 /** Validate the registration configuration: HDA_OK or HDA_ERR_REG_PARAM. */

@@ -1038,6 +1038,12 @@ static int covariance(const hda_reg_cfg_t *c, const normal_eq_t *ne_in, const do
 
 /* ------------------------------------------------------------------ the frame */
 
+/* The pyramid levels a frame's Gauss-Newton runs on: the template's, or the finest alone (env->finest_only). */
+static uint32_t gn_levels(const hda_reg_t *reg, const hda_reg_env_t *env)
+{
+    return (env->finest_only != 0u) ? 1u : reg->geom[reg->front].levels;
+}
+
 static void report_not_converged(const hda_frame_t *frame, hda_pose_t *pose, hda_frame_result_t *res)
 {
     res->reg_status = HDA_REG_NOT_CONVERGED;
@@ -1088,14 +1094,14 @@ int hda_reg_begin(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env
 
     /* prediction */
     cur = hda_pose_apply_twist(&frame->prior, reg->last_dw, reg->last_dt);
-    select_samples(work, env->sensor, c, frame, reg->geom[reg->front].levels);
+    select_samples(work, env->sensor, c, frame, gn_levels(reg, env));
     verdict = reg->ready ? too_little_map(reg, work, env, frame, &cur, scale) : HDA_REG_MAP_TOO_LITTLE;
     if (verdict == HDA_REG_MAP_STALE_TEMPLATE) {
         /* the map under the frame has become mature, the template in use predates that (a map that
          * starts thin, min_hits > 1): a full refresh now, bounded by one refresh cycle */
         start_cycle(reg, env);
         (void)refresh(reg, work, env, UINT32_MAX);
-        select_samples(work, env->sensor, c, frame, reg->geom[reg->front].levels);
+        select_samples(work, env->sensor, c, frame, gn_levels(reg, env));
         verdict = too_little_map(reg, work, env, frame, &cur, scale);
     }
     if (verdict != HDA_REG_MAP_ENOUGH) {
@@ -1126,7 +1132,7 @@ int hda_reg_begin(hda_reg_t *reg, hda_reg_work_t *work, const hda_reg_env_t *env
         gn->cur = cur;
         gn->total = 0u;
         gn->result = 0;
-        gn_start_level(gn, reg->geom[reg->front].levels - 1u);
+        gn_start_level(gn, gn_levels(reg, env) - 1u);
         gn->active = 1u;
     }
     return HDA_OK;
