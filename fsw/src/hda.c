@@ -400,12 +400,12 @@ int hda_push_frame(hda_ctx_t *ctx, const hda_frame_t *frame, hda_frame_result_t 
     return hda_push_end(ctx, res);
 }
 
-/* Distance between the ground points that Q_0 and P_0 give the anchor frame's central pixel at its mean valid
- * range: the map's offset where frame 0 saw it (the translations alone differ by the tilt / shift ambiguity of a
- * narrow field of view). */
 /* Pixels of the anchor frame's mean range (anchor_ground_offset): every this-many-th. */
 #define HDA_REANCHOR_RANGE_STEP 7u
 
+/* Distance between the ground points that Q_0 and P_0 give the anchor frame's central pixel at its mean valid
+ * range: the map's offset where frame 0 saw it (the translations alone differ by the tilt / shift ambiguity of a
+ * narrow field of view). */
 static double anchor_ground_offset(const hda_ctx_t *ctx, const hda_pose_t *q0)
 {
     const hda_anchor_frame_t *a = &ctx->anchor;

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import haa
+from .link import msg
 from .lib import Config, Frame, FrameResult, HdaError, Pose, Reanchor, check, load
 
 # Registration status (hda_reg_status_t)
@@ -50,8 +51,6 @@ def pose_struct(pos, quat) -> Pose:
 
 
 REANCHOR_NONE, REANCHOR_PRIOR, REANCHOR_DONE = 0, 1, 2  # hda_reanchor_status_t
-REANCHOR_FIELDS = ("status", "reg_status", "number", "iterations", "offset_m", "offset_rad", "residual_rms_m",
-                   "inlier_frac")
 
 
 def _pose7(p) -> list:
@@ -61,8 +60,8 @@ def _pose7(p) -> list:
 def reanchor_dict(r) -> dict:
     """hda_reanchor_t as the harness keeps it (the ANCHOR telemetry's fields, docs/icd.md): the scalars,
     and anchor_prior / anchor_map as [x, y, z, qw, qx, qy, qz]."""
-    out = {k: (int(getattr(r, k)) if k in ("status", "reg_status", "number", "iterations") else
-               float(getattr(r, k))) for k in REANCHOR_FIELDS}
+    out = {k: int(getattr(r, k)) for k in msg.ANCHOR_INTS}
+    out.update({k: float(getattr(r, k)) for k in msg.ANCHOR_REALS})
     out["anchor_prior"] = [float(v) for v in _pose7(r.anchor_prior)]
     out["anchor_map"] = [float(v) for v in _pose7(r.anchor_map)]
     return out
